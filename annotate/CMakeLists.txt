@@ -1,0 +1,1 @@
+# annotate/: exemplar processing. Target: realbrush_annotate, rb-annotate.

@@ -1,0 +1,1 @@
+# capture/: capture-and-calibration studio. Target: realbrush_capture, rb-capture.

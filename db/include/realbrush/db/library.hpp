@@ -1,0 +1,140 @@
+// The media library: one SQLite file holding media, captures, calibrations, exemplars,
+// their annotations and everything extraction derives. Nothing outside db/ writes SQL.
+//
+// A library file may come from someone else: it is opened defensively and every failure
+// becomes a realbrush::db::Error whose message names the file and the record.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <opencv2/core/mat.hpp>
+
+#include "realbrush/db/records.hpp"
+
+namespace realbrush::db {
+
+/// Every failure in db/: the message names the file and the record ("lib.rblib: exemplar 12
+/// 'oil-03': derived 'uv': PNG is 40000x40000, over the 16384 px limit").
+class Error : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Limits applied before any image blob is decoded (documented ranges; a library from someone
+/// else cannot make us allocate more than this).
+struct BlobLimits {
+  std::int64_t max_blob_bytes = 256ll << 20;  ///< any single blob
+  int max_image_side = 16384;                 ///< width or height of a decoded image
+  std::int64_t max_image_pixels = 120'000'000;
+};
+
+enum class OpenMode { ReadWrite, ReadOnly };
+
+/// Schema version this build writes. Opening a newer file fails with a clear message.
+int schemaVersion();
+
+class Library {
+ public:
+  /// Creates a new, empty library file (fails if it exists).
+  static Library create(const std::filesystem::path& file);
+  /// Opens an existing library, applying pending migrations (ReadWrite) one numbered step
+  /// per transaction. ReadOnly never migrates and fails on an older schema.
+  static Library open(const std::filesystem::path& file, OpenMode mode = OpenMode::ReadWrite,
+                      BlobLimits limits = {});
+
+  Library(Library&&) noexcept;
+  Library& operator=(Library&&) noexcept;
+  ~Library();
+
+  const std::filesystem::path& file() const;
+  int userVersion() const;
+
+  /// Runs fn inside one transaction (BEGIN IMMEDIATE ... COMMIT, ROLLBACK on exception).
+  /// Every mutating call below opens its own transaction unless already inside one, so a
+  /// logical change made of several calls is wrapped here to commit atomically.
+  void transaction(const std::function<void()>& fn);
+
+  // --- media ---------------------------------------------------------------------------
+  std::int64_t addMedium(const Medium& m);             ///< fails on a duplicate name
+  std::optional<Medium> findMedium(const std::string& name) const;
+  Medium medium(std::int64_t id) const;
+  std::vector<Medium> media() const;
+  void renameMedium(std::int64_t id, const std::string& new_name);
+  void deleteMedium(std::int64_t id);                  ///< cascades to everything it owns
+  MediumStats stats(std::int64_t medium_id) const;
+
+  // --- calibrations ----------------------------------------------------------------------
+  std::int64_t addCalibration(const Calibration& c);
+  Calibration calibration(std::int64_t id) const;
+  std::vector<Calibration> calibrations() const;
+
+  // --- captures (original bytes, never replaced) ------------------------------------------
+  std::int64_t addCapture(const Capture& c);           ///< fills sha256 if empty
+  Capture capture(std::int64_t id, bool with_bytes = true) const;
+  std::vector<Capture> captures(std::int64_t medium_id, bool with_bytes = false) const;
+  /// A capture of this medium with these bytes (sha256), if any: duplicate detection.
+  std::optional<std::int64_t> findCaptureBySha256(std::int64_t medium_id,
+                                                  const std::string& sha256_hex) const;
+  void setCaptureCalibration(std::int64_t capture_id, std::optional<std::int64_t> calibration_id);
+  /// Decodes the capture's bytes (JPEG/PNG/TIFF via OpenCV) after checking the header's
+  /// dimensions against the limits. RAW is decoded by capture/, not here.
+  cv::Mat decodeCapture(std::int64_t capture_id) const;
+
+  // --- exemplars and annotations ------------------------------------------------------------
+  std::int64_t addExemplar(const Exemplar& e);         ///< with its annotation
+  Exemplar exemplar(std::int64_t id) const;
+  std::optional<Exemplar> findExemplar(std::int64_t medium_id, const std::string& name) const;
+  std::vector<Exemplar> exemplars(std::int64_t medium_id,
+                                  std::optional<Role> role = std::nullopt) const;
+  void updateAnnotation(std::int64_t exemplar_id, const Annotation& a);
+  void deleteExemplar(std::int64_t exemplar_id);
+
+  // --- derived data (what extraction produces; replaced wholesale on re-extraction) --------
+  /// Replaces all derived records of the exemplar and sets its state, in one transaction.
+  void replaceDerived(std::int64_t exemplar_id, const std::vector<Derived>& items,
+                      ExemplarState state, const std::string& failure_reason = {});
+  /// Marks the exemplar failed with a reason and deletes its derived data (one transaction).
+  void markFailed(std::int64_t exemplar_id, const std::string& reason);
+  std::vector<Derived> derived(std::int64_t exemplar_id) const;
+  std::optional<Derived> derived(std::int64_t exemplar_id, const std::string& name) const;
+  /// Decodes a derived image blob after checking its header against the limits.
+  cv::Mat derivedImage(std::int64_t exemplar_id, const std::string& name) const;
+
+  // --- whole-file operations --------------------------------------------------------------
+  /// Copies one medium (with its captures, calibrations, exemplars, derived data) into a
+  /// new standalone file.
+  void exportMedium(std::int64_t medium_id, const std::filesystem::path& dest) const;
+  struct ImportOptions {
+    bool allow_rename = false;   ///< on a name clash, import as "name (2)" instead of failing
+  };
+  /// Merges every medium of another library file into this one (one transaction).
+  std::vector<std::int64_t> importFrom(const std::filesystem::path& other, ImportOptions o = {});
+  /// PRAGMA integrity_check plus: every image blob's header is within limits and decodes.
+  /// Returns human-readable problems; empty means healthy. progress(done, total) optional.
+  std::vector<std::string> check(const std::function<void(int, int)>& progress = {}) const;
+
+ private:
+  struct Impl;
+  explicit Library(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+// --- image blob codec (lossless PNG, 8 or 16 bit, 1/3/4 channels) --------------------------
+/// Encodes an 8-bit or 16-bit image as PNG. Throws Error on other depths.
+std::vector<std::uint8_t> encodePng(const cv::Mat& image);
+/// Reads a PNG/JPEG/TIFF header's width and height without decoding; nullopt if unknown.
+struct ImageHeader { int width = 0; int height = 0; std::string format; };
+std::optional<ImageHeader> peekImageHeader(const std::vector<std::uint8_t>& bytes);
+/// Checks size and header against limits, then decodes (IMREAD_UNCHANGED). `what` names the
+/// record in error messages.
+cv::Mat decodeImage(const std::vector<std::uint8_t>& bytes, const BlobLimits& limits,
+                    const std::string& what);
+
+}  // namespace realbrush::db

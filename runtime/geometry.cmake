@@ -1,0 +1,1 @@
+# geometry part of runtime: append to RUNTIME_GEOMETRY_SOURCES

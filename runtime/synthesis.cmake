@@ -1,0 +1,1 @@
+# synthesis part of runtime: append to RUNTIME_SYNTHESIS_SOURCES

@@ -1,0 +1,1 @@
+# samples/: deterministic sample-media maker. Target: realbrush_samples, rb-samples.

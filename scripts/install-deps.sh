@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# Installs every Debian 12 package RealBrush needs, once. The one list of system dependencies.
+set -euo pipefail
+PACKAGES=(
+  cmake ninja-build g++ pkg-config make git
+  libopencv-dev libopencv-contrib-dev
+  qt6-base-dev qt6-base-dev-tools
+  libgphoto2-dev gphoto2 libv4l-dev v4l-utils
+  libeigen3-dev libsqlite3-dev sqlite3
+  libgtest-dev libgmock-dev libbenchmark-dev
+  nlohmann-json3-dev libcli11-dev libraw-dev libnanoflann-dev libtiff-dev libexif-dev
+  xvfb xauth imagemagick xdotool
+)
+missing=()
+for p in "${PACKAGES[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "[deps] all ${#PACKAGES[@]} packages present"
+  exit 0
+fi
+echo "[deps] installing: ${missing[*]}"
+SUDO=""
+[ "$(id -u)" -eq 0 ] || SUDO="sudo"
+$SUDO apt-get update -qq
+DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
