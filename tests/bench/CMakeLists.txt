@@ -1,1 +1,21 @@
-# tests/bench
+# Benchmarks (Google Benchmark). Each part lists its own in a .cmake file here; `make bench`
+# builds the `bench` target and runs every executable added to REALBRUSH_BENCHES.
+add_custom_target(bench)
+set(REALBRUSH_BENCHES "" CACHE INTERNAL "")
+macro(realbrush_add_bench name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE benchmark::benchmark)
+  target_compile_definitions(${name} PRIVATE REALBRUSH_SAMPLES_DIR="${REALBRUSH_SAMPLES_DIR}"
+                             REALBRUSH_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
+  set_target_properties(${name} PROPERTIES EXCLUDE_FROM_ALL ON)
+  add_dependencies(bench ${name})
+  set(REALBRUSH_BENCHES "${REALBRUSH_BENCHES};${name}" CACHE INTERNAL "")
+endmacro()
+include(${CMAKE_CURRENT_SOURCE_DIR}/extract.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/paint.cmake OPTIONAL)
+file(WRITE ${CMAKE_BINARY_DIR}/benches.txt "")
+foreach(b ${REALBRUSH_BENCHES})
+  if(b)
+    file(APPEND ${CMAKE_BINARY_DIR}/benches.txt "${CMAKE_CURRENT_BINARY_DIR}/${b}\n")
+  endif()
+endforeach()
