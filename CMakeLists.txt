@@ -10,7 +10,6 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 
 option(REALBRUSH_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
-option(REALBRUSH_BUILD_GUI "Build the Qt6 applications" ON)
 
 add_compile_options(-Wall -Wextra)
 if(REALBRUSH_SANITIZE)
