@@ -6,7 +6,7 @@ PACKAGES=(
   libopencv-dev libopencv-contrib-dev
   qt6-base-dev qt6-base-dev-tools
   libgphoto2-dev gphoto2 libv4l-dev v4l-utils
-  libeigen3-dev libsqlite3-dev sqlite3
+  libeigen3-dev libsqlite3-dev sqlite3 libssl-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   nlohmann-json3-dev libcli11-dev libraw-dev libnanoflann-dev libtiff-dev libexif-dev
   xvfb xauth imagemagick xdotool

@@ -37,6 +37,10 @@ struct BlobLimits {
 
 enum class OpenMode { ReadWrite, ReadOnly };
 
+struct ImportOptions {
+  bool allow_rename = false;   ///< on a name clash, import as "name (2)" instead of failing
+};
+
 /// Schema version this build writes. Opening a newer file fails with a clear message.
 int schemaVersion();
 
@@ -111,9 +115,9 @@ class Library {
   /// Copies one medium (with its captures, calibrations, exemplars, derived data) into a
   /// new standalone file.
   void exportMedium(std::int64_t medium_id, const std::filesystem::path& dest) const;
-  struct ImportOptions {
-    bool allow_rename = false;   ///< on a name clash, import as "name (2)" instead of failing
-  };
+  // Defined at namespace scope: GCC rejects a nested struct with member initializers as a
+  // default argument inside its own class. Library::ImportOptions still names it.
+  using ImportOptions = db::ImportOptions;
   /// Merges every medium of another library file into this one (one transaction).
   std::vector<std::int64_t> importFrom(const std::filesystem::path& other, ImportOptions o = {});
   /// PRAGMA integrity_check plus: every image blob's header is within limits and decodes.

@@ -1,0 +1,150 @@
+// Image blobs: lossless PNG out; PNG/JPEG/TIFF in, with the header's dimensions checked
+// against BlobLimits before anything is decoded (a hostile header cannot make us allocate).
+#include <algorithm>
+#include <cstring>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "image_codec.hpp"
+#include "realbrush/db/library.hpp"
+
+namespace realbrush::db {
+
+std::vector<std::uint8_t> encodePng(const cv::Mat& image) {
+  if (image.empty()) throw Error("encodePng: empty image");
+  if (image.depth() != CV_8U && image.depth() != CV_16U)
+    throw Error("encodePng: image depth must be 8 or 16 bit unsigned (got depth " +
+                std::to_string(image.depth()) + ")");
+  int ch = image.channels();
+  if (ch != 1 && ch != 3 && ch != 4)
+    throw Error("encodePng: image must have 1, 3 or 4 channels (got " + std::to_string(ch) + ")");
+  std::vector<std::uint8_t> out;
+  // Level 3: most of level 9's size at a fraction of its time for photo-like content.
+  std::vector<int> params{cv::IMWRITE_PNG_COMPRESSION, 3};
+  if (!cv::imencode(".png", image, out, params)) throw Error("encodePng: PNG encoder failed");
+  return out;
+}
+
+namespace {
+
+std::uint32_t be32(const std::uint8_t* p) {
+  return (std::uint32_t{p[0]} << 24) | (std::uint32_t{p[1]} << 16) | (std::uint32_t{p[2]} << 8) | p[3];
+}
+std::uint16_t be16(const std::uint8_t* p) { return static_cast<std::uint16_t>((p[0] << 8) | p[1]); }
+
+std::optional<ImageHeader> peekPng(const std::vector<std::uint8_t>& b) {
+  // Signature (8) + IHDR length (4) + "IHDR" (4) + width (4) + height (4).
+  if (b.size() < 24 || std::memcmp(b.data() + 12, "IHDR", 4) != 0) return std::nullopt;
+  std::uint32_t w = be32(b.data() + 16), h = be32(b.data() + 20);
+  if (w > 0x7fffffffu || h > 0x7fffffffu) return ImageHeader{0x7fffffff, 0x7fffffff, "png"};
+  return ImageHeader{static_cast<int>(w), static_cast<int>(h), "png"};
+}
+
+std::optional<ImageHeader> peekJpeg(const std::vector<std::uint8_t>& b) {
+  std::size_t i = 2;
+  while (i + 4 <= b.size()) {
+    if (b[i] != 0xFF) return std::nullopt;
+    std::uint8_t marker = b[i + 1];
+    if (marker == 0xFF) { ++i; continue; }  // fill byte
+    if (marker == 0x01 || (marker >= 0xD0 && marker <= 0xD7)) { i += 2; continue; }
+    if (marker == 0xD9 || marker == 0xDA) return std::nullopt;  // no frame header before scan
+    std::uint16_t len = be16(b.data() + i + 2);
+    if (len < 2) return std::nullopt;
+    bool sof = marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 && marker != 0xCC;
+    if (sof) {
+      if (i + 9 > b.size()) return std::nullopt;
+      int h = be16(b.data() + i + 5), w = be16(b.data() + i + 7);
+      return ImageHeader{w, h, "jpeg"};
+    }
+    i += 2 + len;
+  }
+  return std::nullopt;
+}
+
+std::optional<ImageHeader> peekTiff(const std::vector<std::uint8_t>& b) {
+  if (b.size() < 8) return std::nullopt;
+  bool le = b[0] == 'I';
+  auto u16 = [&](std::size_t o) -> std::uint32_t {
+    return le ? (b[o] | (b[o + 1] << 8)) : ((b[o] << 8) | b[o + 1]);
+  };
+  auto u32 = [&](std::size_t o) -> std::uint32_t {
+    return le ? (std::uint32_t{b[o]} | (std::uint32_t{b[o + 1]} << 8) | (std::uint32_t{b[o + 2]} << 16) |
+                 (std::uint32_t{b[o + 3]} << 24))
+              : be32(b.data() + o);
+  };
+  if (u16(2) != 42) return std::nullopt;  // BigTIFF (43) and others: not checked, so refused
+  std::uint64_t ifd = u32(4);
+  if (ifd + 2 > b.size()) return std::nullopt;
+  std::uint32_t n = u16(ifd);
+  std::int64_t w = -1, h = -1;
+  for (std::uint32_t k = 0; k < n; ++k) {
+    std::uint64_t e = ifd + 2 + 12ull * k;
+    if (e + 12 > b.size()) return std::nullopt;
+    std::uint32_t tag = u16(e), type = u16(e + 2);
+    std::uint32_t value = type == 3 ? u16(e + 8) : type == 4 ? u32(e + 8) : 0xffffffffu;
+    if (tag == 256) w = value;
+    if (tag == 257) h = value;
+  }
+  if (w < 0 || h < 0) return std::nullopt;
+  auto clamp = [](std::int64_t v) { return static_cast<int>(std::min<std::int64_t>(v, 0x7fffffff)); };
+  return ImageHeader{clamp(w), clamp(h), "tiff"};
+}
+
+}  // namespace
+
+std::optional<ImageHeader> peekImageHeader(const std::vector<std::uint8_t>& bytes) {
+  static const std::uint8_t kPng[8] = {0x89, 'P', 'N', 'G', 0x0D, 0x0A, 0x1A, 0x0A};
+  if (bytes.size() >= 8 && std::memcmp(bytes.data(), kPng, 8) == 0) return peekPng(bytes);
+  if (bytes.size() >= 3 && bytes[0] == 0xFF && bytes[1] == 0xD8 && bytes[2] == 0xFF)
+    return peekJpeg(bytes);
+  if (bytes.size() >= 4 && ((bytes[0] == 'I' && bytes[1] == 'I') || (bytes[0] == 'M' && bytes[1] == 'M')))
+    return peekTiff(bytes);
+  return std::nullopt;
+}
+
+void checkImageHeader(const std::vector<std::uint8_t>& bytes, const BlobLimits& limits,
+                      const std::string& what, ImageHeader* out) {
+  if (bytes.empty()) throw Error(what + ": image blob is empty");
+  if (static_cast<std::int64_t>(bytes.size()) > limits.max_blob_bytes)
+    throw Error(what + ": image blob is " + std::to_string(bytes.size()) + " bytes, over the " +
+                std::to_string(limits.max_blob_bytes) + " byte limit");
+  auto h = peekImageHeader(bytes);
+  if (!h) throw Error(what + ": not a PNG, JPEG or TIFF image (or its header is unreadable)");
+  std::string dims = std::to_string(h->width) + "x" + std::to_string(h->height);
+  if (h->width <= 0 || h->height <= 0)
+    throw Error(what + ": " + h->format + " header claims " + dims + " pixels");
+  if (h->width > limits.max_image_side || h->height > limits.max_image_side)
+    throw Error(what + ": " + h->format + " is " + dims + ", over the " +
+                std::to_string(limits.max_image_side) + " px limit");
+  if (std::int64_t{h->width} * h->height > limits.max_image_pixels)
+    throw Error(what + ": " + h->format + " is " + dims + ", over the " +
+                std::to_string(limits.max_image_pixels) + " pixel limit");
+  if (out) *out = *h;
+}
+
+cv::Mat decodeImage(const std::vector<std::uint8_t>& bytes, const BlobLimits& limits,
+                    const std::string& what, int flags) {
+  ImageHeader h;
+  checkImageHeader(bytes, limits, what, &h);
+  cv::Mat img;
+  try {
+    img = cv::imdecode(bytes, flags);
+  } catch (const cv::Exception& e) {
+    throw Error(what + ": " + h.format + " does not decode: " + e.what());
+  }
+  if (img.empty()) throw Error(what + ": " + h.format + " does not decode (truncated or corrupt)");
+  // EXIF orientation may swap the sides of a JPEG; anything else must match the header.
+  bool same = img.cols == h.width && img.rows == h.height;
+  bool swapped = img.cols == h.height && img.rows == h.width;
+  if (!same && !(swapped && h.format == "jpeg"))
+    throw Error(what + ": decoded " + std::to_string(img.cols) + "x" + std::to_string(img.rows) +
+                " but the header says " + std::to_string(h.width) + "x" + std::to_string(h.height));
+  return img;
+}
+
+cv::Mat decodeImage(const std::vector<std::uint8_t>& bytes, const BlobLimits& limits,
+                    const std::string& what) {
+  return decodeImage(bytes, limits, what, cv::IMREAD_UNCHANGED);
+}
+
+}  // namespace realbrush::db

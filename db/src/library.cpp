@@ -1,0 +1,190 @@
+// Opening and creating library files. A library file may come from someone else, so open
+// checks it is an SQLite file of ours (header, application_id, schema, quick_check) with the
+// connection locked down (defensive mode, untrusted schema, no triggers or views run).
+#include <cerrno>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <ctime>
+#include <fstream>
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include "library_impl.hpp"
+#include "migrations.hpp"
+
+namespace realbrush::db {
+
+std::string nowUtc() {
+  std::time_t t = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
+}
+
+namespace {
+
+using detail::Connection;
+using detail::Statement;
+
+std::int64_t pragmaInt(const Connection& c, const char* pragma, const std::string& label) {
+  Statement s(c, std::string("PRAGMA ") + pragma, label + ": reading " + pragma);
+  if (!s.step()) throw Error(label + ": PRAGMA " + pragma + " returned nothing");
+  return s.int64(0);
+}
+
+/// Checks the 16-byte SQLite magic before SQLite parses anything.
+void checkSqliteHeader(const std::filesystem::path& file, const std::string& label) {
+  std::error_code ec;
+  auto st = std::filesystem::status(file, ec);
+  if (ec || !std::filesystem::exists(st)) throw Error(label + ": no such file");
+  if (!std::filesystem::is_regular_file(st)) throw Error(label + ": not a regular file");
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw Error(label + ": cannot read: " + std::strerror(errno));
+  char head[100] = {};
+  in.read(head, sizeof head);
+  auto n = in.gcount();
+  if (n == 0) throw Error(label + " is not a RealBrush library (empty file)");
+  if (n < 100 || std::memcmp(head, "SQLite format 3", 16) != 0)
+    throw Error(label + " is not a RealBrush library (not an SQLite file)");
+}
+
+void lockDown(const Connection& c, const BlobLimits& limits, const std::string& label) {
+  sqlite3* db = c.get();
+  int off = 0, on = 1;
+  // Defensive: no writable_schema, no shadow-table writes; the schema is untrusted, so SQL
+  // functions inside it are refused; triggers and views never run (our schema has none).
+  sqlite3_db_config(db, SQLITE_DBCONFIG_DEFENSIVE, on, nullptr);
+  sqlite3_db_config(db, SQLITE_DBCONFIG_TRUSTED_SCHEMA, off, nullptr);
+  sqlite3_db_config(db, SQLITE_DBCONFIG_ENABLE_TRIGGER, off, nullptr);
+  sqlite3_db_config(db, SQLITE_DBCONFIG_ENABLE_VIEW, off, nullptr);
+  sqlite3_db_config(db, SQLITE_DBCONFIG_ENABLE_LOAD_EXTENSION, off, nullptr);
+  // SQLite itself refuses to materialize a blob much larger than our per-blob limit.
+  std::int64_t cap = std::min<std::int64_t>(limits.max_blob_bytes + (1 << 20), 0x7ffffffe);
+  sqlite3_limit(db, SQLITE_LIMIT_LENGTH, static_cast<int>(cap));
+  sqlite3_busy_timeout(db, 5000);
+  c.exec("PRAGMA trusted_schema = OFF; PRAGMA cell_size_check = ON; PRAGMA foreign_keys = ON;",
+         label + ": configuring connection");
+}
+
+void quickCheck(const Connection& c, const std::string& label) {
+  Statement s(c, "PRAGMA quick_check(20)", label + ": quick_check");
+  std::string problems;
+  while (s.step()) {
+    std::string line = s.text(0);
+    if (line == "ok") continue;
+    problems += (problems.empty() ? "" : "; ") + line;
+  }
+  if (!problems.empty()) throw Error(label + ": damaged file (quick_check: " + problems + ")");
+}
+
+}  // namespace
+
+Library::Library(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+Library::Library(Library&&) noexcept = default;
+Library& Library::operator=(Library&&) noexcept = default;
+Library::~Library() = default;
+
+const std::filesystem::path& Library::file() const { return impl_->file; }
+int Library::userVersion() const { return impl_->version; }
+
+Library Library::open(const std::filesystem::path& file, OpenMode mode, BlobLimits limits) {
+  auto impl = std::make_unique<Impl>();
+  impl->file = file;
+  impl->label = file.string();
+  impl->limits = limits;
+  impl->mode = mode;
+  const std::string& label = impl->label;
+
+  checkSqliteHeader(file, label);
+  int flags = mode == OpenMode::ReadOnly ? SQLITE_OPEN_READONLY : SQLITE_OPEN_READWRITE;
+  impl->conn = Connection(file.string(), flags);
+  Connection& c = impl->conn;
+  lockDown(c, limits, label);
+
+  std::int64_t app = pragmaInt(c, "application_id", label);
+  if (app != kApplicationId) {
+    char hex[16];
+    std::snprintf(hex, sizeof hex, "0x%08llx", static_cast<unsigned long long>(app & 0xffffffff));
+    throw Error(label + " is not a RealBrush library (application_id " + hex + ")");
+  }
+  int version = static_cast<int>(pragmaInt(c, "user_version", label));
+  const int current = schemaVersion();
+  if (version > current)
+    throw Error(label + ": schema version " + std::to_string(version) +
+                " is newer than this program's " + std::to_string(current) +
+                "; open it with a newer RealBrush");
+  if (version < 1) throw Error(label + " is not a RealBrush library (schema version " +
+                               std::to_string(version) + ")");
+  if (mode == OpenMode::ReadOnly && version < current)
+    throw Error(label + ": schema version " + std::to_string(version) + " is older than " +
+                std::to_string(current) + "; open it read-write once to migrate it");
+  detail::validateSchema(c, version, label);
+  quickCheck(c, label);
+
+  if (mode == OpenMode::ReadWrite) {
+    {
+      Statement wal(c, "PRAGMA journal_mode = WAL", label + ": setting WAL mode");
+      if (!wal.step() || wal.text(0) != "wal") throw Error(label + ": cannot switch to WAL mode");
+    }
+    c.exec("PRAGMA synchronous = NORMAL", label + ": setting synchronous");
+    if (version < current) {
+      // Snapshot before upgrade, as darktable does: an older program can still read the copy.
+      std::filesystem::path backup = file;
+      backup += ".v" + std::to_string(version) + "-backup";
+      if (!std::filesystem::exists(backup)) {
+        Statement vac(c, "VACUUM INTO ?", label + ": snapshot before migration");
+        vac.bind(1, backup.string());
+        vac.run();
+      }
+      detail::migrate(c, version, current, label);
+      detail::validateSchema(c, current, label);
+      version = current;
+    }
+  }
+  impl->version = version;
+  return Library(std::move(impl));
+}
+
+Library Library::create(const std::filesystem::path& file) {
+  const std::string label = file.string();
+  if (std::filesystem::exists(file)) throw Error(label + ": already exists");
+  // Build the schema in a temp file beside it, then move it in place without replacing
+  // anything: a half-made library is never visible under the real name.
+  std::filesystem::path tmp = file;
+  tmp += ".creating-" + std::to_string(::getpid());
+  {
+    int fd = ::open(tmp.c_str(), O_CREAT | O_EXCL | O_WRONLY | O_CLOEXEC, 0644);
+    if (fd < 0) throw Error(label + ": cannot create: " + std::strerror(errno));
+    ::close(fd);
+  }
+  try {
+    Connection c(tmp.string(), SQLITE_OPEN_READWRITE);
+    lockDown(c, {}, label);
+    c.exec(("PRAGMA application_id = " + std::to_string(kApplicationId)).c_str(),
+           label + ": setting application_id");
+    detail::migrate(c, 0, schemaVersion(), label);
+    Statement(c, "PRAGMA journal_mode = WAL", label + ": setting WAL mode").run();
+    c.close();
+    if (::renameat2(AT_FDCWD, tmp.c_str(), AT_FDCWD, file.c_str(), RENAME_NOREPLACE) != 0)
+      throw Error(label + ": cannot create: " + std::strerror(errno));
+  } catch (...) {
+    std::error_code ec;
+    std::filesystem::remove(tmp, ec);
+    std::filesystem::remove(tmp.string() + "-wal", ec);
+    std::filesystem::remove(tmp.string() + "-shm", ec);
+    throw;
+  }
+  return open(file);
+}
+
+void Library::transaction(const std::function<void()>& fn) {
+  auto t = impl_->txn("transaction");
+  fn();
+  t.commit();
+}
+
+}  // namespace realbrush::db

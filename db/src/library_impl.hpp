@@ -1,0 +1,60 @@
+// Library's private state, shared by the library_*.cpp files (one per group of entities).
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <string_view>
+
+#include "realbrush/db/library.hpp"
+#include "sqlite.hpp"
+
+namespace realbrush::db {
+
+/// "RBrL": set as PRAGMA application_id on create, required on open.
+inline constexpr std::int32_t kApplicationId = 0x5242724C;
+
+namespace detail {
+/// Library's state; Library::Impl derives from it so helper functions outside the class
+/// (which cannot name the private Impl) can take it.
+struct LibraryState {
+  std::filesystem::path file;
+  std::string label;  ///< file as written in messages
+  detail::Connection conn;
+  BlobLimits limits;
+  OpenMode mode = OpenMode::ReadWrite;
+  int version = 0;
+  int txn_depth = 0;
+
+  /// "lib.rblib: <record>" for messages.
+  std::string ctx(const std::string& record) const { return label + ": " + record; }
+  detail::Statement stmt(std::string_view sql, const std::string& record) const {
+    return detail::Statement(conn, sql, ctx(record));
+  }
+  /// Outermost: BEGIN IMMEDIATE; nested: a savepoint. Refused on a read-only library.
+  detail::Transaction txn(const std::string& record) {
+    if (mode == OpenMode::ReadOnly) throw Error(ctx(record) + ": library is open read-only");
+    return detail::Transaction(conn, txn_depth, ctx(record));
+  }
+  [[noreturn]] void fail(const std::string& record, const std::string& what) const {
+    throw Error(ctx(record) + ": " + what);
+  }
+  /// Record names used in messages: "medium 3 'oil'", "exemplar 12 'oil-03'".
+  std::string mediumLabel(std::int64_t id) const;
+  std::string exemplarLabel(std::int64_t id) const;
+};
+}  // namespace detail
+
+struct Library::Impl : detail::LibraryState {};
+
+/// ISO 8601 UTC, second resolution: created_at stamps.
+std::string nowUtc();
+
+namespace detail {
+/// Applies migrations from `from` to `to` on conn, one transaction per step.
+void migrate(Connection& conn, int from, int to, const std::string& label);
+/// Throws Error unless conn's schema is exactly what the migrations make at `version`.
+void validateSchema(const Connection& conn, int version, const std::string& label);
+/// Validates and configures a freshly opened connection (defensive settings, checks).
+}  // namespace detail
+
+}  // namespace realbrush::db
