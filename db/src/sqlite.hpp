@@ -74,6 +74,7 @@ class Statement {
   std::vector<std::uint8_t> blob(int col) const;
   int bytes(int col) const;
 
+  sqlite3_stmt* handle() const { return stmt_; }
   const std::string& context() const { return context_; }
   void setContext(std::string c) { context_ = std::move(c); }
 
