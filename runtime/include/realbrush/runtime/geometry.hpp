@@ -57,6 +57,8 @@ struct VectorizeParams {
   int max_samples = 100;
   int smooth_iterations = 8;       ///< spine smoothing before resampling
   double outline_margin = 2.0;     ///< px added outside the mask to keep boundary effects
+  double spine_tolerance = 3.0;    ///< px the smoothed spine may stray outside the outline
+  double min_length = 12.0;        ///< px; shorter strokes are refused as too small
 };
 
 /// Vectorizes a stroke from its rough spine and binary mask (CV_8UC1, nonzero = stroke):
@@ -76,6 +78,7 @@ struct UVParams {
   int version = 1;
   int levels = 7;          ///< MBA levels; the finest lattice is 2^(levels-1)+3 per side
   float rib_step = 1.0f;   ///< px between constraint points along each rib
+  float max_fine_cell = 2.0f;  ///< px; levels are added until the finest cell is this small
 };
 
 /// u,v for every pixel of `domain` (CV_8UC1, nonzero = where u,v are wanted), as CV_32FC2
@@ -92,7 +95,11 @@ struct FoldReport {
   int folded_pixels = 0;        ///< pixels where the Jacobian det of (u,v) has the wrong sign
   double min_jacobian = 0.0;
 };
-/// Checks the sign of the Jacobian of (u,v) over the valid pixels (finite differences).
+/// Checks the sign of the Jacobian of (u,v) over the valid pixels (forward differences).
+/// With v = -1 on the left of travel (image y down), det d(u,v)/d(x,y) is positive on a
+/// well-formed parameterization; a pixel counts as folded when its det is negative beyond
+/// 1% of the median |det|. Pixels whose stencil touches a clamped value (u at 0 or 1, v at
+/// -1 or 1: the tips and the margin beyond the outline) are flat there and not checked.
 FoldReport checkFolds(const cv::Mat& uv);
 
 }  // namespace realbrush::runtime

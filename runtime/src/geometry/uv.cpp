@@ -1,0 +1,173 @@
+// u,v parameterization by multilevel B-spline approximation (§4.1), stroke rasterization,
+// fold check.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <opencv2/imgproc.hpp>
+
+#include "mba.hpp"
+#include "realbrush/runtime/geometry.hpp"
+
+namespace realbrush::runtime {
+
+namespace {
+constexpr float kMinRib = 1.5f;  // px
+}  // namespace
+
+cv::Mat computeUV(const Vectorization& vec, const cv::Mat& domain, const UVParams& params) {
+  if (domain.empty() || domain.type() != CV_8UC1) throw GeometryError("u,v domain is empty or not 8-bit single channel");
+  if (vec.samples.size() < 2 || vec.u.size() != vec.samples.size())
+    throw GeometryError("vectorization needs at least 2 samples with one u each");
+  const float step = params.rib_step > 0.1f ? params.rib_step : 0.1f;
+
+  // Constraint points: spine (v = 0), along each rib (v linear), outline (v = -1 / +1).
+  std::vector<mba::ScatteredPoint> pu, pv;
+  auto add = [&](cv::Point2f p, float u, float v) {
+    pu.push_back({p.x, p.y, u});
+    pv.push_back({p.x, p.y, v});
+  };
+  // Constraint ribs: the samples' own ribs plus ribs interpolated between neighbours (the
+  // bilinear quad between two samples), one every `step` px, so that the fit is pinned down
+  // everywhere the ribs reach, including the fans at the tips.
+  auto addRib = [&](cv::Point2f x, cv::Point2f end, float u, float sign) {
+    const float len = static_cast<float>(cv::norm(end - x));
+    // Ribs that shrink to nothing at a tip would crowd v from -1 to 1 into a pixel and
+    // fold the fit: there v is left to the neighbouring ribs.
+    if (len < kMinRib) return;
+    const int k = static_cast<int>(std::floor(len / step));
+    for (int j = 1; j <= k; ++j) {
+      const float t = j * step / len;
+      if (t >= 1.0f) break;
+      add(x + t * (end - x), u, sign * t);
+    }
+    add(end, u, sign);
+  };
+  const size_t n = vec.samples.size();
+  for (size_t i = 0; i + 1 < n; ++i) {
+    const auto& a = vec.samples[i];
+    const auto& b = vec.samples[i + 1];
+    const double gap = std::max({cv::norm(b.x - a.x), cv::norm(b.l - a.l), cv::norm(b.r - a.r)});
+    const int ns = std::max(1, static_cast<int>(std::ceil(gap / step)));
+    const int last = i + 2 == n ? ns : ns - 1;
+    for (int k = 0; k <= last; ++k) {
+      const float s = float(k) / ns;
+      const cv::Point2f x = (1 - s) * a.x + s * b.x;
+      const float u = (1 - s) * vec.u[i] + s * vec.u[i + 1];
+      add(x, u, 0.0f);
+      addRib(x, (1 - s) * a.l + s * b.l, u, -1.0f);
+      addRib(x, (1 - s) * a.r + s * b.r, u, 1.0f);
+    }
+  }
+
+  // The rounded caps beyond the end ribs: u keeps growing past 0 or 1 along the end
+  // tangent (clamped on output), v is the position across the end rib. Without these points
+  // the B-spline fit decays towards 0 where it has no data and folds in the caps.
+  const double length = std::max(1.0, vec.length());
+  for (int end = 0; end < 2; ++end) {
+    const size_t i = end == 0 ? 0 : n - 1, j = end == 0 ? 1 : n - 2;
+    const auto& s = vec.samples[i];
+    cv::Point2f out = s.x - vec.samples[j].x;
+    const double on = cv::norm(out);
+    if (on < 1e-6) continue;
+    out *= static_cast<float>(1.0 / on);
+    const cv::Point2f across = end == 0 ? cv::Point2f(out.y, -out.x) : cv::Point2f(-out.y, out.x);  // towards r
+    const float hl = static_cast<float>(cv::norm(s.l - s.x)), hr = static_cast<float>(cv::norm(s.r - s.x));
+    const float reach = 1.5f * std::max({hl, hr, 2.0f});
+    const int rays = std::max(8, static_cast<int>(std::ceil(CV_PI * reach / step)));
+    for (int k = 1; k < rays; ++k) {
+      const float a = static_cast<float>(-CV_PI / 2 + CV_PI * k / rays);
+      const cv::Point2f d = std::cos(a) * out + std::sin(a) * across;
+      for (float t = step; t <= reach; t += step) {
+        const cv::Point2f p = s.x + t * d;
+        const int px = static_cast<int>(std::lround(p.x)), py = static_cast<int>(std::lround(p.y));
+        if (px < 0 || py < 0 || px >= domain.cols || py >= domain.rows || !domain.at<uchar>(py, px)) break;
+        const float along = t * std::cos(a), side = t * std::sin(a);
+        // Only what lies clearly beyond the end rib: closer in, the neighbouring ribs rule.
+        if (along < step) continue;
+        const float v = std::clamp(side / std::max(side > 0 ? hr : hl, 0.5f), -1.0f, 1.0f);
+        const float u = vec.u[i] + static_cast<float>((end == 0 ? -along : along) / length);
+        add(p, u, v);
+      }
+    }
+  }
+
+  cv::Rect bbox = cv::boundingRect(domain);
+  cv::Rect2f dom(bbox.x, bbox.y, bbox.width, bbox.height);
+  for (const auto& p : pu) {
+    dom.x = std::min(dom.x, p.x); dom.y = std::min(dom.y, p.y);
+  }
+  float x1 = bbox.x + bbox.width, y1 = bbox.y + bbox.height;
+  for (const auto& p : pu) { x1 = std::max(x1, p.x + 1); y1 = std::max(y1, p.y + 1); }
+  dom.width = x1 - dom.x;
+  dom.height = y1 - dom.y;
+
+  mba::Params mp;
+  mp.levels = params.levels;
+  mp.max_fine_cell = params.max_fine_cell;
+  const mba::Surface su = mba::approximate(pu, dom, mp);
+  const mba::Surface sv = mba::approximate(pv, dom, mp);
+
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  cv::Mat uv(domain.size(), CV_32FC2, cv::Scalar(nan, nan));
+  for (int y = bbox.y; y < bbox.y + bbox.height; ++y) {
+    const uchar* d = domain.ptr<uchar>(y);
+    cv::Vec2f* o = uv.ptr<cv::Vec2f>(y);
+    for (int x = bbox.x; x < bbox.x + bbox.width; ++x) {
+      if (!d[x]) continue;
+      o[x][0] = std::clamp(su(float(x), float(y)), 0.0f, 1.0f);
+      o[x][1] = std::clamp(sv(float(x), float(y)), -1.0f, 1.0f);
+    }
+  }
+  return uv;
+}
+
+cv::Mat rasterizeStroke(const Vectorization& vec, cv::Size size) {
+  cv::Mat out = cv::Mat::zeros(size, CV_8UC1);
+  constexpr int kShift = 4;  // sub-pixel vertices
+  auto fx = [](cv::Point2f p) {
+    return cv::Point(static_cast<int>(std::lround(p.x * (1 << kShift))), static_cast<int>(std::lround(p.y * (1 << kShift))));
+  };
+  for (size_t i = 1; i < vec.samples.size(); ++i) {
+    const auto& a = vec.samples[i - 1];
+    const auto& b = vec.samples[i];
+    // Two halves (left, right of the spine) keep each polygon simple on tight curves.
+    std::vector<std::vector<cv::Point>> polys = {{fx(a.x), fx(a.l), fx(b.l), fx(b.x)},
+                                                 {fx(a.x), fx(a.r), fx(b.r), fx(b.x)}};
+    cv::fillPoly(out, polys, cv::Scalar(255), cv::LINE_8, kShift);
+  }
+  return out;
+}
+
+FoldReport checkFolds(const cv::Mat& uv) {
+  FoldReport rep;
+  if (uv.empty()) return rep;
+  if (uv.type() != CV_32FC2) throw GeometryError("checkFolds: u,v must be CV_32FC2");
+  std::vector<float> dets;
+  dets.reserve(static_cast<size_t>(uv.total()));
+  for (int y = 0; y + 1 < uv.rows; ++y) {
+    const cv::Vec2f* r0 = uv.ptr<cv::Vec2f>(y);
+    const cv::Vec2f* r1 = uv.ptr<cv::Vec2f>(y + 1);
+    for (int x = 0; x + 1 < uv.cols; ++x) {
+      const cv::Vec2f c = r0[x], px = r0[x + 1], py = r1[x];
+      if (!std::isfinite(c[0]) || !std::isfinite(px[0]) || !std::isfinite(py[0])) continue;
+      // Where computeUV clamped u or v the field is flat by construction: no orientation.
+      auto clamped = [](const cv::Vec2f& q) { return q[0] <= 0 || q[0] >= 1 || q[1] <= -1 || q[1] >= 1; };
+      if (clamped(c) || clamped(px) || clamped(py)) continue;
+      const float ux = px[0] - c[0], vx = px[1] - c[1], uy = py[0] - c[0], vy = py[1] - c[1];
+      dets.push_back(ux * vy - uy * vx);
+    }
+  }
+  rep.checked_pixels = static_cast<int>(dets.size());
+  if (dets.empty()) return rep;
+  std::vector<float> absd(dets.size());
+  std::transform(dets.begin(), dets.end(), absd.begin(), [](float d) { return std::abs(d); });
+  std::nth_element(absd.begin(), absd.begin() + static_cast<long>(absd.size() / 2), absd.end());
+  const float tol = 0.01f * absd[absd.size() / 2];
+  rep.min_jacobian = *std::min_element(dets.begin(), dets.end());
+  for (float d : dets)
+    if (d < -tol) ++rep.folded_pixels;
+  return rep;
+}
+
+}  // namespace realbrush::runtime
