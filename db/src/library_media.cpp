@@ -152,6 +152,35 @@ MediumStats Library::stats(std::int64_t medium_id) const {
   return st;
 }
 
+Library::Sizes Library::sizes(std::int64_t medium_id) const {
+  std::string what = impl_->mediumLabel(medium_id);
+  medium(medium_id);
+  Sizes z;
+  auto c = impl_->stmt("SELECT coalesce(sum(length(bytes)), 0), coalesce(sum(format = 'raw'), 0) "
+                       "FROM captures WHERE medium_id = ?", what);
+  c.bind(1, medium_id);
+  if (c.step()) {
+    z.capture_bytes = c.int64(0);
+    z.raw_captures = c.int32(1);
+  }
+  auto a = impl_->stmt(
+      "SELECT coalesce(sum(coalesce(length(a.mask), 0) + coalesce(length(a.foreground_mask), 0) + "
+      "coalesce(length(a.background_mask), 0) + coalesce(length(a.attenuation_mask), 0) + "
+      "length(a.spine) + length(a.background_spine)), 0) "
+      "FROM annotations a JOIN exemplars e ON e.id = a.exemplar_id WHERE e.medium_id = ?", what);
+  a.bind(1, medium_id);
+  if (a.step()) z.annotation_bytes = a.int64(0);
+  auto d = impl_->stmt(
+      "SELECT count(*), coalesce(sum(coalesce(length(d.image), 0) + coalesce(length(d.json), 0)), 0) "
+      "FROM derived d JOIN exemplars e ON e.id = d.exemplar_id WHERE e.medium_id = ?", what);
+  d.bind(1, medium_id);
+  if (d.step()) {
+    z.derived_records = d.int32(0);
+    z.derived_bytes = d.int64(1);
+  }
+  return z;
+}
+
 // --- calibrations ------------------------------------------------------------------------
 
 std::int64_t Library::addCalibration(const Calibration& c) {

@@ -73,6 +73,15 @@ class Library {
   void renameMedium(std::int64_t id, const std::string& new_name);
   void deleteMedium(std::int64_t id);                  ///< cascades to everything it owns
   MediumStats stats(std::int64_t medium_id) const;
+  /// Stored bytes of one medium (what `rb-media info` reports).
+  struct Sizes {
+    std::int64_t capture_bytes = 0;     ///< original photo bytes
+    std::int64_t annotation_bytes = 0;  ///< mask PNGs and polyline text
+    std::int64_t derived_bytes = 0;     ///< derived images and JSON
+    int derived_records = 0;
+    int raw_captures = 0;               ///< captures db/ cannot decode (capture/ does)
+  };
+  Sizes sizes(std::int64_t medium_id) const;
 
   // --- calibrations ----------------------------------------------------------------------
   std::int64_t addCalibration(const Calibration& c);

@@ -1,0 +1,50 @@
+// Writes the libraries the rb-media CLI tests run against: good.rblib (two media with known
+// counts) and broken.rblib (one derived image blob that does not decode).
+#include <iostream>
+
+#include "helpers.hpp"
+#include "realbrush/db/library.hpp"
+
+using namespace realbrush::db;
+
+int main(int argc, char** argv) {
+  if (argc != 2) {
+    std::cerr << "usage: make_cli_fixture DIR\n";
+    return 2;
+  }
+  std::filesystem::path dir = argv[1];
+  std::filesystem::create_directories(dir);
+  for (const char* f : {"good.rblib", "broken.rblib", "out.rblib", "other.rblib", "new.rblib"})
+    for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(dir / (std::string(f) + suffix));
+  try {
+    for (const char* name : {"good.rblib", "broken.rblib"}) {
+      auto lib = Library::create(dir / name);
+      auto oil = rbtest::fillSmall(lib, "oil", 1);
+      Exemplar e = lib.exemplar(oil.exemplar);
+      for (int i = 0; i < 3; ++i) {
+        e.name = "oil-shape-" + std::to_string(i);
+        auto id = lib.addExemplar(e);
+        lib.replaceDerived(id, {{"crop", {}, "{}"}}, ExemplarState::Extracted);
+      }
+      e.name = "oil-smear-0";
+      e.role = Role::Smear;
+      lib.markFailed(lib.addExemplar(e), "no crossing found");
+      rbtest::fillSmall(lib, "charcoal", 2);
+    }
+    auto other = Library::create(dir / "other.rblib");
+    rbtest::fillSmall(other, "oil", 3);
+  } catch (const std::exception& e) {
+    std::cerr << e.what() << "\n";
+    return 1;
+  }
+  // A derived PNG cut short: check must report it.
+  auto png = encodePng(rbtest::noiseImage(32, 32, CV_8UC1, 4));
+  std::string hex;
+  for (std::size_t i = 0; i < png.size() / 2; ++i) {
+    char h[3];
+    std::snprintf(h, 3, "%02x", png[i]);
+    hex += h;
+  }
+  rbtest::rawExec(dir / "broken.rblib", "UPDATE derived SET image = x'" + hex + "' WHERE exemplar_id = 2");
+  return 0;
+}
