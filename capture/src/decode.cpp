@@ -294,6 +294,12 @@ PhotoHeader readPhotoHeader(const std::vector<std::uint8_t>& bytes, const std::s
   json meta = json::object();
   if (h.format == "jpeg") {
     jpegHeader(bytes, name, h);
+    // libjpeg decodes a cut-off file into grey rows with only a warning; a photo cut short
+    // mid-transfer must be refused, so the end-of-image marker has to be there.
+    std::size_t end = bytes.size();
+    while (end > 2 && (bytes[end - 1] == 0x00 || (bytes[end - 1] == 0xFF && bytes[end - 2] != 0xFF))) --end;
+    if (end < 4 || bytes[end - 2] != 0xFF || bytes[end - 1] != 0xD9)
+      bad(name, "truncated JPEG (no end-of-image marker: the file was cut short)");
     readExif(bytes, h, meta);
   } else if (h.format == "png") {
     pngHeader(bytes, name, h);

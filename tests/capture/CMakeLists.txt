@@ -1,1 +1,15 @@
-# tests/capture
+# tests/capture: capture_tests (ctest names prefixed "capture.").
+if(NOT TARGET realbrush_capture)
+  return()
+endif()
+find_package(TIFF REQUIRED)
+add_executable(capture_tests
+  test_import.cpp
+  test_camera.cpp
+  test_calibration.cpp
+  test_split.cpp
+)
+target_link_libraries(capture_tests PRIVATE realbrush::capture GTest::gtest_main TIFF::TIFF
+                      opencv_imgcodecs opencv_aruco nlohmann_json::nlohmann_json)
+target_include_directories(capture_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+gtest_discover_tests(capture_tests TEST_PREFIX "capture." DISCOVERY_TIMEOUT 60)

@@ -1,0 +1,147 @@
+// Multi-stroke sheets: strokes found among grid lines, printed numbers and specks; one exemplar
+// per stroke, linked to its capture.
+#include <gtest/gtest.h>
+
+#include "helpers.hpp"
+#include "realbrush/capture/calibration.hpp"
+#include "realbrush/capture/import.hpp"
+#include "realbrush/capture/split.hpp"
+
+using namespace capture_test;
+namespace rc = realbrush::capture;
+namespace db = realbrush::db;
+
+namespace {
+
+struct SyntheticSheet {
+  cv::Mat image;
+  std::vector<cv::Point> stroke_centres;
+};
+
+// Six strokes (one of them broken by dry-brush gaps) on a sheet with thin grid lines, small
+// printed numbers and specks of dust.
+SyntheticSheet drawSheet() {
+  SyntheticSheet s;
+  s.image = cv::Mat(900, 1200, CV_8UC3, cv::Scalar(238, 240, 242));
+  cv::Mat& img = s.image;
+  const cv::Scalar grid(120, 120, 120), ink(35, 40, 60);
+  for (int x = 0; x <= 1200; x += 400) cv::line(img, {x, 0}, {x, 899}, grid, 2);
+  for (int y = 0; y <= 900; y += 300) cv::line(img, {0, y}, {1199, y}, grid, 2);
+  for (int k = 0; k < 9; ++k)
+    cv::putText(img, std::to_string(k + 1), cv::Point((k % 3) * 400 + 10, (k / 3) * 300 + 28), cv::FONT_HERSHEY_SIMPLEX,
+                0.8, grid, 2, cv::LINE_AA);
+  auto stroke = [&](std::vector<cv::Point> pts, int width) {
+    cv::polylines(img, pts, false, ink, width, cv::LINE_AA);
+    s.stroke_centres.push_back(pts[pts.size() / 2]);
+  };
+  stroke({{60, 150}, {150, 120}, {250, 140}, {340, 180}}, 30);
+  stroke({{480, 100}, {560, 160}, {700, 200}}, 40);
+  stroke({{900, 80}, {920, 160}, {960, 240}}, 24);
+  stroke({{80, 450}, {200, 500}, {330, 470}}, 36);
+  stroke({{500, 700}, {620, 760}, {760, 720}}, 28);
+  // Dry brush: one stroke in three pieces separated by 6 px gaps.
+  cv::line(img, {850, 700}, {930, 700}, ink, 30);
+  cv::line(img, {936, 700}, {1010, 700}, ink, 30);
+  cv::line(img, {1016, 700}, {1100, 700}, ink, 30);
+  s.stroke_centres.push_back({975, 700});
+  cv::RNG rng(5);
+  for (int i = 0; i < 60; ++i)
+    cv::circle(img, cv::Point(rng.uniform(0, 1200), rng.uniform(0, 900)), rng.uniform(1, 4), ink, cv::FILLED);
+  return s;
+}
+
+int regionsContaining(const std::vector<cv::Rect>& rs, cv::Point p) {
+  return static_cast<int>(std::count_if(rs.begin(), rs.end(), [&](const cv::Rect& r) { return r.contains(p); }));
+}
+
+}  // namespace
+
+TEST(Split, SheetOfStrokesGivesOneRegionPerStrokeIgnoringGridNumbersAndSpecks) {
+  const SyntheticSheet s = drawSheet();
+  const auto regions = rc::findStrokeRegions(s.image);
+  ASSERT_EQ(regions.size(), s.stroke_centres.size());
+  for (const auto& c : s.stroke_centres) EXPECT_EQ(regionsContaining(regions, c), 1) << c;
+  // Reading order: the first row's strokes come first, left to right.
+  EXPECT_LT(regions[0].x, regions[1].x);
+  EXPECT_LT(regions[0].y + regions[0].height / 2, regions[3].y);
+}
+
+TEST(Split, CaptureSplitsIntoExemplarsLinkedToItWithRegionsAndNoSpine) {
+  TestLibrary t;
+  TempDir d("split");
+  const SyntheticSheet s = drawSheet();
+  writeBytes(d / "sheet.png", encode(".png", s.image));
+  const auto o = rc::importFile(t.lib, t.medium, d / "sheet.png");
+  ASSERT_EQ(o.status, rc::ImportOutcome::Status::Imported) << o.message;
+  const auto res = rc::splitCapture(t.lib, *o.capture_id, db::Role::Shape, "sheet");
+  ASSERT_EQ(res.exemplar_ids.size(), 6u);
+  const auto all = t.lib.exemplars(t.medium, db::Role::Shape);
+  ASSERT_EQ(all.size(), 6u);
+  for (std::size_t i = 0; i < res.exemplar_ids.size(); ++i) {
+    const auto e = t.lib.exemplar(res.exemplar_ids[i]);
+    EXPECT_EQ(e.capture_id, *o.capture_id);
+    EXPECT_EQ(e.role, db::Role::Shape);
+    EXPECT_EQ(e.annotation.region, res.regions[i]);
+    EXPECT_TRUE(e.annotation.spine.empty());
+    EXPECT_EQ(e.state, db::ExemplarState::Annotated);
+  }
+  EXPECT_EQ(t.lib.exemplar(res.exemplar_ids[0]).name, "sheet-01");
+  // Splitting again never clashes with the names already taken.
+  const auto again = rc::splitCapture(t.lib, *o.capture_id, db::Role::Smear, "sheet");
+  EXPECT_EQ(t.lib.exemplar(again.exemplar_ids[0]).name, "sheet-07");
+}
+
+TEST(Split, GridModeFindsTheFilledCellsOfAPhotographedMarkerSheet) {
+  TestLibrary t;
+  TempDir d("grid");
+  const rc::SheetLayout layout;
+  const double ppm = 4.0;
+  cv::Mat sheet = rc::renderMarkerSheet(layout, ppm);
+  std::vector<cv::Point2f> centres;
+  for (int k : {0, 4, 7, 11}) {  // cells 1, 5, 8 and 12
+    const cv::Rect2d c = layout.cell(k);
+    const cv::Point2f mid(float((c.x + c.width / 2) * ppm), float((c.y + c.height / 2) * ppm));
+    cv::line(sheet, mid - cv::Point2f(60, 20), mid + cv::Point2f(60, 20), cv::Scalar(30, 30, 80), 22);
+    centres.push_back(mid);
+  }
+  cv::RNG rng(9);
+  for (int i = 0; i < 40; ++i)
+    cv::circle(sheet, cv::Point(rng.uniform(0, sheet.cols), rng.uniform(0, sheet.rows)), 1, cv::Scalar::all(30), cv::FILLED);
+  const cv::Matx33d H(0.95, -0.08, 120, 0.07, 0.95, 50, 3e-5, 2e-5, 1);
+  cv::Mat photo;
+  cv::warpPerspective(sheet, photo, cv::Mat(H), cv::Size(1000, 1250), cv::INTER_AREA, cv::BORDER_CONSTANT, cv::Scalar(50, 50, 50));
+  writeBytes(d / "grid.png", encode(".png", photo));
+  const auto o = rc::importFile(t.lib, t.medium, d / "grid.png");
+  ASSERT_EQ(o.status, rc::ImportOutcome::Status::Imported) << o.message;
+
+  rc::CalibrationInputs in;
+  in.markers = photo;
+  in.params.px_per_mm = ppm;
+  const auto cal_id = t.lib.addCalibration(rc::computeCalibration(in));
+  t.lib.setCaptureCalibration(*o.capture_id, cal_id);
+
+  rc::SplitParams p;
+  p.mode = rc::SplitParams::Mode::Grid;
+  const auto res = rc::splitCapture(t.lib, *o.capture_id, db::Role::Smudge, "grid", p, layout);
+  ASSERT_EQ(res.regions.size(), centres.size());
+  std::vector<cv::Point2f> in_photo;
+  cv::perspectiveTransform(centres, in_photo, H);
+  for (std::size_t i = 0; i < centres.size(); ++i)
+    EXPECT_TRUE(res.regions[i].contains(cv::Point(in_photo[i]))) << i << " " << res.regions[i];
+}
+
+TEST(Split, GridModeWithoutMarkersCalibrationSaysWhatIsMissing) {
+  TestLibrary t;
+  TempDir d("nogrid");
+  writeBytes(d / "x.png", encode(".png", drawSheet().image));
+  const auto o = rc::importFile(t.lib, t.medium, d / "x.png");
+  rc::SplitParams p;
+  p.mode = rc::SplitParams::Mode::Grid;
+  try {
+    rc::splitCapture(t.lib, *o.capture_id, db::Role::Shape, "x", p);
+    FAIL();
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("markers"), std::string::npos) << e.what();
+  }
+  EXPECT_TRUE(t.lib.exemplars(t.medium).empty());
+}
