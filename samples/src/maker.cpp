@@ -217,6 +217,8 @@ void makePair(Writer& w, Medium m, const Scale& sc, bool smear, int index, int c
   const float theta_deg = 30 + 120 * (index + u(rng)) / count;
   const float theta = theta_deg * kPi / 180;
 
+  // How far the tool carries pigment: a smudge path ends about where its trail has faded.
+  const float smudge_decay = (60 + 80 * u(rng)) * k;
   StrokeSpec blue, tool;
   for (int attempt = 0;; ++attempt) {
     const float shrink = std::pow(0.92f, static_cast<float>(attempt));
@@ -244,7 +246,7 @@ void makePair(Writer& w, Medium m, const Scale& sc, bool smear, int index, int c
     const float s = std::max(0.3f, std::sin(theta));
     const float overlap = 2 * hwb / s + tp.width / std::max(0.4f, std::tan(std::min(theta, kPi - theta)));
     const float before = smear ? hwb / s + (60 + 120 * u(rng)) * k : hwb / s + 0.4f * tp.width;
-    const float trailing = (smear ? 260 + 260 * u(rng) : 200 + 220 * u(rng)) * k;
+    const float trailing = smear ? (260 + 260 * u(rng)) * k : (2.0f + 0.8f * u(rng)) * smudge_decay;
     tp.length = (before + overlap * 0.5f + trailing);
     tp.angle = tdir;
     tp.start = X - before * cv::Point2f(std::cos(tdir), std::sin(tdir));
@@ -286,8 +288,7 @@ void makePair(Writer& w, Medium m, const Scale& sc, bool smear, int index, int c
   const std::string photo_rel = med + "/" + stem + ".jpg";
   const std::string before_rel = med + "/" + stem + "-before.jpg";
   // before px + shift = after px: the before frame starts `shift` further into the sheet.
-  CameraLook cam_before = cam;
-  cam_before.exposure *= 1.01f;
+  const CameraLook cam_before = cam;  // same tripod, same lamp
   addPhoto(w, before_rel, med, "before",
            photograph(before, cv::Rect(margin + shift_px.x, margin + shift_px.y, frame.width, frame.height),
                       cam_before, itemSeed(w.seed, before_rel)));
@@ -301,7 +302,7 @@ void makePair(Writer& w, Medium m, const Scale& sc, bool smear, int index, int c
     dp.lane_var = m == Medium::Oil ? 0.6f : 0.25f;
   } else {
     dp.pickup = m == Medium::Charcoal ? 0.35f : 0.4f;
-    dp.decay_px = (60 + 80 * u(rng)) * k;
+    dp.decay_px = smudge_decay;
     dp.lane_var = m == Medium::Oil ? 0.45f : 0.2f;
     dp.soft_edge = 0.35f;
     dp.smooth = m != Medium::Oil;  // finger or stump; oil is smudged with a dry brush

@@ -1,0 +1,57 @@
+// Shared helpers for the samples tests.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "realbrush/samples/ground_truth.hpp"
+
+namespace realbrush::samples::testing {
+
+inline std::vector<std::uint8_t> fileBytes(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+/// A fresh, empty directory under the system temp dir, named for the test.
+inline std::filesystem::path freshDir(const std::string& name) {
+  const auto dir = std::filesystem::temp_directory_path() / ("rb-samples-test-" + name);
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+inline cv::Mat photoRegion(const SampleManifest& m, const SampleExemplar& e) {
+  cv::Mat photo = cv::imread((m.dir / e.photo_file).string(), cv::IMREAD_COLOR);
+  return photo(e.region).clone();
+}
+
+/// Lab b* (negative = blue) of a white-balanced crop, CV_32F.
+inline cv::Mat blueness(const cv::Mat& bgr8) {
+  cv::Mat f;
+  bgr8.convertTo(f, CV_32FC3, 1.0 / 255);
+  std::vector<cv::Mat> ch;
+  cv::split(f, ch);
+  for (auto& c : ch) {
+    std::vector<float> v(c.begin<float>(), c.end<float>());
+    auto k = v.begin() + static_cast<long>(v.size() * 9 / 10);
+    std::nth_element(v.begin(), k, v.end());
+    c *= 0.95f / std::max(1e-3f, *k);
+  }
+  cv::merge(ch, f);
+  cv::min(f, 1.0f, f);
+  cv::Mat lab, b;
+  cv::cvtColor(f, lab, cv::COLOR_BGR2Lab);
+  cv::extractChannel(lab, b, 2);
+  return b;
+}
+
+}  // namespace realbrush::samples::testing
