@@ -1,0 +1,75 @@
+// The canvas the runtime paints on (STYLE.md: a small interface, so the CLI, the Qt app and
+// the tests supply their own pixels). One flattened raster plus a coverage mask C: the
+// recursion assumption (§3), every stroke interacts with the flattened result only.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include <opencv2/core/mat.hpp>
+#include <opencv2/core/types.hpp>
+
+#include "realbrush/runtime/color.hpp"
+
+namespace realbrush::runtime {
+
+class Canvas {
+ public:
+  virtual ~Canvas() = default;
+  virtual cv::Size size() const = 0;
+  /// Reads `rect` (inside the canvas) as CIELAB CV_32FC3 and coverage C as CV_8UC1 (255 =
+  /// painted by some stroke).
+  virtual void read(const cv::Rect& rect, cv::Mat& lab, cv::Mat& coverage) const = 0;
+  /// Composites a stroke placed at `origin` (canvas px of its top-left): where q (CV_8UC1)
+  /// is nonzero, pixel = (1 - alpha) pixel + alpha colour and C = 255. alpha is CV_32FC1 in
+  /// 0..1, colour CV_32FC3 CIELAB, all three the same size. The part outside the canvas is
+  /// clipped. Pixels where q is zero are never touched.
+  virtual void composite(cv::Point origin, const cv::Mat& q, const cv::Mat& alpha,
+                         const cv::Mat& colour) = 0;
+};
+
+/// A canvas stored as square tiles allocated on first touch: memory and work per stroke are
+/// proportional to what the stroke covers, never to the canvas size.
+class TiledCanvas final : public Canvas {
+ public:
+  static constexpr int kMaxSide = 16384;
+  static constexpr int kTileSize = 64;
+
+  /// Plain paper of one colour. Throws std::invalid_argument for a size outside 1..kMaxSide.
+  TiledCanvas(cv::Size size, Rgb8 paper);
+  /// A photograph as background (CV_8UC3 BGR, resized to `size` by the caller).
+  TiledCanvas(cv::Size size, const cv::Mat& background_bgr);
+  ~TiledCanvas() override;
+
+  cv::Size size() const override { return size_; }
+  void read(const cv::Rect& rect, cv::Mat& lab, cv::Mat& coverage) const override;
+  void composite(cv::Point origin, const cv::Mat& q, const cv::Mat& alpha,
+                 const cv::Mat& colour) override;
+
+  /// Tiles allocated so far (each kTileSize^2 pixels).
+  std::size_t allocatedTiles() const;
+  /// Tiles the last composite() changed.
+  std::size_t lastTouchedTiles() const { return last_touched_; }
+
+  /// The whole canvas as 8-bit BGR (for PNG) and its coverage mask C.
+  cv::Mat toBgr() const;
+  cv::Mat coverage() const;
+
+ private:
+  struct Tile;
+  Tile& tile(int tx, int ty);
+  const Tile* findTile(int tx, int ty) const;
+  void initTile(Tile& t, int tx, int ty) const;
+  cv::Rect tileRect(int tx, int ty) const;
+
+  cv::Size size_;
+  int tiles_x_ = 0, tiles_y_ = 0;
+  Lab paper_lab_;
+  Rgb8 paper_rgb_;
+  cv::Mat background_bgr_;  // empty for plain paper
+  std::vector<std::unique_ptr<Tile>> tiles_;
+  std::size_t last_touched_ = 0;
+};
+
+}  // namespace realbrush::runtime

@@ -1,0 +1,45 @@
+// Painting a script: each stroke synthesized from its medium's index and composited onto a
+// canvas. What rb-paint runs; a painting app calls paintStroke per pen-up instead.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <nlohmann/json_fwd.hpp>
+
+#include "realbrush/runtime/canvas.hpp"
+#include "realbrush/runtime/script.hpp"
+#include "realbrush/runtime/synthesis.hpp"
+
+namespace realbrush::runtime {
+
+/// Composites a synthesized stroke: where Q, canvas = (1 - alpha) canvas + alpha ink.
+/// Over white paper this reproduces C_f exactly (alpha = (100 - L) / (100 - L_ink)).
+void paintStroke(Canvas& canvas, const SynthesizedStroke& stroke);
+
+StrokeQuery toQuery(const ScriptStroke& s);
+
+struct StrokeReport {
+  int index = 0;
+  std::string medium;
+  std::uint64_t seed = 0;
+  cv::Rect rect;                      ///< clipped to the canvas
+  std::vector<SegmentTrace> segments;
+  bool skipped = false;               ///< wholly off the canvas
+  double milliseconds = 0;
+};
+
+struct PaintReport {
+  std::vector<StrokeReport> strokes;
+  std::vector<std::string> warnings;  ///< e.g. "stroke 7 lies wholly outside ...; skipped"
+  /// {"strokes":[{"index","medium","seed","mode","rect","segments":[{"exemplar",...}]}]}
+  nlohmann::json traceJson(bool naive) const;
+};
+
+/// Paints every stroke in order. Media are loaded before the first stroke is painted.
+/// Throws ScriptError naming the stroke by index and the cause (unknown medium, a medium
+/// without usable exemplars, a stroke that cannot be synthesized).
+PaintReport paintScript(const Script& script, LibraryIndex& library, Canvas& canvas,
+                        const SynthesisParams& params = {});
+
+}  // namespace realbrush::runtime

@@ -1,0 +1,56 @@
+// Stroke scripts: what rb-paint renders (format documented in runtime/README.md), and SVG
+// path data as stroke input so drawings made elsewhere can be painted.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json_fwd.hpp>
+
+#include "realbrush/runtime/color.hpp"
+#include "realbrush/runtime/geometry.hpp"
+
+namespace realbrush::runtime {
+
+/// A malformed script or path; the message names the stroke by index and the cause.
+class ScriptError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Flattens SVG path data (M L H V C S Q T Z, absolute and relative) into polylines, one per
+/// subpath; curves are subdivided so chords are at most `max_chord` px. Arcs (A) are refused.
+/// Throws ScriptError naming the offending command and its position.
+std::vector<Polyline> parseSvgPath(const std::string& d, double max_chord = 2.0);
+
+struct ScriptStroke {
+  int index = 0;             ///< position in the script's "strokes" array
+  std::string medium;
+  Rgb8 color{0, 0, 0};
+  std::string tool = "paint";
+  std::uint64_t seed = 0;    ///< defaults to the index
+  std::optional<float> width;  ///< base width in px; default: the medium's typical width
+  float brush_size = 1.0f;   ///< multiplies the base width
+  Polyline points;
+  std::vector<float> pressure;  ///< empty, or one per point in 0..1
+};
+
+struct Script {
+  static constexpr int kMaxStrokes = 100000;
+  static constexpr int kMaxPointsPerStroke = 100000;
+  int width = 0, height = 0;    ///< 1..TiledCanvas::kMaxSide
+  Rgb8 paper{244, 239, 228};
+  std::filesystem::path background_photo;  ///< empty: plain paper
+  std::vector<ScriptStroke> strokes;
+};
+
+/// Validates everything that does not need the library (media are checked when painting).
+/// Relative photo paths resolve against base_dir.
+Script parseScript(const nlohmann::json& j, const std::filesystem::path& base_dir = {});
+Script loadScript(const std::filesystem::path& file);
+
+}  // namespace realbrush::runtime

@@ -1,0 +1,76 @@
+// Single-stroke synthesis (§5, §5.1): a query spine in, a stroke that looks like the
+// photographed medium out. Piecewise matching (Lu et al. 2012): kNN candidates per query
+// sample, dynamic programming over the query for the sequence of overlapping exemplar
+// segments, warping by u,v, merging by alpha blending.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <opencv2/core/mat.hpp>
+#include <opencv2/core/types.hpp>
+
+#include "realbrush/runtime/color.hpp"
+#include "realbrush/runtime/geometry.hpp"
+#include "realbrush/runtime/library_index.hpp"
+
+namespace realbrush::runtime {
+
+/// A stroke to synthesize, in canvas px. Width per point: `widths` when given, else
+/// base * pressure response, base = `width` or the medium's typical width times brush_size.
+struct StrokeQuery {
+  Polyline points;
+  std::vector<float> pressure;  ///< empty or one per point, 0..1
+  std::vector<float> widths;    ///< empty or one per point, full width in px
+  std::optional<float> width;
+  float brush_size = 1.0f;
+  std::uint64_t seed = 0;       ///< breaks near-ties between matches, deterministically
+};
+
+enum class MergeMode { Alpha };
+
+/// Parameters of synthesis. Version 1. Costs are in feature units (~px of width error).
+struct SynthesisParams {
+  int version = 1;
+  int candidates = 24;            ///< kNN per query sample
+  int successors = 24;            ///< best states at a sample whose continuations are kept
+  float switch_cost = 60.f;       ///< per new segment
+  float appearance_weight = 40.f; ///< join discontinuity (squared opacity bins) weight
+  float tie_jitter = 6.f;         ///< seeded per-exemplar cost offsets 0..tie_jitter
+  int overlap_samples = 3;        ///< cross-dissolve half-width at a join
+  int smooth_iterations = 6;      ///< Laplacian passes on the query spine (2 px spacing)
+  MergeMode merge = MergeMode::Alpha;
+  bool naive = false;             ///< Table 1 baseline: one straight exemplar stretched
+};
+
+/// Which exemplar piece covers which part of the query (for --trace).
+struct SegmentTrace {
+  std::string exemplar;
+  std::int64_t exemplar_id = 0;
+  int query_first = 0, query_last = 0;        ///< query samples, inclusive
+  float exemplar_first = 0, exemplar_last = 0;  ///< exemplar samples they map to
+};
+
+/// The synthesized stroke over `rect` (canvas px; may reach outside the canvas).
+struct SynthesizedStroke {
+  cv::Rect rect;
+  cv::Mat Q;        ///< CV_8UC1, 255 where the stroke is (query mask)
+  cv::Mat uv;       ///< CV_32FC2, u 0..1 along, v -1..1 across; NaN outside the quads
+  cv::Mat alpha;    ///< CV_32FC1, opacity 0..1 for compositing (0 outside Q)
+  cv::Mat L;        ///< CV_32FC1, synthesized lightness over white paper
+  cv::Mat Cf;       ///< CV_32FC3, foreground colour (CIELAB) by the paper's formula
+  Lab ink;          ///< colour composited with `alpha`: over white it reproduces Cf
+  std::vector<SegmentTrace> segments;
+  int query_samples = 0;
+  double cost = 0;
+};
+
+/// Throws GeometryError for a query that cannot be painted (fewer than two distinct points,
+/// zero length, non-finite coordinates, widths or pressure out of range). `clip` limits the
+/// raster work to a canvas rectangle (empty = no clip).
+SynthesizedStroke synthesizeStroke(const MediumIndex& index, const StrokeQuery& query, Rgb8 colour,
+                                   const SynthesisParams& params = {}, cv::Rect clip = {});
+
+}  // namespace realbrush::runtime

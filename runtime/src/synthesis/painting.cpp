@@ -1,0 +1,88 @@
+#include "realbrush/runtime/painting.hpp"
+
+#include <chrono>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+
+namespace realbrush::runtime {
+
+void paintStroke(Canvas& canvas, const SynthesizedStroke& stroke) {
+  if (stroke.rect.empty()) return;
+  const cv::Mat ink(stroke.Q.size(), CV_32FC3, cv::Scalar(stroke.ink[0], stroke.ink[1], stroke.ink[2]));
+  canvas.composite(stroke.rect.tl(), stroke.Q, stroke.alpha, ink);
+}
+
+StrokeQuery toQuery(const ScriptStroke& s) {
+  StrokeQuery q;
+  q.points = s.points;
+  q.pressure = s.pressure;
+  q.width = s.width;
+  q.brush_size = s.brush_size;
+  q.seed = s.seed;
+  return q;
+}
+
+nlohmann::json PaintReport::traceJson(bool naive) const {
+  nlohmann::json strokes_j = nlohmann::json::array();
+  for (const StrokeReport& s : strokes) {
+    nlohmann::json segs = nlohmann::json::array();
+    for (const SegmentTrace& t : s.segments) {
+      segs.push_back({{"exemplar", t.exemplar},
+                      {"exemplar_id", t.exemplar_id},
+                      {"query_samples", {t.query_first, t.query_last}},
+                      {"exemplar_samples", {t.exemplar_first, t.exemplar_last}}});
+    }
+    strokes_j.push_back({{"index", s.index},
+                         {"medium", s.medium},
+                         {"seed", s.seed},
+                         {"mode", naive ? "naive" : "piecewise"},
+                         {"skipped", s.skipped},
+                         {"rect", {s.rect.x, s.rect.y, s.rect.width, s.rect.height}},
+                         {"milliseconds", s.milliseconds},
+                         {"segments", segs}});
+  }
+  return {{"version", 1}, {"strokes", strokes_j}, {"warnings", warnings}};
+}
+
+PaintReport paintScript(const Script& script, LibraryIndex& library, Canvas& canvas,
+                        const SynthesisParams& params) {
+  // Every medium first: a typo in stroke 40 fails before 39 strokes of work.
+  for (const ScriptStroke& s : script.strokes) {
+    try {
+      library.medium(s.medium);
+    } catch (const std::exception& e) {
+      throw ScriptError("stroke " + std::to_string(s.index) + ": " + e.what());
+    }
+  }
+  PaintReport report;
+  const cv::Rect bounds(0, 0, canvas.size().width, canvas.size().height);
+  for (const ScriptStroke& s : script.strokes) {
+    const auto t0 = std::chrono::steady_clock::now();
+    StrokeReport r;
+    r.index = s.index;
+    r.medium = s.medium;
+    r.seed = s.seed;
+    SynthesizedStroke out;
+    try {
+      out = synthesizeStroke(library.medium(s.medium), toQuery(s), s.color, params, bounds);
+    } catch (const std::exception& e) {
+      throw ScriptError("stroke " + std::to_string(s.index) + ": " + e.what());
+    }
+    r.rect = out.rect;
+    r.segments = out.segments;
+    if (out.rect.empty() || cv::countNonZero(out.Q) == 0) {
+      r.skipped = true;
+      report.warnings.push_back("stroke " + std::to_string(s.index) + " lies wholly outside the " +
+                                std::to_string(bounds.width) + "x" + std::to_string(bounds.height) +
+                                " canvas; skipped");
+    } else {
+      paintStroke(canvas, out);
+    }
+    r.milliseconds = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    report.strokes.push_back(std::move(r));
+  }
+  return report;
+}
+
+}  // namespace realbrush::runtime

@@ -1,0 +1,165 @@
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "realbrush/runtime/canvas.hpp"
+#include "realbrush/runtime/script.hpp"
+
+namespace realbrush::runtime {
+
+namespace {
+
+using nlohmann::json;
+
+[[noreturn]] void fail(const std::string& where, const std::string& what) {
+  throw ScriptError(where + ": " + what);
+}
+
+float finiteNumber(const json& v, const std::string& where, const std::string& name) {
+  if (!v.is_number()) fail(where, name + " must be a number");
+  const double d = v.get<double>();
+  if (!std::isfinite(d)) fail(where, name + " is not finite");
+  return static_cast<float>(d);
+}
+
+ScriptStroke parseStroke(const json& s, int index, Polyline* svg_points) {
+  const std::string where = "stroke " + std::to_string(index);
+  if (!s.is_object()) fail(where, "must be an object");
+  ScriptStroke st;
+  st.index = index;
+  st.seed = static_cast<std::uint64_t>(index);
+  if (!s.contains("medium") || !s["medium"].is_string() || s["medium"].get<std::string>().empty())
+    fail(where, "needs \"medium\" (the name of a medium in the library)");
+  st.medium = s["medium"].get<std::string>();
+  if (s.contains("color")) {
+    if (!s["color"].is_string()) fail(where, "\"color\" must be a string like \"#aa3322\"");
+    try {
+      st.color = parseHexColor(s["color"].get<std::string>());
+    } catch (const std::invalid_argument& e) {
+      fail(where, e.what());
+    }
+  }
+  if (s.contains("tool")) {
+    if (!s["tool"].is_string()) fail(where, "\"tool\" must be a string");
+    st.tool = s["tool"].get<std::string>();
+    if (st.tool != "paint") fail(where, "tool \"" + st.tool + "\" is not supported (only \"paint\")");
+  }
+  if (s.contains("seed")) {
+    if (!s["seed"].is_number_unsigned())
+      fail(where, "\"seed\" must be a non-negative integer");
+    st.seed = s["seed"].get<std::uint64_t>();
+  }
+  if (s.contains("width")) {
+    const float w = finiteNumber(s["width"], where, "\"width\"");
+    if (w <= 0.5f || w > 1000.f) fail(where, "\"width\" must be in (0.5, 1000] px");
+    st.width = w;
+  }
+  if (s.contains("brush_size")) {
+    st.brush_size = finiteNumber(s["brush_size"], where, "\"brush_size\"");
+    if (st.brush_size <= 0.05f || st.brush_size > 50.f) fail(where, "\"brush_size\" must be in (0.05, 50]");
+  }
+  const bool has_points = s.contains("points"), has_svg = s.contains("svg");
+  if (has_points == has_svg) fail(where, "needs exactly one of \"points\" or \"svg\"");
+  if (has_points) {
+    const json& pts = s["points"];
+    if (!pts.is_array()) fail(where, "\"points\" must be an array of [x, y] or [x, y, pressure]");
+    if (pts.size() > static_cast<std::size_t>(Script::kMaxPointsPerStroke))
+      fail(where, "more than " + std::to_string(Script::kMaxPointsPerStroke) + " points");
+    bool with_pressure = false;
+    for (std::size_t i = 0; i < pts.size(); ++i) {
+      const std::string pw = where + ", point " + std::to_string(i);
+      const json& p = pts[i];
+      if (!p.is_array() || p.size() < 2 || p.size() > 3) fail(pw, "must be [x, y] or [x, y, pressure]");
+      if (i == 0) with_pressure = p.size() == 3;
+      if ((p.size() == 3) != with_pressure) fail(pw, "pressure given on some points but not all");
+      st.points.emplace_back(finiteNumber(p[0], pw, "x"), finiteNumber(p[1], pw, "y"));
+      if (with_pressure) {
+        const float pr = finiteNumber(p[2], pw, "pressure");
+        if (pr < 0.f || pr > 1.f) fail(pw, "pressure must be in 0..1");
+        st.pressure.push_back(pr);
+      }
+    }
+  } else {
+    if (!s["svg"].is_string()) fail(where, "\"svg\" must be a string of SVG path data");
+    std::vector<Polyline> paths;
+    try {
+      paths = parseSvgPath(s["svg"].get<std::string>());
+    } catch (const ScriptError& e) {
+      fail(where, e.what());
+    }
+    if (paths.size() != 1)
+      fail(where, "\"svg\" must hold exactly one subpath (it has " + std::to_string(paths.size()) +
+                      "); use one stroke per subpath");
+    st.points = paths[0];
+    if (svg_points) *svg_points = paths[0];
+  }
+  if (st.points.empty()) fail(where, "is empty (no points)");
+  if (st.points.size() == 1) fail(where, "has one point; a stroke needs at least two");
+  double len = 0;
+  for (std::size_t i = 1; i < st.points.size(); ++i) len += cv::norm(st.points[i] - st.points[i - 1]);
+  if (len < 1.0) fail(where, "has zero length (all points within 1 px)");
+  return st;
+}
+
+}  // namespace
+
+Script parseScript(const json& j, const std::filesystem::path& base_dir) {
+  if (!j.is_object()) throw ScriptError("script: must be a JSON object with \"canvas\" and \"strokes\"");
+  if (j.contains("version") && (!j["version"].is_number_integer() || j["version"].get<int>() != 1))
+    throw ScriptError("script: \"version\" must be 1");
+  if (!j.contains("canvas") || !j["canvas"].is_object()) throw ScriptError("script: needs a \"canvas\" object");
+  const json& c = j["canvas"];
+  Script script;
+  for (const char* k : {"width", "height"}) {
+    if (!c.contains(k) || !c[k].is_number_integer())
+      throw ScriptError(std::string("canvas: \"") + k + "\" must be an integer");
+    const long long v = c[k].get<long long>();
+    if (v < 1 || v > TiledCanvas::kMaxSide)
+      throw ScriptError(std::string("canvas: \"") + k + "\" = " + std::to_string(v) + " is outside 1.." +
+                        std::to_string(TiledCanvas::kMaxSide));
+    (std::string(k) == "width" ? script.width : script.height) = static_cast<int>(v);
+  }
+  if (c.contains("background")) {
+    if (!c["background"].is_string()) throw ScriptError("canvas: \"background\" must be a string");
+    const std::string bg = c["background"].get<std::string>();
+    if (!bg.empty() && bg[0] == '#') {
+      try {
+        script.paper = parseHexColor(bg);
+      } catch (const std::invalid_argument& e) {
+        throw ScriptError(std::string("canvas: background: ") + e.what());
+      }
+    } else if (!bg.empty()) {
+      std::filesystem::path p(bg);
+      script.background_photo = p.is_absolute() ? p : base_dir / p;
+    }
+  }
+  if (!j.contains("strokes") || !j["strokes"].is_array()) throw ScriptError("script: needs a \"strokes\" array");
+  const json& strokes = j["strokes"];
+  if (strokes.size() > static_cast<std::size_t>(Script::kMaxStrokes))
+    throw ScriptError("script: more than " + std::to_string(Script::kMaxStrokes) + " strokes");
+  for (std::size_t i = 0; i < strokes.size(); ++i)
+    script.strokes.push_back(parseStroke(strokes[i], static_cast<int>(i), nullptr));
+  return script;
+}
+
+Script loadScript(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw ScriptError(file.string() + ": cannot open");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  json j;
+  try {
+    j = json::parse(ss.str());
+  } catch (const json::exception& e) {
+    throw ScriptError(file.string() + ": malformed JSON: " + e.what());
+  }
+  try {
+    return parseScript(j, file.parent_path());
+  } catch (const ScriptError& e) {
+    throw ScriptError(file.string() + ": " + e.what());
+  }
+}
+
+}  // namespace realbrush::runtime

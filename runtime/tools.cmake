@@ -1,0 +1,5 @@
+# runtime command-line tools (included from runtime/CMakeLists.txt when present)
+if(TARGET realbrush_runtime)
+  add_executable(rb-paint ${CMAKE_CURRENT_LIST_DIR}/tools/rb_paint.cpp)
+  target_link_libraries(rb-paint PRIVATE realbrush::runtime CLI11::CLI11 opencv_imgcodecs opencv_imgproc)
+endif()

@@ -1,0 +1,103 @@
+// rb-paint: renders a stroke script (runtime/README.md) with a media library to a PNG.
+#include <chrono>
+#include <filesystem>
+#include <functional>
+#include <fstream>
+#include <iostream>
+#include <string>
+
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "realbrush/runtime/canvas.hpp"
+#include "realbrush/runtime/library_index.hpp"
+#include "realbrush/runtime/painting.hpp"
+#include "realbrush/runtime/script.hpp"
+
+namespace fs = std::filesystem;
+using namespace realbrush::runtime;
+
+namespace {
+
+// A temporary sibling of `target` keeping its extension (imwrite picks the format by it).
+fs::path tempSibling(const fs::path& target) {
+  return target.parent_path() /
+         ("." + target.stem().string() + ".tmp-" + std::to_string(::getpid()) + target.extension().string());
+}
+
+void writeAtomically(const fs::path& target, const std::function<bool(const fs::path&)>& write) {
+  const fs::path tmp = tempSibling(target);
+  bool ok = false;
+  try {
+    ok = write(tmp);
+  } catch (...) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    throw;
+  }
+  if (!ok) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    throw std::runtime_error(target.string() + ": cannot write");
+  }
+  fs::rename(tmp, target);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Paint a stroke script with photographed media (RealBrush)"};
+  std::string script_file, library_file, out_file, trace_file;
+  bool naive = false;
+  app.add_option("script", script_file, "stroke script (JSON, see runtime/README.md)")->required();
+  app.add_option("--library,-l", library_file, "media library (.rblib)")->required();
+  app.add_option("-o,--output", out_file, "output PNG")->required();
+  app.add_option("--trace", trace_file, "write which exemplars and samples each stroke used (JSON)");
+  app.add_flag("--naive", naive, "baseline: stretch one nearly straight exemplar along each stroke");
+  CLI11_PARSE(app, argc, argv);
+
+  try {
+    const auto t0 = std::chrono::steady_clock::now();
+    const Script script = loadScript(script_file);
+    const cv::Size size(script.width, script.height);
+    std::unique_ptr<TiledCanvas> canvas;
+    if (script.background_photo.empty()) {
+      canvas = std::make_unique<TiledCanvas>(size, script.paper);
+    } else {
+      const cv::Mat photo = cv::imread(script.background_photo.string(), cv::IMREAD_COLOR);
+      if (photo.empty())
+        throw ScriptError("canvas: background photo " + script.background_photo.string() + " cannot be read");
+      cv::Mat resized;
+      cv::resize(photo, resized, size, 0, 0, cv::INTER_AREA);
+      canvas = std::make_unique<TiledCanvas>(size, resized);
+    }
+    if (!fs::exists(library_file)) throw std::runtime_error(library_file + ": no such library file");
+    LibraryIndex library(library_file);
+    SynthesisParams params;
+    params.naive = naive;
+    const PaintReport report = paintScript(script, library, *canvas, params);
+    for (const std::string& w : report.warnings) std::cerr << "rb-paint: warning: " << w << "\n";
+    const cv::Mat image = canvas->toBgr();
+    writeAtomically(out_file, [&](const fs::path& p) { return cv::imwrite(p.string(), image); });
+    if (!trace_file.empty()) {
+      const std::string text = report.traceJson(naive).dump(1);
+      writeAtomically(trace_file, [&](const fs::path& p) {
+        std::ofstream o(p, std::ios::binary);
+        o << text << "\n";
+        return static_cast<bool>(o);
+      });
+    }
+    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    std::cout << "rb-paint: wrote " << out_file << " (" << script.strokes.size() << " strokes, "
+              << static_cast<int>(ms) << " ms)\n";
+    return 0;
+  } catch (const std::exception& e) {
+    std::cerr << "rb-paint: " << e.what() << "\n";
+    return 1;
+  }
+}

@@ -1,0 +1,340 @@
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <limits>
+#include <set>
+
+#include <nlohmann/json.hpp>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "realbrush/runtime/painting.hpp"
+#include "realbrush/runtime/synthesis.hpp"
+#include "synthetic_media.hpp"
+
+using namespace realbrush::runtime;
+using namespace realbrush::test;
+
+namespace {
+
+const std::vector<SyntheticStroke>& strokes() {
+  static const auto s = syntheticSet();
+  return s;
+}
+const MediumIndex& index() {
+  static const MediumIndex i = indexOf(strokes());
+  return i;
+}
+
+double iou(const cv::Mat& a, const cv::Mat& b) {
+  const double inter = cv::countNonZero(a & b);
+  const double uni = cv::countNonZero(a | b);
+  return uni > 0 ? inter / uni : 0.0;
+}
+
+// Synthesized stroke's Q placed in a frame of `size`.
+cv::Mat placed(const SynthesizedStroke& s, cv::Size size) {
+  cv::Mat out = cv::Mat::zeros(size, CV_8UC1);
+  const cv::Rect r = s.rect & cv::Rect(0, 0, size.width, size.height);
+  s.Q(r - s.rect.tl()).copyTo(out(r));
+  return out;
+}
+
+StrokeQuery queryOf(const Polyline& p, std::uint64_t seed = 1) {
+  StrokeQuery q;
+  q.points = p;
+  q.seed = seed;
+  return q;
+}
+
+}  // namespace
+
+TEST(SynthesisIndex, SyntheticExemplarsAreIndexedWithFeatures) {
+  const auto ex = index().exemplars();
+  ASSERT_EQ(ex.size(), 12u);
+  for (const auto& e : ex) {
+    EXPECT_GT(e.samples, 30);
+    EXPECT_NEAR(e.paper_lightness, 95.f, 1.5f);
+    EXPECT_LT(e.ink_lightness, 50.f);
+  }
+  EXPECT_GT(index().typicalWidth(), 14.f);
+  EXPECT_LT(index().typicalWidth(), 30.f);
+  // Straight exemplars turn less than tight arcs.
+  double line_turn = 0, arc_turn = 0;
+  for (const auto& e : ex) {
+    if (e.name == "line-a") line_turn = e.turning;
+    if (e.name == "arc-left-60") arc_turn = e.turning;
+  }
+  EXPECT_LT(line_turn, 0.2);
+  EXPECT_NEAR(arc_turn, 3.0, 0.6);
+}
+
+TEST(Synthesis, StrokeCoversTheQueryShape) {
+  const Polyline spine = arc({300, 300}, 150, 0.2f, 1.8f);
+  StrokeQuery q = queryOf(spine);
+  q.width = 20.f;
+  const SynthesizedStroke s = synthesizeStroke(index(), q, Rgb8(200, 30, 30));
+  ASSERT_FALSE(s.rect.empty());
+  // Expected silhouette: the spine thickened to the width.
+  cv::Mat expected = cv::Mat::zeros(700, 700, CV_8UC1);
+  std::vector<cv::Point> pts;
+  for (const auto& p : spine) pts.emplace_back(cvRound(p.x), cvRound(p.y));
+  cv::polylines(expected, pts, false, cv::Scalar(255), 20);
+  const double j = iou(placed(s, expected.size()), expected);
+  EXPECT_GT(j, 0.7) << j;
+  // The output maps are consistent: Q implies positive alpha and finite u,v.
+  for (int y = 0; y < s.Q.rows; ++y)
+    for (int x = 0; x < s.Q.cols; ++x)
+      if (s.Q.at<uchar>(y, x)) {
+        ASSERT_GT(s.alpha.at<float>(y, x), 0.f);
+        const cv::Vec2f uv = s.uv.at<cv::Vec2f>(y, x);
+        ASSERT_TRUE(uv[0] >= 0.f && uv[0] <= 1.f && uv[1] >= -1.f && uv[1] <= 1.f);
+      } else {
+        ASSERT_EQ(s.alpha.at<float>(y, x), 0.f);
+      }
+}
+
+TEST(Synthesis, ForegroundColourIsThePapersFormulaAndCompositingReproducesIt) {
+  StrokeQuery q = queryOf(line({50, 50}, {300, 80}));
+  const Rgb8 colour(40, 90, 200);
+  const SynthesizedStroke s = synthesizeStroke(index(), q, colour);
+  const Lab t = srgbToLab(colour);
+  TiledCanvas c({400, 200}, Rgb8(255, 255, 255));
+  paintStroke(c, s);
+  cv::Mat lab, cov;
+  const cv::Rect r = s.rect & cv::Rect(0, 0, 400, 200);
+  c.read(r, lab, cov);
+  int checked = 0;
+  for (int y = 0; y < r.height; ++y)
+    for (int x = 0; x < r.width; ++x) {
+      const cv::Point p = cv::Point(x, y) + r.tl() - s.rect.tl();
+      if (!s.Q.at<uchar>(p)) continue;
+      const float L = s.L.at<float>(p);
+      const Lab f = s.Cf.at<cv::Vec3f>(p);
+      const Lab expect = foregroundColor(L, t);
+      ASSERT_NEAR(f[1], expect[1], 1e-4);
+      // Over white paper the composite is C_f (up to white's L* of 100 vs 99.99...).
+      const Lab got = lab.at<cv::Vec3f>(y, x);
+      ASSERT_NEAR(got[0], f[0], 0.05);
+      ASSERT_NEAR(got[1], f[1], 0.05);
+      ASSERT_NEAR(got[2], f[2], 0.05);
+      ++checked;
+    }
+  EXPECT_GT(checked, 1000);
+}
+
+TEST(Synthesis, SameSeedGivesTheSamePixels) {
+  const StrokeQuery q = queryOf(sCurve({20, 200}, 400, 40), 77);
+  const SynthesizedStroke a = synthesizeStroke(index(), q, Rgb8(0, 0, 0));
+  const SynthesizedStroke b = synthesizeStroke(index(), q, Rgb8(0, 0, 0));
+  ASSERT_EQ(a.rect, b.rect);
+  EXPECT_EQ(cv::norm(a.alpha, b.alpha, cv::NORM_INF), 0.0);
+  ASSERT_EQ(a.segments.size(), b.segments.size());
+}
+
+TEST(Synthesis, LongCurvyQueryIsBuiltFromSeveralOverlappingPieces) {
+  Polyline p = sCurve({20, 300}, 700, 80);
+  const SynthesizedStroke s = synthesizeStroke(index(), queryOf(p, 3), Rgb8(0, 0, 0));
+  ASSERT_GE(s.segments.size(), 2u);
+  // Segments tile the query samples in order, each within its exemplar's samples.
+  EXPECT_EQ(s.segments.front().query_first, 0);
+  EXPECT_EQ(s.segments.back().query_last, s.query_samples - 1);
+  for (std::size_t i = 1; i < s.segments.size(); ++i)
+    EXPECT_EQ(s.segments[i].query_first, s.segments[i - 1].query_last + 1);
+  for (const auto& seg : s.segments) {
+    EXPECT_GE(seg.exemplar_first, 0.f);
+    EXPECT_GT(seg.exemplar_last - seg.exemplar_first + 1e-3f, float(seg.query_last - seg.query_first) - 1e-3f);
+  }
+}
+
+TEST(Synthesis, DifferentQueriesUseDifferentPieces) {
+  std::set<std::pair<std::string, int>> pieces;
+  std::set<std::string> exemplars;
+  for (int i = 0; i < 10; ++i) {
+    const Polyline p = i % 2 ? arc({300, 300}, 120.f + 15 * i, 0.1f * i, 0.1f * i + 1.5f)
+                             : line({10, 10}, {210.f + 20 * i, 10.f + 8 * i});
+    const SynthesizedStroke s = synthesizeStroke(index(), queryOf(p, 100 + i), Rgb8(0, 0, 0));
+    for (const auto& seg : s.segments) {
+      pieces.insert({seg.exemplar, static_cast<int>(seg.exemplar_first)});
+      exemplars.insert(seg.exemplar);
+    }
+  }
+  EXPECT_GE(exemplars.size(), 4u);
+  EXPECT_GE(pieces.size(), 8u);
+}
+
+TEST(Synthesis, NaiveModeStretchesOneNearlyStraightExemplar) {
+  SynthesisParams p;
+  p.naive = true;
+  std::set<std::string> used;
+  for (std::uint64_t seed = 0; seed < 12; ++seed) {
+    const SynthesizedStroke s = synthesizeStroke(index(), queryOf(arc({300, 300}, 100, 0.f, 2.f), seed),
+                                                 Rgb8(0, 0, 0), p);
+    ASSERT_EQ(s.segments.size(), 1u);
+    EXPECT_EQ(s.segments[0].query_first, 0);
+    EXPECT_EQ(s.segments[0].query_last, s.query_samples - 1);
+    EXPECT_FLOAT_EQ(s.segments[0].exemplar_first, 0.f);
+    used.insert(s.segments[0].exemplar);
+  }
+  for (const auto& name : used) EXPECT_EQ(name.find("arc-left-60"), std::string::npos) << name;
+  EXPECT_GE(used.size(), 2u);
+}
+
+TEST(Synthesis, UnpaintableQueriesAreRefusedWithTheCause) {
+  const auto expectCause = [](const StrokeQuery& q, const std::string& cause) {
+    try {
+      synthesizeStroke(index(), q, Rgb8(0, 0, 0));
+      FAIL() << cause;
+    } catch (const GeometryError& e) {
+      EXPECT_NE(std::string(e.what()).find(cause), std::string::npos) << e.what();
+    }
+  };
+  expectCause(queryOf({}), "empty");
+  expectCause(queryOf({{5, 5}}), "one point");
+  expectCause(queryOf({{5, 5}, {5, 5}, {5.1f, 5.f}}), "zero length");
+  expectCause(queryOf({{5, 5}, {std::numeric_limits<float>::quiet_NaN(), 5}}), "non-finite");
+  expectCause(queryOf({{5, 5}, {std::numeric_limits<float>::infinity(), 5}}), "non-finite");
+  StrokeQuery bad_pressure = queryOf({{5, 5}, {50, 5}});
+  bad_pressure.pressure = {0.5f};
+  expectCause(bad_pressure, "pressure");
+}
+
+TEST(Synthesis, PressureNarrowsTheStroke) {
+  StrokeQuery light = queryOf(line({20, 100}, {320, 100}), 5);
+  light.pressure.assign(light.points.size(), 0.2f);
+  StrokeQuery firm = light;
+  firm.pressure.assign(firm.points.size(), 1.0f);
+  const auto a = synthesizeStroke(index(), light, Rgb8(0, 0, 0));
+  const auto b = synthesizeStroke(index(), firm, Rgb8(0, 0, 0));
+  EXPECT_LT(cv::countNonZero(a.Q) * 1.5, cv::countNonZero(b.Q));
+}
+
+TEST(Painting, ScriptPaintsOnlyWhereStrokesAreAndWarnsForStrokesOffTheCanvas) {
+  LibraryIndex lib(std::vector<MediumIndex>{index()});
+  Script script;
+  script.width = 400;
+  script.height = 300;
+  ScriptStroke a;
+  a.index = 0;
+  a.medium = "synthetic";
+  a.points = line({30, 50}, {350, 90});
+  ScriptStroke off = a;
+  off.index = 1;
+  off.points = line({1000, 1000}, {1300, 1100});
+  ScriptStroke partly = a;
+  partly.index = 2;
+  partly.points = line({-100, 200}, {150, 220});
+  script.strokes = {a, off, partly};
+  TiledCanvas canvas({400, 300}, script.paper);
+  const PaintReport r = paintScript(script, lib, canvas);
+  ASSERT_EQ(r.strokes.size(), 3u);
+  EXPECT_FALSE(r.strokes[0].skipped);
+  EXPECT_TRUE(r.strokes[1].skipped);
+  EXPECT_FALSE(r.strokes[2].skipped);
+  ASSERT_EQ(r.warnings.size(), 1u);
+  EXPECT_NE(r.warnings[0].find("stroke 1"), std::string::npos);
+  const auto trace = r.traceJson(false);
+  EXPECT_EQ(trace["strokes"].size(), 3u);
+  EXPECT_FALSE(trace["strokes"][0]["segments"].empty());
+  EXPECT_TRUE(trace["strokes"][0]["segments"][0].contains("exemplar"));
+  EXPECT_GT(cv::countNonZero(canvas.coverage()), 3000);
+}
+
+TEST(Painting, UnknownMediumNamesTheStroke) {
+  LibraryIndex lib(std::vector<MediumIndex>{index()});
+  Script script;
+  script.width = script.height = 100;
+  ScriptStroke a;
+  a.index = 0;
+  a.medium = "synthetic";
+  a.points = line({10, 10}, {90, 90});
+  ScriptStroke b = a;
+  b.index = 1;
+  b.medium = "gouache";
+  script.strokes = {a, b};
+  TiledCanvas canvas({100, 100}, script.paper);
+  try {
+    paintScript(script, lib, canvas);
+    FAIL();
+  } catch (const ScriptError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("stroke 1"), std::string::npos) << m;
+    EXPECT_NE(m.find("gouache"), std::string::npos) << m;
+    EXPECT_NE(m.find("synthetic"), std::string::npos) << m;  // lists what exists
+  }
+  EXPECT_EQ(canvas.allocatedTiles(), 0u);  // nothing painted before the check
+}
+
+TEST(SynthesisHoldOneOut, SyntheticMediaSilhouettesMatchAndBeatTheNaiveMode) {
+  double iou_sum = 0, err_dp = 0, err_naive = 0;
+  int n = 0;
+  for (const SyntheticStroke& s : strokes()) {
+    const MediumIndex rest = index().without(s.name);
+    StrokeQuery q;
+    q.points = s.spine;
+    q.widths = s.width;
+    q.seed = 11;
+    SynthesisParams naive;
+    naive.naive = true;
+    const cv::Rect frame(0, 0, s.L.cols, s.L.rows);
+    const SynthesizedStroke dp = synthesizeStroke(rest, q, Rgb8(0, 0, 0), {}, frame);
+    const SynthesizedStroke nv = synthesizeStroke(rest, q, Rgb8(0, 0, 0), naive, frame);
+    const double j = iou(placed(dp, s.L.size()), s.paint);
+    iou_sum += j;
+    EXPECT_GT(j, 0.75) << s.name;
+    // Lightness statistics inside the real stroke: mean and standard deviation.
+    // Synthesized strokes composited on the real exemplar's paper, as on a canvas of it.
+    float paper = 0;
+    for (const auto& e : index().exemplars())
+      if (e.name == s.name) paper = e.paper_lightness;
+    const float ink = rest.exemplars()[0].ink_lightness;
+    const auto stats = [&](const SynthesizedStroke& x) {
+      cv::Mat L(s.L.size(), CV_32F, cv::Scalar(paper));
+      cv::Mat onPaper = (1.0 - x.alpha) * paper + x.alpha * ink;
+      onPaper.copyTo(L(x.rect - frame.tl()));
+      cv::Scalar m, sd;
+      cv::meanStdDev(L, m, sd, s.paint);
+      return std::pair<double, double>(m[0], sd[0]);
+    };
+    cv::Scalar rm, rsd;
+    cv::meanStdDev(s.L, rm, rsd, s.paint);
+    const auto [dm, dsd] = stats(dp);
+    const auto [nm, nsd] = stats(nv);
+    err_dp += std::abs(dm - rm[0]) + std::abs(dsd - rsd[0]);
+    err_naive += std::abs(nm - rm[0]) + std::abs(nsd - rsd[0]);
+    ++n;
+    if (std::getenv("REALBRUSH_TEST_VERBOSE"))
+      std::printf("%-14s iou %.3f segs %zu  real %.1f/%.1f  dp %.1f/%.1f  naive %.1f/%.1f\n", s.name.c_str(), j,
+                  dp.segments.size(), rm[0], rsd[0], dm, dsd, nm, nsd);
+  }
+  EXPECT_GE(iou_sum / n, 0.85);
+  EXPECT_LT(err_dp, err_naive);
+}
+
+// Writes the hold-one-out images when REALBRUSH_TEST_OUT is set (for looking at them).
+TEST(SynthesisHoldOneOut, DumpWhenAsked) {
+  const char* dir = std::getenv("REALBRUSH_TEST_OUT");
+  if (!dir) GTEST_SKIP() << "set REALBRUSH_TEST_OUT to write images";
+  for (const SyntheticStroke& s : strokes()) {
+    const MediumIndex rest = index().without(s.name);
+    StrokeQuery q;
+    q.points = s.spine;
+    q.widths = s.width;
+    q.seed = 11;
+    const cv::Rect frame(0, 0, s.L.cols, s.L.rows);
+    SynthesisParams naive;
+    naive.naive = true;
+    const SynthesizedStroke dp = synthesizeStroke(rest, q, Rgb8(0, 0, 0), {}, frame);
+    const SynthesizedStroke nv = synthesizeStroke(rest, q, Rgb8(0, 0, 0), naive, frame);
+    cv::Mat a(s.L.size(), CV_32F, cv::Scalar(100)), b = a.clone();
+    dp.L.copyTo(a(dp.rect));
+    nv.L.copyTo(b(nv.rect));
+    cv::Mat row;
+    cv::hconcat(std::vector<cv::Mat>{s.L, a, b}, row);
+    row.convertTo(row, CV_8U, 2.55);
+    cv::imwrite(std::string(dir) + "/" + s.name + ".png", row);
+  }
+}
