@@ -44,6 +44,8 @@ struct ImportOptions {
 /// Schema version this build writes. Opening a newer file fails with a clear message.
 int schemaVersion();
 
+/// One open library file. A Library is used by one thread at a time (open one per thread;
+/// several Library objects and processes may share a file: WAL, busy timeout 5 s).
 class Library {
  public:
   /// Creates a new, empty library file (fails if it exists).
