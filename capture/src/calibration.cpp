@@ -45,9 +45,10 @@ void monomials(double x, double y, int degree, float* out) {
     for (int i = 0; i <= d; ++i) out[k++] = static_cast<float>(std::pow(x, d - i) * std::pow(y, i));
 }
 
-// Fits a smooth lighting surface to one channel; dark marks (ink, printed markers, specks)
-// and bright glints are dropped as outliers so they do not bend it.
-cv::Mat fitSurface(const cv::Mat& channel, int degree, cv::Size out_size) {
+// Fits a smooth lighting surface to one channel. Only paper counts: the table around the
+// sheet, ink, printed markers and specks are outliers, dropped so they do not bend it.
+// Returns the surface at out_size and the mean of the fit over the paper pixels.
+std::pair<cv::Mat, double> fitSurface(const cv::Mat& channel, int degree, cv::Size out_size) {
   const int T = termCount(degree);
   const int N = channel.rows * channel.cols;
   cv::Mat A(N, T, CV_32F), b(N, 1, CV_32F);
@@ -56,17 +57,24 @@ cv::Mat fitSurface(const cv::Mat& channel, int degree, cv::Size out_size) {
       monomials(2.0 * (x + 0.5) / channel.cols - 1, 2.0 * (y + 0.5) / channel.rows - 1, degree, A.ptr<float>(n));
       b.at<float>(n) = channel.at<float>(y, x);
     }
-  std::vector<char> inlier(static_cast<std::size_t>(N), 1);
+  // Start from the bright pixels: paper is the brightest large thing in a blank-sheet photo.
+  std::vector<float> sorted(b.begin<float>(), b.end<float>());
+  std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() * 95 / 100), sorted.end());
+  const float paper = sorted[sorted.size() * 95 / 100];
+  if (paper < 0.02f) throw std::runtime_error("flat field: the blank sheet photo is black (lens cap on?)");
+  std::vector<char> inlier(static_cast<std::size_t>(N));
+  for (int n = 0; n < N; ++n) inlier[static_cast<std::size_t>(n)] = b.at<float>(n) > 0.35f * paper;
   cv::Mat coef;
-  for (int iter = 0; iter < 4; ++iter) {
+  for (int iter = 0; iter < 5; ++iter) {
     cv::Mat Ai, bi;
     for (int n = 0; n < N; ++n)
       if (inlier[static_cast<std::size_t>(n)]) {
         Ai.push_back(A.row(n));
         bi.push_back(b.row(n));
       }
-    if (Ai.rows < T * 4) throw std::runtime_error("flat field: blank sheet photo is mostly marks, not paper");
+    if (Ai.rows < T * 4) throw std::runtime_error("flat field: too little blank paper in the photo to model the light");
     cv::solve(Ai, bi, coef, cv::DECOMP_QR);
+    if (iter == 4) break;
     const cv::Mat fit = A * coef;
     for (int n = 0; n < N; ++n) {
       const float f = fit.at<float>(n), v = b.at<float>(n);
@@ -74,6 +82,14 @@ cv::Mat fitSurface(const cv::Mat& channel, int degree, cv::Size out_size) {
       inlier[static_cast<std::size_t>(n)] = r > -0.04f && r < 0.08f;
     }
   }
+  double paper_sum = 0;
+  int paper_n = 0;
+  const cv::Mat fit = A * coef;
+  for (int n = 0; n < N; ++n)
+    if (inlier[static_cast<std::size_t>(n)]) {
+      paper_sum += fit.at<float>(n);
+      ++paper_n;
+    }
   cv::Mat out(out_size, CV_32F);
   std::vector<float> m(static_cast<std::size_t>(T));
   for (int y = 0; y < out_size.height; ++y)
@@ -83,7 +99,7 @@ cv::Mat fitSurface(const cv::Mat& channel, int degree, cv::Size out_size) {
       for (int k = 0; k < T; ++k) v += m[static_cast<std::size_t>(k)] * coef.at<float>(k);
       out.at<float>(y, x) = static_cast<float>(v);
     }
-  return out;
+  return {out, paper_sum / std::max(paper_n, 1)};
 }
 
 cv::Size fitWithin(cv::Size s, int side) {
@@ -122,12 +138,10 @@ cv::Mat flatFieldGain(const cv::Mat& blank, const CalibrationParams& p) {
   const cv::Size out = fitWithin(f.size(), p.flat_stored_side);
   std::vector<cv::Mat> gain(3);
   for (int c = 0; c < 3; ++c) {
-    cv::Mat light = fitSurface(ch[static_cast<std::size_t>(c)], p.flat_degree, out);
-    double lo = 0;
-    cv::minMaxLoc(light, &lo);
-    if (lo <= 0.01) throw std::runtime_error("flat field: the blank sheet is black somewhere (not evenly lit paper?)");
-    const double mean = cv::mean(light)[0];
-    cv::divide(mean, light, gain[static_cast<std::size_t>(c)]);
+    auto [light, paper_mean] = fitSurface(ch[static_cast<std::size_t>(c)], p.flat_degree, out);
+    // Off the sheet the surface is extrapolated; bound it so the gain stays storable (< 2).
+    cv::max(light, paper_mean / 1.99, light);
+    cv::divide(paper_mean, light, gain[static_cast<std::size_t>(c)]);
   }
   cv::Mat g;
   cv::merge(gain, g);

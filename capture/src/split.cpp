@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include <nlohmann/json.hpp>
+#include <opencv2/aruco.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -54,11 +55,33 @@ void sortReadingOrder(std::vector<cv::Rect>& r) {
   }
 }
 
+// Printed markers are ink-dark squares as big as strokes: find them and blank them out.
+void eraseMarkers(const cv::Mat& image, cv::Mat& ink) {
+  cv::Mat g = image;
+  if (g.channels() == 3) cv::cvtColor(g, g, cv::COLOR_BGR2GRAY);
+  if (g.depth() == CV_16U) g.convertTo(g, CV_8U, 1.0 / 257.0);
+  std::vector<std::vector<cv::Point2f>> corners;
+  std::vector<int> ids;
+  cv::aruco::detectMarkers(g, cv::aruco::getPredefinedDictionary(cv::aruco::DICT_4X4_50), corners, ids);
+  for (const auto& q : corners) {
+    const cv::Point2f c = (q[0] + q[1] + q[2] + q[3]) * 0.25f;
+    std::vector<cv::Point> grown;
+    for (const auto& pt : q) grown.emplace_back(c + (pt - c) * 1.25f);  // and its quiet zone
+    cv::fillConvexPoly(ink, grown, cv::Scalar(0));
+  }
+}
+
 }  // namespace
 
-std::vector<cv::Rect> findStrokeRegions(const cv::Mat& image, const SplitParams& p) {
+std::vector<cv::Rect> findStrokeRegions(const cv::Mat& image, const SplitParams& p, const cv::Mat& ignore) {
   if (image.empty()) throw std::invalid_argument("split: empty image");
-  const cv::Mat ink = inkMask(image, p.ink_fraction);
+  cv::Mat ink = inkMask(image, p.ink_fraction);
+  if (!ignore.empty()) {
+    if (ignore.size() != ink.size() || ignore.type() != CV_8UC1)
+      throw std::invalid_argument("split: ignore mask must be CV_8UC1 of the image's size");
+    ink.setTo(0, ignore);
+  }
+  eraseMarkers(image, ink);
   // Opening with a disc wider than grid lines and printed digits leaves only strokes.
   cv::Mat body;
   const int k = std::max(3, p.thin_px | 1);
@@ -80,6 +103,9 @@ std::vector<cv::Rect> findStrokeRegions(const cv::Mat& image, const SplitParams&
                        stats.at<int>(i, cv::CC_STAT_WIDTH), stats.at<int>(i, cv::CC_STAT_HEIGHT));
     const cv::Mat in_comp = (labels(box) == i) & body(box);
     if (cv::countNonZero(in_comp) < p.min_area_px) continue;
+    // The table around the sheet: dark, touching the frame, bigger than any stroke.
+    const bool touches = box.x == 0 || box.y == 0 || box.br().x == image.cols || box.br().y == image.rows;
+    if (touches && (box.width > image.cols / 2 || box.height > image.rows / 2)) continue;
     rects.push_back((box - cv::Point(p.padding_px, p.padding_px) + cv::Size(2 * p.padding_px, 2 * p.padding_px)) & bounds);
   }
   sortReadingOrder(rects);
@@ -134,7 +160,21 @@ SplitResult splitCapture(db::Library& lib, std::int64_t capture_id, db::Role rol
   } else {
     ApplyOptions o;
     o.rectify = false;  // regions stay in capture pixels
-    res.regions = findStrokeRegions(calibratedCapture(lib, capture_id, o), p);
+    const cv::Mat img = calibratedCapture(lib, capture_id, o);
+    cv::Mat ignore;
+    if (cal && cal->homography && cal->px_per_mm) {
+      // Off the sheet is not ink: mask everything outside its outline (inset 2 mm).
+      cv::Matx33d H;
+      for (int i = 0; i < 9; ++i) H.val[i] = (*cal->homography)[static_cast<std::size_t>(i)];
+      const float in = static_cast<float>(2 * *cal->px_per_mm);
+      const float w = static_cast<float>(cal->rectified_size.width), h = static_cast<float>(cal->rectified_size.height);
+      std::vector<cv::Point2f> sheet = {{in, in}, {w - in, in}, {w - in, h - in}, {in, h - in}}, back;
+      cv::perspectiveTransform(sheet, back, cv::Matx33f(H.inv()));
+      std::vector<cv::Point> poly(back.begin(), back.end());
+      ignore = cv::Mat(img.size(), CV_8UC1, cv::Scalar(255));
+      cv::fillConvexPoly(ignore, poly, cv::Scalar(0));
+    }
+    res.regions = findStrokeRegions(img, p, ignore);
   }
   // Names unique within the medium: skip numbers already taken by an earlier split.
   std::set<std::string> taken;

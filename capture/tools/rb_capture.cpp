@@ -72,6 +72,7 @@ std::string stemOf(const std::string& name, std::int64_t capture) {
 int main(int argc, char** argv) {
   CLI::App app{"rb-capture: bring photographs of real strokes into a RealBrush library"};
   app.require_subcommand(1);
+  app.option_defaults()->always_capture_default();  // --help shows each default
 
   // detect
   auto* detect = app.add_subcommand("detect", "List connected cameras (libgphoto2) and webcams (/dev/video*)");

@@ -128,6 +128,15 @@ TEST(Split, GridModeFindsTheFilledCellsOfAPhotographedMarkerSheet) {
   cv::perspectiveTransform(centres, in_photo, H);
   for (std::size_t i = 0; i < centres.size(); ++i)
     EXPECT_TRUE(res.regions[i].contains(cv::Point(in_photo[i]))) << i << " " << res.regions[i];
+
+  // Components mode on the same photo: markers, the table around the sheet, grid lines,
+  // numbers and specks are all ignored; the four strokes remain.
+  const auto comp = rc::splitCapture(t.lib, *o.capture_id, db::Role::Shape, "comp");
+  ASSERT_EQ(comp.regions.size(), centres.size());
+  for (std::size_t i = 0; i < centres.size(); ++i)
+    EXPECT_EQ(regionsContaining(comp.regions, cv::Point(in_photo[i])), 1) << i;
+  // Without the calibration's sheet outline the generic rules still find exactly the strokes.
+  EXPECT_EQ(rc::findStrokeRegions(photo).size(), centres.size());
 }
 
 TEST(Split, GridModeWithoutMarkersCalibrationSaysWhatIsMissing) {

@@ -31,8 +31,9 @@ std::array<double, 3> whiteGains(const cv::Mat& white_photo, const cv::Rect& roi
                                  double white_target = 0.92);
 
 /// Lighting model of a blank sheet photo: a smooth per-channel surface (polynomial, fitted
-/// robustly so printed marks and specks do not bend it). Returns the gain map (CV_32FC3,
-/// mean 1 per channel, longer side flat_stored_side): multiply a photo by it to even out light.
+/// robustly to the paper only, so the table around the sheet, printed marks and specks do not
+/// bend it). Returns the gain map (CV_32FC3, about 1 on the paper, at most 1.99, longer side
+/// flat_stored_side): multiply a photo by it to even out light.
 cv::Mat flatFieldGain(const cv::Mat& blank_photo, const CalibrationParams& p = {});
 
 /// Photo times the gain map (resized smoothly to the photo), same depth as the input.

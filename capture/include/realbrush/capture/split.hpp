@@ -30,9 +30,12 @@ struct SplitParams {
   double min_cell_coverage = 0.01;
 };
 
-/// Stroke regions in image pixels, in reading order (top to bottom, then left to right).
-/// Components mode: connected ink blobs ignoring thin lines, numbers and specks.
-std::vector<cv::Rect> findStrokeRegions(const cv::Mat& image, const SplitParams& p = {});
+/// Stroke regions in image pixels, in reading order (top to bottom, then left to right):
+/// connected ink blobs, ignoring thin lines, printed numbers, specks, ArUco markers, the
+/// background around the sheet (a border-touching blob over half the frame) and pixels set
+/// in `ignore` (CV_8UC1, image size, optional).
+std::vector<cv::Rect> findStrokeRegions(const cv::Mat& image, const SplitParams& p = {},
+                                        const cv::Mat& ignore = cv::Mat());
 
 /// Grid mode on a rectified sheet image: one region per printed cell that holds ink.
 std::vector<cv::Rect> findStrokeCells(const cv::Mat& rectified, const SheetLayout& layout,
