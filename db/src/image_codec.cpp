@@ -90,6 +90,16 @@ std::optional<ImageHeader> peekTiff(const std::vector<std::uint8_t>& b) {
   return ImageHeader{clamp(w), clamp(h), "tiff"};
 }
 
+/// libjpeg decodes a truncated file with grey filler and only a warning, so look for the
+/// EOI marker ourselves. Entropy-coded data stuffs 0xFF as FF 00, so FF D9 near the end
+/// means the scan finished; cameras may append trailers after it, hence the window.
+bool hasJpegEnd(const std::vector<std::uint8_t>& b) {
+  std::size_t from = b.size() > (64u << 10) ? b.size() - (64u << 10) : 0;
+  for (std::size_t i = b.size(); i-- > from + 1;)
+    if (b[i - 1] == 0xFF && b[i] == 0xD9) return true;
+  return false;
+}
+
 }  // namespace
 
 std::optional<ImageHeader> peekImageHeader(const std::vector<std::uint8_t>& bytes) {
@@ -126,6 +136,8 @@ cv::Mat decodeImage(const std::vector<std::uint8_t>& bytes, const BlobLimits& li
                     const std::string& what, int flags) {
   ImageHeader h;
   checkImageHeader(bytes, limits, what, &h);
+  if (h.format == "jpeg" && !hasJpegEnd(bytes))
+    throw Error(what + ": jpeg is truncated (no end-of-image marker)");
   cv::Mat img;
   try {
     img = cv::imdecode(bytes, flags);

@@ -129,3 +129,15 @@ TEST(ImageCodec, BadInputCorpusFilesAllFailCleanly) {
   }
   EXPECT_GE(seen, 3);
 }
+
+TEST(ImageCodec, TruncatedJpegIsRefusedThoughLibjpegWouldFillItWithGrey) {
+  auto jpg = rbtest::photoBytes(".jpg", 64, 64, 9);
+  EXPECT_NO_THROW(decodeImage(jpg, {}, "whole"));
+  std::vector<std::uint8_t> cut(jpg.begin(), jpg.begin() + static_cast<long>(jpg.size() / 2));
+  std::string msg = errorOf([&] { decodeImage(cut, {}, "capture 9 'a.jpg'"); });
+  EXPECT_NE(msg.find("capture 9 'a.jpg': jpeg is truncated"), std::string::npos) << msg;
+  // A camera trailer after the end marker is fine.
+  auto trailer = jpg;
+  trailer.insert(trailer.end(), 500, 0x00);
+  EXPECT_NO_THROW(decodeImage(trailer, {}, "trailer"));
+}

@@ -488,3 +488,80 @@ TEST(Library, BlobLimitsApplyWhenReading) {
   auto lib2 = Library::open(path, OpenMode::ReadWrite, tiny);
   EXPECT_ERROR_HAS(lib2.derivedImage(1, "uv"), "derived 'uv'");
 }
+
+TEST(Library, CheckReportsACorruptCaptureAndAFormatMismatchNamingThem) {
+  TempDir dir;
+  auto path = dir / "a.rblib";
+  {
+    auto lib = Library::create(path);
+    auto s = rbtest::fillSmall(lib);
+    Capture c;
+    c.medium_id = s.medium;
+    auto jpg = rbtest::photoBytes(".jpg", 64, 64, 3);
+    c.bytes.assign(jpg.begin(), jpg.begin() + static_cast<long>(jpg.size() / 3));  // cut short
+    c.format = "jpeg";
+    c.original_name = "cut.jpg";
+    lib.addCapture(c);
+    c.bytes = rbtest::photoBytes(".png", 16, 16, 4);
+    c.format = "jpeg";  // says JPEG, holds a PNG
+    c.original_name = "liar.jpg";
+    lib.addCapture(c);
+    c.bytes = {1, 2, 3, 4, 5};
+    c.format = "raw";
+    c.original_name = "IMG_1.CR2";
+    auto raw = lib.addCapture(c);
+    EXPECT_ERROR_HAS(lib.decodeCapture(raw), "capture 4 'IMG_1.CR2': RAW captures are decoded by capture/");
+    EXPECT_EQ(lib.sizes(s.medium).raw_captures, 1);
+  }
+  auto lib = Library::open(path, OpenMode::ReadOnly);
+  std::vector<std::pair<int, int>> progress;
+  auto problems = lib.check([&](int done, int total) { progress.emplace_back(done, total); });
+  ASSERT_EQ(problems.size(), 2u);
+  EXPECT_NE(problems[0].find("a.rblib: capture 2 'cut.jpg'"), std::string::npos) << problems[0];
+  EXPECT_NE(problems[1].find("capture 3 'liar.jpg': stored as jpeg but the bytes are png"), std::string::npos)
+      << problems[1];
+  ASSERT_FALSE(progress.empty());
+  EXPECT_EQ(progress.back().first, progress.back().second);
+  EXPECT_EQ(progress.back().second, 4);  // four captures (RAW counted, not decoded)
+}
+
+TEST(Library, CaptureOverTheBlobLimitIsRefusedOnWriteAndRead) {
+  TempDir dir;
+  auto path = dir / "a.rblib";
+  std::vector<std::uint8_t> big(3u << 20, 7);  // 3 MiB
+  {
+    auto lib = Library::create(path);
+    auto m = lib.addMedium({0, "oil", "", ""});
+    Capture c;
+    c.medium_id = m;
+    c.bytes = big;
+    c.format = "raw";
+    c.original_name = "big.raw";
+    lib.addCapture(c);
+  }
+  BlobLimits lim;
+  lim.max_blob_bytes = 1000;
+  auto lib = Library::open(path, OpenMode::ReadWrite, lim);
+  // SQLite itself refuses to load it (its length limit is set just above ours)...
+  EXPECT_ERROR_HAS(lib.capture(1), "a.rblib: capture 1");
+  EXPECT_NO_THROW(lib.capture(1, false));
+  Capture c;
+  c.medium_id = 1;
+  c.bytes = std::vector<std::uint8_t>(2000, 1);
+  c.format = "raw";
+  c.original_name = "also-big.raw";
+  // ...and the write path checks our limit with a clear message.
+  EXPECT_ERROR_HAS(lib.addCapture(c), "capture 'also-big.raw': 2000 bytes, over the 1000 byte limit");
+}
+
+TEST(Library, MovedLibraryKeepsWorking) {
+  TempDir dir;
+  auto lib = Library::create(dir / "a.rblib");
+  rbtest::fillSmall(lib);
+  Library moved = std::move(lib);
+  EXPECT_EQ(moved.media().size(), 1u);
+  Library other = Library::create(dir / "b.rblib");
+  other = std::move(moved);
+  EXPECT_EQ(other.file(), dir / "a.rblib");
+  EXPECT_EQ(other.stats(1).shape.annotated, 1);
+}
