@@ -13,3 +13,7 @@ target_link_libraries(capture_tests PRIVATE realbrush::capture GTest::gtest_main
                       opencv_imgcodecs opencv_aruco nlohmann_json::nlohmann_json)
 target_include_directories(capture_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 gtest_discover_tests(capture_tests TEST_PREFIX "capture." DISCOVERY_TIMEOUT 60)
+if(TARGET rb-capture)
+  add_test(NAME capture.cli.EndToEnd COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_smoke.sh $<TARGET_FILE:rb-capture>)
+  set_tests_properties(capture.cli.EndToEnd PROPERTIES TIMEOUT 300)
+endif()
