@@ -1,0 +1,130 @@
+// Exemplar processing (§4): from a photograph plus a person's marks (db::Annotation) to what
+// the runtime paints with (the derived records of runtime/exemplar_data.hpp). Headless; the
+// studio and rb-annotate both call exactly this.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <opencv2/core/mat.hpp>
+
+#include "realbrush/db/library.hpp"
+#include "realbrush/db/records.hpp"
+#include "realbrush/runtime/exemplar_data.hpp"
+#include "realbrush/runtime/geometry.hpp"
+#include "realbrush/runtime/interaction.hpp"
+
+namespace realbrush::annotate {
+
+/// Extraction refused an exemplar; the message says why (callers prefix the exemplar name).
+class ExtractError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Parameters of extraction. Version 1. Ranges in the comments.
+struct ExtractParams {
+  int version = 1;
+  int crop_margin = 16;              ///< px kept around a shape stroke's mask (0..200)
+  double white_percentile = 0.95;    ///< paper white: this brightness percentile (0.5..0.999)
+  int background_grid = 48;          ///< flat field estimated on a grid this many cells across (8..256)
+  /// Auto mask threshold: paper L minus this fraction of the paper-to-stroke contrast, the
+  /// two levels found by Otsu on flat-fielded lightness (0.02..0.9).
+  double mask_contrast_fraction = 0.15;
+  int join_distance = 3;             ///< px: mask components this close to the main one join it
+  double min_stroke_pixels = 150;    ///< a smaller mask is "too small" (px)
+  double smear_density_threshold = 0.15;  ///< relative pigment density for F and B (smear)
+  double smudge_difference = 0.15;   ///< fraction of the stroke contrast a smudge must change
+  double attenuation_sigma = 4.0;    ///< px, blur of Ω's sides for the attenuation mask
+  int feature_size = 50;             ///< side of the §6.2 feature square
+  double feature_padding = 0.5;      ///< fraction of Ω's extent added on each side
+  int min_feature_matches = 12;      ///< ORB/RANSAC inliers needed to accept a registration
+  runtime::VectorizeParams vectorize;
+  runtime::UVParams uv;
+  runtime::InteractionParams interaction;
+};
+
+/// One vectorized stroke in the crop frame.
+struct StrokeGeometry {
+  cv::Mat mask;                      ///< CV_8UC1 0/255, the stroke (no margin)
+  cv::Mat domain;                    ///< mask plus outline margin: where u,v is defined
+  runtime::Vectorization vectorization;
+  cv::Mat uv;                        ///< CV_32FC2, NaN outside the domain
+};
+
+struct ShapeResult {
+  cv::Rect crop;                     ///< in capture px
+  cv::Mat lightness;                 ///< CV_32FC1 L* 0..100, crop frame, flat-fielded
+  double threshold = 0;              ///< lightness threshold used for the mask
+  StrokeGeometry stroke;
+  /// The derived records (names of runtime/exemplar_data.hpp).
+  std::vector<db::Derived> toDerived() const;
+};
+
+struct PairResult {
+  db::Role role = db::Role::Smear;
+  cv::Rect crop;                     ///< in capture px (the annotation's region)
+  cv::Mat lightness;                 ///< CV_32FC1 L*, crop frame
+  StrokeGeometry foreground, background;
+  cv::Mat overlap, trailing;         ///< Ω, Ψ
+  runtime::derived::InteractionGeometry interaction;
+  cv::Mat smear_operator;            ///< CV_32FC1 0..1 (smear), empty otherwise
+  cv::Mat smudge_operator;           ///< CV_32FC1 0..1 (smudge), empty otherwise
+  cv::Mat attenuation;               ///< CV_32FC1 0..1 (smudge), empty otherwise
+  cv::Mat feature;                   ///< CV_32FC1 size x 2*size: channel 1 over channel 2
+  cv::Mat before_aligned;            ///< CV_32FC1 L* of the aligned "before" photo, or empty
+  std::vector<db::Derived> toDerived() const;
+};
+
+/// Single stroke (§4.1). photo: the decoded capture (8-bit BGR or gray).
+ShapeResult extractShape(const cv::Mat& photo, const db::Annotation& a, const ExtractParams& p = {});
+
+/// Crossing pair (§4.2). before_photo: the "before" capture or empty.
+PairResult extractPair(const cv::Mat& photo, const cv::Mat& before_photo, const db::Annotation& a,
+                       db::Role role, const ExtractParams& p = {});
+
+/// A spine suggested from a stroke mask alone: the longest path of the mask's skeleton,
+/// smoothed, its forked ends trimmed and extended along their tangents into the tips.
+/// Direction: starts at the end nearer start_hint, or without a hint at the end nearer the
+/// image's top-left corner (smaller x + y). Throws ExtractError on an empty mask.
+runtime::Polyline suggestSpine(const cv::Mat& mask, std::optional<cv::Point2f> start_hint = std::nullopt);
+
+/// Flat-fielded colour of an area of a photo: paper white becomes 1 in every channel.
+/// CV_32FC3 BGR, the area's size.
+cv::Mat flatField(const cv::Mat& photo, const cv::Rect& area, const ExtractParams& p = {});
+/// CIELAB L* (0..100) of a flat-fielded CV_32FC3 image.
+cv::Mat lightnessOf(const cv::Mat& bgr01);
+
+// --- whole libraries -------------------------------------------------------------------------
+
+struct ExemplarOutcome {
+  std::int64_t id = 0;
+  std::string medium, name;
+  db::Role role = db::Role::Shape;
+  bool extracted = false;
+  std::string reason;                ///< why it failed
+  double seconds = 0;
+};
+struct ExtractionReport {
+  int extracted = 0, failed = 0;
+  std::vector<ExemplarOutcome> outcomes;
+};
+struct ExemplarFilter {
+  std::optional<std::string> medium;    ///< only this medium (by name)
+  std::optional<std::string> exemplar;  ///< only this exemplar (by name)
+};
+/// done, total, the exemplar just finished.
+using Progress = std::function<void(int, int, const ExemplarOutcome&)>;
+
+/// Extracts every matching exemplar: decodes its capture, extracts, and writes all derived
+/// records with one Library::replaceDerived (state Extracted), or Library::markFailed with
+/// the reason on a clear failure; the others go on. Re-runnable. Throws ExtractError when
+/// the filter names a medium or exemplar that does not exist.
+ExtractionReport extractLibrary(db::Library& lib, const ExemplarFilter& filter = {},
+                                const Progress& progress = {}, const ExtractParams& p = {});
+
+}  // namespace realbrush::annotate

@@ -1,0 +1,98 @@
+// rb-annotate: exemplar processing from the command line.
+//   rb-annotate extract LIBRARY [--medium NAME] [--exemplar NAME]
+//   rb-annotate show LIBRARY EXEMPLAR -o overlay.png [--medium NAME]
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <string>
+
+#include <CLI/CLI.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "realbrush/annotate/extract.hpp"
+#include "realbrush/annotate/overlay.hpp"
+#include "realbrush/db/library.hpp"
+
+namespace fs = std::filesystem;
+using namespace realbrush;
+
+namespace {
+
+void progressBar(int done, int total, const annotate::ExemplarOutcome& o) {
+  const int width = 30;
+  const int filled = total > 0 ? done * width / total : width;
+  std::fprintf(stderr, "\r[%s%s] %d/%d %-28s", std::string(filled, '#').c_str(), std::string(width - filled, '.').c_str(),
+               done, total, o.name.c_str());
+  if (!o.extracted) std::fprintf(stderr, "\n  failed: %s: %s\n", o.name.c_str(), o.reason.c_str());
+  if (done == total) std::fprintf(stderr, "\n");
+  std::fflush(stderr);
+}
+
+void writeAtomically(const fs::path& file, const std::vector<uchar>& bytes) {
+  const fs::path tmp = file.string() + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw std::runtime_error(tmp.string() + ": cannot write");
+    out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+    if (!out) throw std::runtime_error(tmp.string() + ": write failed");
+  }
+  fs::rename(tmp, file);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"rb-annotate: turn annotated photos into exemplars (RealBrush §4)"};
+  app.require_subcommand(1);
+  std::string library, medium, exemplar, output;
+
+  auto* ex = app.add_subcommand("extract", "Extract every annotated exemplar (re-runnable)");
+  ex->add_option("library", library, "Library file (.rblib)")->required()->check(CLI::ExistingFile);
+  ex->add_option("--medium", medium, "Only this medium");
+  ex->add_option("--exemplar", exemplar, "Only this exemplar");
+
+  auto* show = app.add_subcommand("show", "Draw an extracted exemplar's geometry and operators");
+  show->add_option("library", library, "Library file (.rblib)")->required()->check(CLI::ExistingFile);
+  show->add_option("exemplar", exemplar, "Exemplar name")->required();
+  show->add_option("-o,--output", output, "PNG to write")->required();
+  show->add_option("--medium", medium, "Medium of the exemplar (when the name is not unique)");
+
+  CLI11_PARSE(app, argc, argv);
+  try {
+    if (ex->parsed()) {
+      db::Library lib = db::Library::open(library);
+      annotate::ExemplarFilter f;
+      if (!medium.empty()) f.medium = medium;
+      if (!exemplar.empty()) f.exemplar = exemplar;
+      const auto report = annotate::extractLibrary(lib, f, progressBar);
+      double total = 0;
+      for (const auto& o : report.outcomes) total += o.seconds;
+      std::printf("%s: %d extracted, %d failed (%.2f s, %.0f ms per exemplar)\n", library.c_str(), report.extracted,
+                  report.failed, total, report.outcomes.empty() ? 0.0 : 1000 * total / report.outcomes.size());
+      return report.failed > 0 ? 2 : 0;
+    }
+    if (show->parsed()) {
+      db::Library lib = db::Library::open(library, db::OpenMode::ReadOnly);
+      std::optional<std::int64_t> id;
+      for (const auto& m : lib.media()) {
+        if (!medium.empty() && m.name != medium) continue;
+        if (auto e = lib.findExemplar(m.id, exemplar)) {
+          if (id) throw std::runtime_error("exemplar '" + exemplar + "' exists in several media; give --medium");
+          id = e->id;
+        }
+      }
+      if (!id) throw std::runtime_error(library + ": no exemplar named '" + exemplar + "'");
+      const cv::Mat img = annotate::renderOverlay(lib, *id);
+      std::vector<uchar> png;
+      if (!cv::imencode(".png", img, png)) throw std::runtime_error("PNG encoding failed");
+      writeAtomically(output, png);
+      std::printf("%s\n", output.c_str());
+      return 0;
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "rb-annotate: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
