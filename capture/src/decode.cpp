@@ -154,6 +154,37 @@ int tiffError(TIFF*, void* user, const char* module, const char* fmt, va_list ap
 }
 int tiffWarning(TIFF*, void*, const char*, const char*, va_list) { return 1; }  // unknown tags are common
 
+// Every strip or tile of the current directory must lie inside the file: a file cut short
+// mid-transfer otherwise decodes into rows of zeros without complaint (TIFF-based RAWs too).
+void checkDataInFile(TIFF* t, std::size_t file_size, const std::string& name, const char* what) {
+  const bool tiled = TIFFIsTiled(t);
+  const std::uint32_t n = tiled ? TIFFNumberOfTiles(t) : TIFFNumberOfStrips(t);
+  std::uint64_t *offsets = nullptr, *counts = nullptr;
+  if (!TIFFGetField(t, tiled ? TIFFTAG_TILEOFFSETS : TIFFTAG_STRIPOFFSETS, &offsets) ||
+      !TIFFGetField(t, tiled ? TIFFTAG_TILEBYTECOUNTS : TIFFTAG_STRIPBYTECOUNTS, &counts) || !offsets || !counts)
+    return;  // no image data in this directory (a DNG's IFD0 may hold only a preview)
+  for (std::uint32_t i = 0; i < n; ++i)
+    if (offsets[i] > file_size || counts[i] > file_size - offsets[i])
+      bad(name, std::string("truncated ") + what + ": image data runs past the end of the file (" +
+                    std::to_string(file_size) + " bytes; " + (tiled ? "tile " : "strip ") + std::to_string(i) +
+                    " ends at byte " + std::to_string(offsets[i] + counts[i]) + ")");
+}
+
+void checkAllDataInFile(TIFF* t, std::size_t file_size, const std::string& name, const char* what) {
+  checkDataInFile(t, file_size, name, what);
+  std::uint16_t nsub = 0;
+  std::uint64_t* sub = nullptr;
+  if (TIFFGetField(t, TIFFTAG_SUBIFD, &nsub, &sub) && sub) {
+    const std::vector<std::uint64_t> subs(sub, sub + std::min<std::uint16_t>(nsub, 16));
+    for (std::uint64_t off : subs)
+      if (TIFFSetSubDirectory(t, off)) checkDataInFile(t, file_size, name, what);
+  }
+}
+
+// A TIFF-structured RAW named as such (.dng, .nef...): only the data-extent check; libtiff
+// not understanding a maker's layout is not an error (libraw decides).
+void checkTiffRawExtents(const std::vector<std::uint8_t>& b, const std::string& name);
+
 // Returns false when the TIFF is a DNG (a camera RAW in TIFF clothes): libraw reads it instead.
 bool tiffHeader(const std::vector<std::uint8_t>& b, const std::string& name, const DecodeLimits& lim,
                 PhotoHeader& h, json& meta) {
@@ -168,7 +199,10 @@ bool tiffHeader(const std::vector<std::uint8_t>& b, const std::string& name, con
   if (!t) bad(name, "not a readable TIFF" + (m.errors.empty() ? std::string() : " (" + m.errors + ")"));
   std::unique_ptr<TIFF, void (*)(TIFF*)> guard(t, TIFFClose);
   void* dng_version = nullptr;
-  if (TIFFGetField(t, TIFFTAG_DNGVERSION, &dng_version)) return false;
+  if (TIFFGetField(t, TIFFTAG_DNGVERSION, &dng_version)) {
+    checkAllDataInFile(t, b.size(), name, "DNG");
+    return false;
+  }
   std::uint32_t w = 0, hh = 0;
   std::uint16_t bps = 0, spp = 1, orient = 1, photometric = 0, planar = 1;
   TIFFGetField(t, TIFFTAG_IMAGEWIDTH, &w);
@@ -202,6 +236,8 @@ bool tiffHeader(const std::vector<std::uint8_t>& b, const std::string& name, con
   if (TIFFGetField(t, TIFFTAG_DATETIME, &s) && s) h.taken_at = exifDateToIso(s);
   meta["photometric"] = photometric;
   meta["samples_per_pixel"] = spp;
+  checkAllDataInFile(t, b.size(), name, "TIFF");  // last: it moves to other directories
+  if (!m.errors.empty()) bad(name, "corrupt TIFF (" + m.errors + ")");
   return true;
 }
 
@@ -243,6 +279,19 @@ void rawHeader(const std::vector<std::uint8_t>& b, const std::string& name, cons
     h.taken_at = buf;
   }
   meta["raw_size"] = {s.raw_width, s.raw_height};
+}
+
+void checkTiffRawExtents(const std::vector<std::uint8_t>& b, const std::string& name) {
+  MemTiff m{&b, 0, {}};
+  std::unique_ptr<TIFFOpenOptions, void (*)(TIFFOpenOptions*)> opts(TIFFOpenOptionsAlloc(), TIFFOpenOptionsFree);
+  TIFFOpenOptionsSetErrorHandlerExtR(opts.get(), tiffError, &m);
+  TIFFOpenOptionsSetWarningHandlerExtR(opts.get(), tiffWarning, &m);
+  TIFFOpenOptionsSetMaxSingleMemAlloc(opts.get(), 64 << 20);
+  TIFF* t = TIFFClientOpenExt(name.c_str(), "rm", &m, tiffRead, tiffWrite, tiffSeek, tiffClose, tiffSize, tiffMap,
+                              tiffUnmap, opts.get());
+  if (!t) return;
+  std::unique_ptr<TIFF, void (*)(TIFF*)> guard(t, TIFFClose);
+  checkAllDataInFile(t, b.size(), name, "RAW");
 }
 
 cv::Mat applyOrientation(cv::Mat img, int o) {
@@ -305,6 +354,8 @@ PhotoHeader readPhotoHeader(const std::vector<std::uint8_t>& bytes, const std::s
     pngHeader(bytes, name, h);
   } else if (h.format == "tiff" && tiffHeader(bytes, name, lim, h, meta)) {
   } else if (h.format == "tiff" || h.format == "raw") {
+    if (h.format == "raw" && bytes[0] == bytes[1] && (bytes[0] == 'I' || bytes[0] == 'M'))
+      checkTiffRawExtents(bytes, name);  // DNG, NEF, CR2, ARW... are TIFF inside
     h.format = "raw";
     rawHeader(bytes, name, lim, h, meta);
   } else {

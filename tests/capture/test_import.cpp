@@ -138,6 +138,77 @@ std::vector<std::uint8_t> tiffWithTags(const std::vector<std::array<std::uint32_
   return t;
 }
 
+// A TIFF laid out as cameras write them: header, directory, tag data, then the pixels, so that
+// cutting the file short loses pixels but keeps the directory. Tag 273 (StripOffsets) is
+// filled in to point at the pixels.
+struct TiffEntry {
+  std::uint16_t tag, type;
+  std::uint32_t count;
+  std::vector<std::uint8_t> data;  ///< little-endian values
+};
+std::vector<std::uint8_t> le(std::initializer_list<std::uint32_t> vs, int width) {
+  std::vector<std::uint8_t> b;
+  for (auto v : vs)
+    for (int i = 0; i < width; ++i) b.push_back(static_cast<std::uint8_t>(v >> (8 * i)));
+  return b;
+}
+std::vector<std::uint8_t> str(const std::string& s) {
+  std::vector<std::uint8_t> b(s.begin(), s.end());
+  b.push_back(0);
+  return b;
+}
+std::vector<std::uint8_t> directoryFirstTiff(std::vector<TiffEntry> entries, const std::vector<std::uint8_t>& pixels) {
+  std::sort(entries.begin(), entries.end(), [](auto& a, auto& b) { return a.tag < b.tag; });
+  const std::uint32_t ifd_size = 2 + 12 * static_cast<std::uint32_t>(entries.size()) + 4;
+  std::uint32_t extra = 8 + ifd_size;
+  for (auto& e : entries) if (e.data.size() > 4) extra += static_cast<std::uint32_t>((e.data.size() + 1) & ~std::size_t{1});
+  const std::uint32_t pixel_offset = extra;
+  std::vector<std::uint8_t> out = {'I', 'I', 42, 0, 8, 0, 0, 0}, tail;
+  auto put = [&](const std::vector<std::uint8_t>& v) { out.insert(out.end(), v.begin(), v.end()); };
+  put(le({static_cast<std::uint32_t>(entries.size())}, 2));
+  std::uint32_t next_extra = 8 + ifd_size;
+  for (auto& e : entries) {
+    if (e.tag == 273) e.data = le({pixel_offset}, 4);
+    put(le({e.tag, e.type}, 2));
+    put(le({e.count}, 4));
+    if (e.data.size() <= 4) {
+      std::vector<std::uint8_t> v = e.data;
+      v.resize(4, 0);
+      put(v);
+    } else {
+      put(le({next_extra}, 4));
+      tail.insert(tail.end(), e.data.begin(), e.data.end());
+      if (e.data.size() & 1) tail.push_back(0);
+      next_extra += static_cast<std::uint32_t>((e.data.size() + 1) & ~std::size_t{1});
+    }
+  }
+  put(le({0}, 4));
+  put(tail);
+  put(pixels);
+  return out;
+}
+std::vector<std::uint8_t> directoryFirstDng(std::uint32_t w, std::uint32_t h) {
+  std::vector<std::uint8_t> pixels;
+  for (std::uint32_t y = 0; y < h; ++y)
+    for (std::uint32_t x = 0; x < w; ++x) {
+      const auto v = le({1000 + x * 60000 / w}, 2);
+      pixels.insert(pixels.end(), v.begin(), v.end());
+    }
+  std::vector<std::uint8_t> matrix;
+  for (int i = 0; i < 9; ++i) {
+    const auto v = le({i % 4 == 0 ? 1u : 0u, 1u}, 4);
+    matrix.insert(matrix.end(), v.begin(), v.end());
+  }
+  return directoryFirstTiff({{254, 4, 1, le({0}, 4)}, {256, 4, 1, le({w}, 4)}, {257, 4, 1, le({h}, 4)},
+                             {258, 3, 1, le({16}, 2)}, {259, 3, 1, le({1}, 2)}, {262, 3, 1, le({32803}, 2)},
+                             {271, 2, 10, str("RealBrush")}, {272, 2, 8, str("TestCam")}, {273, 4, 1, {}},
+                             {277, 3, 1, le({1}, 2)}, {278, 4, 1, le({h}, 4)}, {279, 4, 1, le({w * h * 2}, 4)},
+                             {284, 3, 1, le({1}, 2)}, {33421, 3, 2, le({2, 2}, 2)}, {33422, 1, 4, {0, 1, 1, 2}},
+                             {50706, 1, 4, {1, 4, 0, 0}}, {50708, 2, 18, str("RealBrush TestCam")},
+                             {50721, 10, 9, matrix}},
+                            pixels);
+}
+
 std::vector<std::uint8_t> jpegWithSof(std::uint16_t w, std::uint16_t h) {
   std::vector<std::uint8_t> j = encode(".jpg", testPhoto(16, 16, 1));
   for (std::size_t i = 2; i + 9 < j.size(); ++i)
@@ -316,6 +387,8 @@ TEST(Import, BadInputCorpusFailsNamingTheFileAndLeavesTheLibraryUnchanged) {
   const auto good_jpeg = encode(".jpg", testPhoto(64, 64, 10));
   const auto good_png = encode(".png", testPhoto(64, 64, 11));
   const auto good_tiff16 = encode(".tiff", testPhoto(64, 64, 12, CV_16U));
+  const auto good_lzw = encode(".tiff", testPhoto(64, 64, 13));  // OpenCV writes LZW
+  const auto good_dng = directoryFirstDng(64, 48);
   std::vector<BadCase> cases = {
       {"empty.png", {}, "empty"},
       {"text.jpg", {'h', 'e', 'l', 'l', 'o', ' ', 'w', 'o', 'r', 'l', 'd'}, "not a photo"},
@@ -333,9 +406,13 @@ TEST(Import, BadInputCorpusFailsNamingTheFileAndLeavesTheLibraryUnchanged) {
       {"absurd-bits.tif", tiffWithTags({{256, 4, 64}, {257, 4, 64}, {258, 3, 999}, {262, 3, 1}, {273, 4, 200}, {277, 3, 1}, {279, 4, 4096}}), "TIFF"},
       {"absurd-size.tif", tiffWithTags({{256, 4, 100000}, {257, 4, 100000}, {258, 3, 8}, {262, 3, 1}, {273, 4, 200}, {277, 3, 1}, {279, 4, 4096}}), "100000x100000"},
       {"strips-past-end.tif", tiffWithTags({{256, 4, 256}, {257, 4, 256}, {258, 3, 8}, {262, 3, 1}, {273, 4, 0x7fffff00u}, {277, 3, 1}, {279, 4, 65536}}), "TIFF"},
+      {"truncated-lzw.tif", {good_lzw.begin(), good_lzw.begin() + static_cast<long>(good_lzw.size() * 2 / 3)}, "TIFF"},
+      {"truncated.dng", {good_dng.begin(), good_dng.begin() + static_cast<long>(good_dng.size() / 2)}, "truncated RAW"},
       {"garbage.dng", [] { std::vector<std::uint8_t> b = {'I', 'I', 42, 0, 8, 0, 0, 0}; b.resize(300, 0xEE); return b; }(), "RAW"},
   };
   for (const auto& c : cases) writeBytes(d / c.name, c.bytes);
+  // The directory-first DNG itself is fine: only its cut-short copy is bad.
+  ASSERT_NO_THROW(rc::decodePhoto(good_dng, "good.dng"));
   const auto before = t.lib.stats(t.medium);
   for (const auto& c : cases) {
     const auto o = rc::importFile(t.lib, t.medium, d / c.name);
