@@ -11,7 +11,13 @@ namespace realbrush::db::detail {
 using nlohmann::json;
 
 namespace {
+// A polyline of a million points is ~30 MB of text; anything larger is not ours.
+constexpr std::size_t kMaxJsonBytes = 64u << 20;
+
 json parse(const std::string& text, const std::string& what) {
+  if (text.size() > kMaxJsonBytes)
+    throw Error(what + ": " + std::to_string(text.size()) + " bytes of JSON, over the " +
+                std::to_string(kMaxJsonBytes) + " byte limit");
   json j = json::parse(text, nullptr, /*allow_exceptions=*/false);
   if (j.is_discarded()) throw Error(what + ": not valid JSON");
   return j;
