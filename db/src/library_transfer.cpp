@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <cstring>
 #include <map>
+#include <optional>
 
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -160,6 +161,42 @@ std::int64_t copyMedium(const LibraryState& src, std::int64_t medium_id, Library
   return new_medium;
 }
 
+/// The schema version of a file, read without parsing its schema (0 when unreadable: the
+/// full open that follows reports why).
+int fileVersion(const std::filesystem::path& file, const std::string& label) {
+  try {
+    detail::Connection c(file.string(), SQLITE_OPEN_READONLY);
+    sqlite3_db_config(c.get(), SQLITE_DBCONFIG_DEFENSIVE, 1, nullptr);
+    Statement s(c, "PRAGMA user_version", label);
+    return s.step() ? static_cast<int>(s.int64(0)) : 0;
+  } catch (const Error&) {
+    return schemaVersion();  // let Library::open give the real message
+  }
+}
+
+/// A copy of a library file (and its WAL) beside `near`, removed with its migration backup.
+struct TempCopy {
+  std::filesystem::path path;
+  TempCopy(const std::filesystem::path& src, const std::filesystem::path& near) {
+    path = near;
+    path += ".import-" + std::to_string(::getpid());
+    std::error_code ec;
+    std::filesystem::copy_file(src, path, std::filesystem::copy_options::overwrite_existing, ec);
+    if (ec) throw Error(src.string() + ": cannot copy for migration: " + ec.message());
+    std::filesystem::path wal = src.string() + "-wal";
+    if (std::filesystem::exists(wal))
+      std::filesystem::copy_file(wal, path.string() + "-wal", std::filesystem::copy_options::overwrite_existing, ec);
+  }
+  ~TempCopy() {
+    std::error_code ec;
+    for (const auto& entry : std::filesystem::directory_iterator(path.parent_path(), ec))
+      if (entry.path().filename().string().rfind(path.filename().string(), 0) == 0)
+        std::filesystem::remove(entry.path(), ec);
+  }
+  TempCopy(const TempCopy&) = delete;
+  TempCopy& operator=(const TempCopy&) = delete;
+};
+
 }  // namespace
 
 void Library::exportMedium(std::int64_t medium_id, const std::filesystem::path& dest) const {
@@ -196,7 +233,15 @@ std::vector<std::int64_t> Library::importFrom(const std::filesystem::path& other
   std::error_code ec;
   if (std::filesystem::equivalent(other, impl_->file, ec))
     throw Error(impl_->ctx("cannot import a library into itself"));
-  Library src = Library::open(other, OpenMode::ReadOnly, impl_->limits);
+  // An older file is migrated in a private copy: importing must not change the other file.
+  std::optional<TempCopy> copy;
+  std::filesystem::path from = other;
+  if (fileVersion(other, impl_->label) < schemaVersion()) {
+    copy.emplace(other, impl_->file);
+    from = copy->path;
+  }
+  Library src = Library::open(from, copy ? OpenMode::ReadWrite : OpenMode::ReadOnly, impl_->limits);
+  src.impl_->label = other.string();
   auto t = impl_->txn("import of " + other.string());
   std::vector<std::int64_t> ids;
   CopyMaps maps;

@@ -181,7 +181,8 @@ int main(int argc, char** argv) {
   exp->add_option("OUT", out, "new library file to write (must not exist)")->required();
 
   auto* imp = app.add_subcommand("import", "Merge every medium of OTHER into FILE in one transaction. A "
-                                           "medium name already in FILE is refused unless --rename.");
+                                           "medium name already in FILE is refused unless --rename. OTHER is never changed (an "
+                                           "older OTHER is migrated in a private copy).");
   imp->add_option("FILE", file, "library file to import into")->required();
   imp->add_option("OTHER", other, "library file to import from (read only)")->required();
   imp->add_flag("--rename", rename, "import a clashing medium as 'name (2)' instead of failing");

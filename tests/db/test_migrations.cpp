@@ -2,6 +2,8 @@
 // version's SQL), to a schema identical to a fresh file's; newer files are refused.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <sqlite3.h>
 
 #include "helpers.hpp"
@@ -155,4 +157,27 @@ TEST(Migrations, AFailedStepRollsBackWholeAndLeavesThePreviousVersion) {
   sqlite3_close(db);
   // And the library refuses the file: its schema is not one we made.
   EXPECT_THROW(Library::open(path), Error);
+}
+
+TEST(Migrations, ImportFromAnOlderFileMigratesAPrivateCopyAndLeavesTheFileAlone) {
+  TempDir dir;
+  auto old = dir / "v1.rblib";
+  makeOldLibrary(old, 1);
+  rbtest::rawExec(old,
+                  "INSERT INTO media (id, name, description, created_at) VALUES (1, 'oil', 'd', 't');"
+                  "INSERT INTO captures (id, medium_id, bytes, sha256, format, width, height) VALUES "
+                  "(1, 1, x'0102', '" + std::string(64, 'a') + "', 'raw', 10, 20);");
+  const auto before = rbtest::readFile(old);
+  {
+    auto lib = Library::create(dir / "new.rblib");
+    auto ids = lib.importFrom(old);
+    ASSERT_EQ(ids.size(), 1u);
+    EXPECT_EQ(lib.medium(ids[0]).name, "oil");
+    EXPECT_EQ(lib.captures(ids[0], true).at(0).bytes, (std::vector<std::uint8_t>{1, 2}));
+  }
+  EXPECT_EQ(rbtest::readFile(old), before);
+  std::vector<std::string> left;
+  for (const auto& e : std::filesystem::directory_iterator(dir.path())) left.push_back(e.path().filename().string());
+  std::sort(left.begin(), left.end());
+  EXPECT_EQ(left, (std::vector<std::string>{"new.rblib", "v1.rblib"}));
 }
