@@ -105,14 +105,14 @@ StrokeSpec randomShapeStroke(Medium m, const cv::Rect& room, float k, bool singl
     SpineParams p;
     const float shrink = std::pow(0.9f, static_cast<float>(attempt));
     const float maxlen = room.width * 0.95f;
-    p.length = (0.3f + 0.7f * u(rng)) * maxlen * shrink;
+    p.length = (single ? 0.55f + 0.45f * u(rng) : 0.3f + 0.7f * u(rng)) * maxlen * shrink;
     p.width = (single ? 70 + 90 * u(rng) : 40 + 80 * u(rng)) * k * (m == Medium::Charcoal ? 0.8f : 1.0f);
     p.angle = (u(rng) - 0.5f) * (single ? 0.9f : 0.6f) + (u(rng) < 0.3f ? kPi : 0.0f);
     p.bend = (u(rng) - 0.5f) * 0.6f;
     p.s_curve = u(rng) < 0.35f ? (u(rng) - 0.5f) * 0.7f : 0.0f;
-    p.start_taper = u(rng) < 0.25f ? 0.0f : 0.03f + 0.2f * u(rng);
+    p.start_taper = 0.04f + 0.18f * u(rng);
     p.end_taper = 0.05f + 0.35f * u(rng);
-    p.tip = 0.15f + 0.5f * u(rng);
+    p.tip = 0.08f + 0.35f * u(rng);
     p.pressure_var = 0.1f + 0.3f * u(rng);
     p.start = {0, 0};
     StrokeSpec st = makeStroke(p, rng);

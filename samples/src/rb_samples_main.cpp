@@ -5,6 +5,8 @@
 #include <iostream>
 #include <sstream>
 
+#include <malloc.h>
+
 #include <CLI/CLI.hpp>
 
 #include "realbrush/samples/maker.hpp"
@@ -48,6 +50,10 @@ int main(int argc, char** argv) {
   load_cmd->add_flag("--replace", load.replace, "Replace sample media already in the library");
 
   CLI11_PARSE(app, argc, argv);
+  // Photo-sized buffers come and go per photo: keep them in the heap instead of returning
+  // them to the kernel each time (page faults were a third of the run time).
+  mallopt(M_MMAP_THRESHOLD, 512 << 20);
+  mallopt(M_TRIM_THRESHOLD, 1024 << 20);
   try {
     if (*make_cmd) {
       make.media = splitList(media);

@@ -242,9 +242,9 @@ Paper makePaper(cv::Size size, std::uint64_t seed) {
   fib_light.convertTo(fl, CV_32F, 1.0 / 255);
   cv::GaussianBlur(fd, fd, cv::Size(0, 0), 0.7);
   cv::GaussianBlur(fl, fl, cv::Size(0, 0), 0.7);
-  cv::Mat mottle = noiseField(size, 180.0f, rng);
+  cv::Mat mottle = noiseField(size, 320.0f, rng);
 
-  cv::Mat shade = 1.0f + 0.06f * (p.tooth - 0.5f) + 0.012f * mottle - 0.05f * fd + 0.025f * fl;
+  cv::Mat shade = 1.0f + 0.06f * (p.tooth - 0.5f) + 0.005f * mottle - 0.05f * fd + 0.025f * fl;
   std::uniform_real_distribution<float> jitter(-0.012f, 0.012f);
   const cv::Vec3f base(0.875f + jitter(mt), 0.915f + jitter(mt), 0.94f + jitter(mt));  // BGR: warm off-white
   cv::Mat ch[3];
@@ -270,7 +270,8 @@ cv::Mat strokeDensity(const StrokeSpec& st, const StrokeField& f, Medium m, cons
     case Medium::Watercolor: edge_amp = 2.5f; edge_freq = 1 / 70.0f; fine_amp = 0.5f; edge_soft = 1.1f; break;
     case Medium::Charcoal: edge_amp = 1.6f; edge_freq = 1 / 20.0f; fine_amp = 1.6f; edge_soft = 0.8f; break;
   }
-  const float bristles = std::max(6.0f, maxw / 3.0f);  // bristle (or stick-grain) lanes across
+  // Bristle (or stick-grain) lanes across the stroke, each a few px wide.
+  const float bristles = std::max(4.0f, maxw / (m == Medium::Charcoal ? 5.0f : 9.0f));
 
   struct Blob { float s, d, rs, rd, h; };
   std::vector<Blob> blobs;
@@ -311,7 +312,7 @@ cv::Mat strokeDensity(const StrokeSpec& st, const StrokeField& f, Medium m, cons
       switch (m) {
         case Medium::Oil: {
           const float streak = bristle.fbm(lane);
-          v = (0.78f + 0.22f * streak) * (0.9f + 0.1f * press);
+          v = (0.7f + 0.45f * streak) * (0.9f + 0.1f * press);
           if (st.dry_end && u > 0.6f) {
             // Paint runs out: the sparsest bristle lanes leave the paper bare.
             const float need = 0.75f * (u - 0.6f) / 0.4f;
@@ -421,8 +422,10 @@ void compositeLayer(Paper& paper, const cv::Rect& box, const cv::Mat& density, M
             shade = 1 + 1.3f * lit;
             spec = std::max(0.0f, lit - 0.15f) * 0.9f;
           }
+          // Thicker paint ridges are a little darker, thin valleys let the ground through.
+          const float load = 0.8f + 0.25f * std::min(1.2f, d);
           for (int c = 0; c < 3; ++c) {
-            const float K = std::exp(-A[c]) * shade + spec;
+            const float K = std::pow(std::exp(-A[c]), load) * shade + spec;
             P[c] = P[c] * (1 - cov) + std::clamp(K, 0.0f, 1.0f) * cov;
           }
           break;

@@ -14,8 +14,13 @@ add_executable(samples_tests test_maker.cpp test_ground_truth.cpp test_loader.cp
 target_include_directories(samples_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(samples_tests PRIVATE realbrush::samples realbrush::samples_load realbrush::db
                       opencv_imgcodecs opencv_imgproc GTest::gtest GTest::gtest_main)
+# The quick set, made once for all unit tests (they run as parallel processes).
+set(RB_SAMPLES_QUICK_DIR ${CMAKE_CURRENT_BINARY_DIR}/quick)
+add_test(NAME samples.make_quick COMMAND rb-samples make --quick --out ${RB_SAMPLES_QUICK_DIR})
+set_tests_properties(samples.make_quick PROPERTIES FIXTURES_SETUP samples_quick TIMEOUT 300)
 gtest_discover_tests(samples_tests TEST_PREFIX "samples." DISCOVERY_TIMEOUT 60
-                     PROPERTIES TIMEOUT 300)
+                     PROPERTIES TIMEOUT 300 FIXTURES_REQUIRED samples_quick
+                                ENVIRONMENT RB_SAMPLES_QUICK_DIR=${RB_SAMPLES_QUICK_DIR})
 
 # Checks on the full set need the fixtures.
 add_executable(samples_full_tests test_full_set.cpp)

@@ -13,31 +13,18 @@ namespace {
 
 class SampleLoader : public ::testing::Test {
  protected:
-  static void SetUpTestSuite() {
-    rs::MakeOptions o;
-    o.out = rs::testing::freshDir("loader");
-    o.media = {"oil", "charcoal"};
-    o.quick = true;
-    manifest_ = new rs::SampleManifest(rs::makeSamples(o));
-  }
-  static void TearDownTestSuite() {
-    delete manifest_;
-    manifest_ = nullptr;
-  }
-  static const rs::SampleManifest& m() { return *manifest_; }
-  static rs::SampleManifest* manifest_;
+  static const rs::SampleManifest& m() { return rs::testing::quickSamples(); }
 };
-rs::SampleManifest* SampleLoader::manifest_ = nullptr;
 
 }  // namespace
 
 TEST_F(SampleLoader, PutsEveryPhotoAndExemplarWithItsAnnotationInTheLibrary) {
   const auto lib_file = rs::testing::freshDir("loader-lib") / "s.rblib";
   const auto report = rs::loadSamples({m().dir, lib_file, false});
-  EXPECT_EQ(report.media, 2);
+  EXPECT_EQ(report.media, 3);
   EXPECT_EQ(report.captures, static_cast<int>(m().photos.size()));
   auto lib = db::Library::open(lib_file, db::OpenMode::ReadOnly);
-  for (const std::string medium : {"oil", "charcoal"}) {
+  for (const std::string medium : {"oil", "watercolor", "charcoal"}) {
     const auto med = lib.findMedium(medium);
     ASSERT_TRUE(med) << medium;
     const auto st = lib.stats(med->id);
@@ -46,7 +33,7 @@ TEST_F(SampleLoader, PutsEveryPhotoAndExemplarWithItsAnnotationInTheLibrary) {
     EXPECT_EQ(st.captures, photos) << medium;
     EXPECT_EQ(st.shape.annotated, 6) << medium;
     EXPECT_EQ(st.smudge.annotated, 2) << medium;
-    EXPECT_EQ(st.smear.annotated, medium == "oil" ? 2 : 0) << medium;
+    EXPECT_EQ(st.smear.annotated, medium == "charcoal" ? 0 : 2) << medium;
   }
   for (const auto& e : m().exemplars) {
     const auto med = lib.findMedium(e.medium);
@@ -80,12 +67,12 @@ TEST_F(SampleLoader, SecondLoadIsRefusedAndLeavesTheLibraryAsItWasUnlessReplace)
   }
   {
     auto lib = db::Library::open(lib_file, db::OpenMode::ReadOnly);
-    EXPECT_EQ(lib.media().size(), 2u);
+    EXPECT_EQ(lib.media().size(), 3u);
     EXPECT_EQ(lib.stats(lib.findMedium("oil")->id).shape.total(), 6);
   }
   rs::loadSamples({m().dir, lib_file, true});
   auto lib = db::Library::open(lib_file, db::OpenMode::ReadOnly);
-  EXPECT_EQ(lib.media().size(), 2u);
+  EXPECT_EQ(lib.media().size(), 3u);
   EXPECT_EQ(lib.stats(lib.findMedium("oil")->id).shape.total(), 6) << "replace duplicated exemplars";
 }
 

@@ -14,23 +14,11 @@ using namespace rs::testing;
 
 namespace {
 
-/// The quick set of all three media, made once for the suite.
+/// The quick set of all three media (made once, see quickSamples).
 class QuickSamples : public ::testing::Test {
  protected:
-  static void SetUpTestSuite() {
-    rs::MakeOptions o;
-    o.out = freshDir("quick");
-    o.quick = true;
-    manifest_ = new rs::SampleManifest(rs::makeSamples(o));
-  }
-  static void TearDownTestSuite() {
-    delete manifest_;
-    manifest_ = nullptr;
-  }
-  static const rs::SampleManifest& m() { return *manifest_; }
-  static rs::SampleManifest* manifest_;
+  static const rs::SampleManifest& m() { return quickSamples(); }
 };
-rs::SampleManifest* QuickSamples::manifest_ = nullptr;
 
 const rs::SamplePhoto& photoOf(const rs::SampleManifest& m, const std::string& file) {
   for (const auto& p : m.photos)
