@@ -1,5 +1,6 @@
 #include "realbrush/samples/ground_truth.hpp"
 
+#include <cmath>
 #include <fstream>
 #include <sstream>
 
@@ -11,9 +12,18 @@ namespace {
 
 using nlohmann::json;
 
+/// Hundredths of a pixel are plenty and keep the files small.
+double rounded(float v) { return std::round(static_cast<double>(v) * 100.0) / 100.0; }
+
 json pointsToJson(const std::vector<cv::Point2f>& pts) {
   json a = json::array();
-  for (const auto& p : pts) a.push_back({p.x, p.y});
+  for (const auto& p : pts) a.push_back({rounded(p.x), rounded(p.y)});
+  return a;
+}
+
+json valuesToJson(const std::vector<float>& v) {
+  json a = json::array();
+  for (float x : v) a.push_back(rounded(x));
   return a;
 }
 
@@ -30,7 +40,7 @@ std::vector<cv::Point2f> pointsFromJson(const json& a, const std::string& what) 
 }
 
 json strokeToJson(const SampleStroke& s) {
-  return {{"spine", pointsToJson(s.spine)}, {"width", s.width}, {"mask", s.mask_file}};
+  return {{"spine", pointsToJson(s.spine)}, {"width", valuesToJson(s.width)}, {"mask", s.mask_file}};
 }
 
 SampleStroke strokeFromJson(const json& j, const std::string& what) {
@@ -170,7 +180,7 @@ void writeManifest(const SampleManifest& m, const std::filesystem::path& file) {
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out) throw Error(tmp.string() + ": cannot write");
-    out << manifestToJson(m).dump(1) << '\n';
+    out << manifestToJson(m).dump() << '\n';
     if (!out) throw Error(tmp.string() + ": write failed");
   }
   std::filesystem::rename(tmp, file);

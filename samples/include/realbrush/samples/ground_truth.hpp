@@ -2,7 +2,7 @@
 // painted, written beside the photos for tests only (the loader never gives it to extraction).
 //
 // Layout of a samples directory (every path in the JSON is relative to it):
-//   manifest.json                    everything below, for all media
+//   manifest.json                    everything below, for all media (compact JSON, 0.01 px)
 //   <medium>/<photo>.jpg             the "photographs" (JPEG quality 90)
 //   <medium>/<photo>.json            sidecar: the same exemplar records, for that photo only
 //   <medium>/gt/<exemplar>-*.png     masks and operators, in the exemplar's REGION frame
