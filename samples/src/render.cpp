@@ -316,7 +316,7 @@ cv::Mat strokeDensity(const StrokeSpec& st, const StrokeField& f, Medium m, cons
           if (st.dry_end && u > 0.6f) {
             // Paint runs out: the sparsest bristle lanes leave the paper bare.
             const float need = 0.75f * (u - 0.6f) / 0.4f;
-            if (gaps.fbm(lane * 0.8f + 50) < need) v = 0;
+            if (gaps.fbm(lane * 0.8f + 50) < need) break;  // bare paper: no paint, no relief
           }
           float h = 0.4f * streak;
           for (const auto& b : blobs) {
