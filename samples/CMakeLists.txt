@@ -19,3 +19,6 @@ target_link_libraries(realbrush_samples_load
 
 add_executable(rb-samples src/rb_samples_main.cpp)
 target_link_libraries(rb-samples PRIVATE realbrush::samples_load CLI11::CLI11)
+
+# The maker renders ~700 megapixels; unoptimised (Debug/ASan) it would take many minutes.
+target_compile_options(realbrush_samples PRIVATE $<$<CONFIG:Debug>:-O2>)
