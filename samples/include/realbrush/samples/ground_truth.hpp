@@ -5,6 +5,7 @@
 //   manifest.json                    everything below, for all media (compact JSON, 0.01 px)
 //   <medium>/<photo>.jpg             the "photographs" (JPEG quality 90)
 //   <medium>/<photo>.json            sidecar: the same exemplar records, for that photo only
+//                                    ("before" photos have none: their pair names them)
 //   <medium>/gt/<exemplar>-*.png     masks and operators, in the exemplar's REGION frame
 //
 // Sidecar / manifest JSON (format_version 1):
