@@ -522,7 +522,7 @@ TEST(Library, CheckReportsACorruptCaptureAndAFormatMismatchNamingThem) {
       << problems[1];
   ASSERT_FALSE(progress.empty());
   EXPECT_EQ(progress.back().first, progress.back().second);
-  EXPECT_EQ(progress.back().second, 4);  // four captures (RAW counted, not decoded)
+  EXPECT_EQ(progress.back().second, 5);  // four captures (RAW counted, not decoded) + one exemplar
 }
 
 TEST(Library, CaptureOverTheBlobLimitIsRefusedOnWriteAndRead) {
@@ -564,4 +564,22 @@ TEST(Library, MovedLibraryKeepsWorking) {
   other = std::move(moved);
   EXPECT_EQ(other.file(), dir / "a.rblib");
   EXPECT_EQ(other.stats(1).shape.annotated, 1);
+}
+
+TEST(Library, CheckReportsBadSpineJsonAndBadDerivedJsonNamingTheExemplar) {
+  TempDir dir;
+  auto path = dir / "a.rblib";
+  {
+    auto lib = Library::create(path);
+    auto s = rbtest::fillSmall(lib);
+    lib.replaceDerived(s.exemplar, {{"vectorization", {}, "{\"version\":1}"}}, ExemplarState::Extracted);
+  }
+  rbtest::rawExec(path, "UPDATE annotations SET spine = '[[1,2],[3]]'; UPDATE derived SET json = '{oops'");
+  auto lib = Library::open(path);
+  EXPECT_ERROR_HAS(lib.exemplar(1), "a.rblib: exemplar 1 'oil-01': spine: point 1: expected [x, y]");
+  auto problems = lib.check();
+  ASSERT_EQ(problems.size(), 2u);
+  EXPECT_NE(problems[0].find("exemplar 1 'oil-01': spine: point 1"), std::string::npos) << problems[0];
+  EXPECT_NE(problems[1].find("exemplar 1 'oil-01': derived 'vectorization': json is not valid JSON"),
+            std::string::npos) << problems[1];
 }
