@@ -37,6 +37,9 @@ StrokeGeometry vectorizeStroke(const cv::Mat& mask, const runtime::Polyline& spi
                                const char* what);
 
 runtime::Polyline shifted(const runtime::Polyline& p, cv::Point2f by);
+/// The longest run of the polyline inside [0,w) x [0,h), cut where it crosses the edge: the
+/// annotation's region bounds the exemplar even where the user's line ran on.
+runtime::Polyline clipToSize(const runtime::Polyline& p, cv::Size size);
 std::string rectJson(const cv::Rect& r);
 cv::Mat toMask8(const cv::Mat& m);  ///< 0/255
 

@@ -148,7 +148,8 @@ PairResult extractPair(const cv::Mat& photo_in, const cv::Mat& before_in, const 
   const cv::Mat photo = detail::toBgr8(photo_in);
   const cv::Rect region = detail::regionIn(photo, a.region);
   const cv::Point2f o(region.tl());
-  const runtime::Polyline fsp = detail::shifted(a.spine, -o), bsp = detail::shifted(a.background_spine, -o);
+  const runtime::Polyline fsp = detail::clipToSize(detail::shifted(a.spine, -o), region.size());
+  const runtime::Polyline bsp = detail::clipToSize(detail::shifted(a.background_spine, -o), region.size());
   if (fsp.size() < 2) throw ExtractError("no foreground spine (need at least 2 points)");
   if (bsp.size() < 2) throw ExtractError("no background spine (need at least 2 points)");
 
@@ -257,7 +258,7 @@ PairResult extractPair(const cv::Mat& photo_in, const cv::Mat& before_in, const 
         throw ExtractError("smudge exemplar without a 'before' photo needs a foreground mask");
       cv::Mat diff;
       cv::absdiff(r.lightness, Lb, diff);
-      cv::GaussianBlur(diff, diff, cv::Size(0, 0), 1.5);
+      cv::GaussianBlur(diff, diff, cv::Size(0, 0), 2.0);
       const double contrast = std::max(5.0, lv.paper - lv.stroke);
       cv::Mat Fraw = diff > p.smudge_difference * contrast;
       cv::morphologyEx(Fraw, Fraw, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_ELLIPSE, {7, 7}));
@@ -267,7 +268,9 @@ PairResult extractPair(const cv::Mat& photo_in, const cv::Mat& before_in, const 
   detail::checkNotCut(F, region, photo.size(), "foreground stroke");
   detail::checkNotCut(B, region, photo.size(), "background stroke");
 
-  r.foreground = detail::vectorizeStroke(F, fsp, p, "foreground stroke");
+  ExtractParams pf = p;
+  if (role == db::Role::Smudge) pf.vectorize.max_overshoot = std::max(p.vectorize.max_overshoot, p.smudge_overshoot);
+  r.foreground = detail::vectorizeStroke(F, fsp, pf, "foreground stroke");
   r.background = detail::vectorizeStroke(B, bsp, p, "background stroke");
 
   runtime::InteractionRegions ir;

@@ -153,6 +153,23 @@ runtime::Polyline shifted(const runtime::Polyline& p, cv::Point2f by) {
   return out;
 }
 
+runtime::Polyline clipToSize(const runtime::Polyline& p, cv::Size size) {
+  const cv::Rect2f box(0, 0, size.width - 1.0f, size.height - 1.0f);
+  auto in = [&](cv::Point2f q) { return q.x >= box.x && q.y >= box.y && q.x <= box.x + box.width && q.y <= box.y + box.height; };
+  const runtime::Polyline dense = p.size() >= 2 ? runtime::resampleBySpacing(p, 1.0) : p;
+  runtime::Polyline best, cur;
+  for (const auto& q : dense) {
+    if (in(q)) {
+      cur.push_back(q);
+    } else {
+      if (runtime::polylineLength(cur) > runtime::polylineLength(best)) best = cur;
+      cur.clear();
+    }
+  }
+  if (runtime::polylineLength(cur) > runtime::polylineLength(best)) best = cur;
+  return best.size() >= 2 ? runtime::resampleBySpacing(best, 4.0) : best;
+}
+
 std::string rectJson(const cv::Rect& r) {
   return nlohmann::json{{"x", r.x}, {"y", r.y}, {"w", r.width}, {"h", r.height}}.dump();
 }

@@ -11,7 +11,7 @@ namespace rd = runtime::derived;
 ShapeResult extractShape(const cv::Mat& photo_in, const db::Annotation& a, const ExtractParams& p) {
   const cv::Mat photo = detail::toBgr8(photo_in);
   const cv::Rect region = detail::regionIn(photo, a.region);
-  const runtime::Polyline spine = detail::shifted(a.spine, -cv::Point2f(region.tl()));
+  const runtime::Polyline spine = detail::clipToSize(detail::shifted(a.spine, -cv::Point2f(region.tl())), region.size());
   if (spine.size() < 2) throw ExtractError("no spine (need a rough spine of at least 2 points)");
 
   const cv::Mat colour = flatField(photo, region, p);

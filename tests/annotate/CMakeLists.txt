@@ -1,1 +1,19 @@
 # tests/annotate
+add_executable(test_annotate extract_test.cpp)
+target_link_libraries(test_annotate PRIVATE realbrush::annotate realbrush::db GTest::gtest_main opencv_imgproc)
+gtest_discover_tests(test_annotate TEST_PREFIX "annotate." DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120)
+
+# Against the sample media's ground truth (needs the sample fixtures).
+add_executable(test_annotate_samples samples_test.cpp)
+target_link_libraries(test_annotate_samples PRIVATE realbrush::annotate realbrush::db realbrush::samples
+                      GTest::gtest_main opencv_imgproc)
+add_test(NAME annotate.samples_ground_truth COMMAND test_annotate_samples)
+set_tests_properties(annotate.samples_ground_truth PROPERTIES FIXTURES_REQUIRED sample_library
+                     ENVIRONMENT "REALBRUSH_SAMPLES_DIR=${REALBRUSH_SAMPLES_DIR}" TIMEOUT 600)
+
+# Extracted copy of the sample library for the synthesis tests (FIXTURES_REQUIRED sample_extracted).
+add_test(NAME annotate.extract_samples
+         COMMAND ${CMAKE_COMMAND} -DRB_ANNOTATE=$<TARGET_FILE:rb-annotate> -DDIR=${REALBRUSH_SAMPLES_DIR}
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/extract_samples.cmake)
+set_tests_properties(annotate.extract_samples PROPERTIES FIXTURES_REQUIRED sample_library
+                     FIXTURES_SETUP sample_extracted TIMEOUT 600)

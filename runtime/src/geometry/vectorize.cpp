@@ -141,7 +141,8 @@ Vectorization vectorize(const Polyline& rough_spine, const cv::Mat& mask, const 
     if (!std::isfinite(p.x) || !std::isfinite(p.y)) throw GeometryError("spine has a non-finite point");
   if (polylineLength(rough_spine) < 1.0) throw GeometryError("spine is too short (zero length)");
 
-  cv::Mat domain = mask;
+  // A fresh buffer: dilating into a header of `mask` would grow the caller's mask.
+  cv::Mat domain = mask.clone();
   if (params.outline_margin > 0) {
     const int r = static_cast<int>(std::ceil(params.outline_margin));
     cv::dilate(mask, domain, cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * r + 1, 2 * r + 1}));
@@ -158,10 +159,10 @@ Vectorization vectorize(const Polyline& rough_spine, const cv::Mat& mask, const 
   while (first < last && !inside(domain, spine[first])) ++first;
   while (last > first && !inside(domain, spine[last - 1])) --last;
   if (last - first < 2) throw GeometryError("spine lies outside the stroke mask");
-  // An overshoot is a few pixels past a tip; a quarter of the spine outside is a spine drawn
+  // An overshoot is a few pixels past a tip; much more of the spine outside is a spine drawn
   // beside the stroke.
   const size_t kept = last - first;
-  if (spine.size() - kept > std::max<size_t>(2, spine.size() / 4))
+  if (double(spine.size() - kept) > std::max(2.0, params.max_overshoot * double(spine.size())))
     throw GeometryError("spine lies outside the stroke mask for " +
                         std::to_string(100 * (spine.size() - kept) / spine.size()) + "% of its length");
   spine = Polyline(spine.begin() + static_cast<long>(first), spine.begin() + static_cast<long>(last));

@@ -34,11 +34,14 @@ struct ExtractParams {
   int background_grid = 48;          ///< flat field estimated on a grid this many cells across (8..256)
   /// Auto mask threshold: paper L minus this fraction of the paper-to-stroke contrast, the
   /// two levels found by Otsu on flat-fielded lightness (0.02..0.9).
-  double mask_contrast_fraction = 0.15;
+  double mask_contrast_fraction = 0.35;
   int join_distance = 3;             ///< px: mask components this close to the main one join it
   double min_stroke_pixels = 150;    ///< a smaller mask is "too small" (px)
   double smear_density_threshold = 0.15;  ///< relative pigment density for F and B (smear)
-  double smudge_difference = 0.15;   ///< fraction of the stroke contrast a smudge must change
+  double smudge_difference = 0.06;   ///< fraction of the stroke contrast a smudge must change
+  /// A smudge's finger runs on past its last visible trace: this fraction of its spine may
+  /// lie beyond the foreground mask's ends (0..0.9).
+  double smudge_overshoot = 0.6;
   double attenuation_sigma = 4.0;    ///< px, blur of Ω's sides for the attenuation mask
   int feature_size = 50;             ///< side of the §6.2 feature square
   double feature_padding = 0.5;      ///< fraction of Ω's extent added on each side

@@ -1,0 +1,12 @@
+# Copies samples.rblib to extracted.rblib (via a temporary name) and extracts it in place.
+if(NOT EXISTS ${DIR}/samples.rblib)
+  message(FATAL_ERROR "${DIR}/samples.rblib is missing (fixture sample_library)")
+endif()
+file(REMOVE ${DIR}/extracted.rblib.tmp ${DIR}/extracted.rblib.tmp-wal ${DIR}/extracted.rblib.tmp-shm)
+file(COPY_FILE ${DIR}/samples.rblib ${DIR}/extracted.rblib.tmp)
+execute_process(COMMAND ${RB_ANNOTATE} extract ${DIR}/extracted.rblib.tmp RESULT_VARIABLE rc)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "rb-annotate extract failed (${rc})")
+endif()
+file(REMOVE ${DIR}/extracted.rblib-wal ${DIR}/extracted.rblib-shm)
+file(RENAME ${DIR}/extracted.rblib.tmp ${DIR}/extracted.rblib)

@@ -1,0 +1,249 @@
+// Extraction on tiny synthetic photos with known answers, and its error cases.
+#include <filesystem>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "realbrush/annotate/extract.hpp"
+#include "realbrush/runtime/interaction.hpp"
+
+namespace fs = std::filesystem;
+using namespace realbrush;
+using annotate::ExtractError;
+
+namespace {
+
+const cv::Scalar kPaper(225, 235, 240);  // warm off-white, BGR
+
+/// A photo with a lighting gradient and a thick dark stroke along a quadratic curve.
+cv::Mat photoWithStroke(cv::Mat* truth_mask, runtime::Polyline* spine, cv::Size size = {400, 220}) {
+  cv::Mat img(size, CV_8UC3, kPaper);
+  for (int y = 0; y < img.rows; ++y)
+    for (int x = 0; x < img.cols; ++x) img.at<cv::Vec3b>(y, x) *= 0.85 + 0.15 * x / img.cols;  // vignette-ish
+  cv::Mat mask = cv::Mat::zeros(size, CV_8UC1);
+  runtime::Polyline sp;
+  for (int i = 0; i <= 100; ++i) {
+    const float t = i / 100.0f;
+    sp.emplace_back(60 + 280 * t, 110 - 50 * std::sin(3.14159f * t));
+  }
+  for (const auto& p : sp) cv::circle(mask, cv::Point(cvRound(p.x), cvRound(p.y)), 14, cv::Scalar(255), cv::FILLED);
+  img.setTo(cv::Scalar(120, 60, 30), mask);
+  if (truth_mask) *truth_mask = mask;
+  if (spine) *spine = sp;
+  return img;
+}
+
+db::Annotation annotationFor(const cv::Mat& photo, const runtime::Polyline& true_spine) {
+  db::Annotation a;
+  a.region = cv::Rect(0, 0, photo.cols, photo.rows) - cv::Point(0, 0);
+  a.region = cv::Rect(10, 10, photo.cols - 20, photo.rows - 20);
+  for (size_t i = 0; i < true_spine.size(); i += 12) a.spine.push_back(true_spine[i] + cv::Point2f(1.5f, i % 24 ? 2.0f : -2.0f));
+  a.spine.push_back(true_spine.back());
+  return a;
+}
+
+std::string errorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const ExtractError& e) {
+    return e.what();
+  }
+  return {};
+}
+
+double iou(const cv::Mat& a, const cv::Mat& b) {
+  return double(cv::countNonZero(a & b)) / std::max(1, cv::countNonZero(a | b));
+}
+
+}  // namespace
+
+TEST(ExtractShape, SyntheticStrokeGivesItsMaskAFoldFreeUVAndFlatPaper) {
+  cv::Mat truth;
+  runtime::Polyline sp;
+  const cv::Mat photo = photoWithStroke(&truth, &sp);
+  const db::Annotation a = annotationFor(photo, sp);
+  const annotate::ShapeResult r = annotate::extractShape(photo, a);
+  cv::Mat mine = cv::Mat::zeros(photo.size(), CV_8UC1);
+  r.stroke.mask.copyTo(mine(r.crop));
+  EXPECT_GT(iou(mine, truth), 0.97) << cv::countNonZero(mine) << " vs " << cv::countNonZero(truth) << " common " << cv::countNonZero(mine & truth);
+  EXPECT_EQ(runtime::checkFolds(r.stroke.uv).folded_pixels, 0);
+  EXPECT_GE(r.stroke.vectorization.samples.size(), 30u);
+  EXPECT_LE(r.stroke.vectorization.samples.size(), 100u);
+  // Flat-fielded paper is white whatever the lighting gradient: L* near 100 at both sides.
+  EXPECT_GT(r.lightness.at<float>(2, 2), 97.0f);
+  EXPECT_GT(r.lightness.at<float>(2, r.lightness.cols - 3), 97.0f);
+  // The crop holds the stroke with the margin, inside the region.
+  EXPECT_EQ(r.crop & a.region, r.crop);
+  const auto derived = r.toDerived();
+  std::vector<std::string> names;
+  for (const auto& d : derived) names.push_back(d.name);
+  EXPECT_EQ(names, (std::vector<std::string>{"crop", "lightness", "mask", "uv", "vectorization"}));
+}
+
+TEST(ExtractShape, MaskThresholdOverrideIsHonoured) {
+  runtime::Polyline sp;
+  const cv::Mat photo = photoWithStroke(nullptr, &sp);
+  db::Annotation a = annotationFor(photo, sp);
+  a.mask_threshold = 1.0;  // darker than anything in the photo
+  EXPECT_NE(errorOf([&] { annotate::extractShape(photo, a); }).find("mask is empty"), std::string::npos);
+}
+
+TEST(ExtractShape, BadInputGivesAClearReason) {
+  runtime::Polyline sp;
+  const cv::Mat photo = photoWithStroke(nullptr, &sp);
+  const db::Annotation good = annotationFor(photo, sp);
+  {  // empty mask override
+    db::Annotation a = good;
+    a.mask = cv::Mat::zeros(a.region.size(), CV_8UC1);
+    EXPECT_NE(errorOf([&] { annotate::extractShape(photo, a); }).find("mask is empty"), std::string::npos);
+  }
+  {  // split mask: a gap cut across the stroke
+    db::Annotation a = good;
+    cv::Mat cut = photo.clone();
+    cv::rectangle(cut, cv::Rect(190, 0, 14, cut.rows), kPaper, cv::FILLED);
+    EXPECT_NE(errorOf([&] { annotate::extractShape(cut, a); }).find("split"), std::string::npos);
+  }
+  {  // spine beside the stroke
+    db::Annotation a = good;
+    for (auto& p : a.spine) p.y += 60;
+    const std::string e = errorOf([&] { annotate::extractShape(photo, a); });
+    EXPECT_FALSE(e.empty());
+  }
+  {  // self-intersecting spine
+    db::Annotation a = good;
+    a.spine = {{80, 100}, {300, 100}, {300, 60}, {200, 60}, {200, 130}};
+    cv::Mat blob(photo.size(), CV_8UC3, kPaper);
+    cv::rectangle(blob, cv::Rect(60, 40, 270, 110), cv::Scalar(120, 60, 30), cv::FILLED);
+    EXPECT_NE(errorOf([&] { annotate::extractShape(blob, a); }).find("intersects itself"), std::string::npos);
+  }
+  {  // cut by the photo's edge
+    cv::Mat edge(photo.size(), CV_8UC3, kPaper);
+    cv::line(edge, {-20, 110}, {200, 110}, cv::Scalar(120, 60, 30), 24);
+    db::Annotation a;
+    a.region = cv::Rect(0, 0, edge.cols, edge.rows);
+    a.spine = {{5, 110}, {190, 110}};
+    EXPECT_NE(errorOf([&] { annotate::extractShape(edge, a); }).find("photo's edge"), std::string::npos);
+  }
+  {  // too small
+    cv::Mat dot(photo.size(), CV_8UC3, kPaper);
+    cv::circle(dot, {200, 110}, 4, cv::Scalar(120, 60, 30), cv::FILLED);
+    db::Annotation a;
+    a.region = cv::Rect(20, 20, 360, 180);
+    a.spine = {{197, 110}, {203, 110}};
+    EXPECT_NE(errorOf([&] { annotate::extractShape(dot, a); }).find("too small"), std::string::npos);
+  }
+}
+
+TEST(SuggestSpine, FollowsTheStrokeAndStartsNearTheHintOrTopLeft) {
+  cv::Mat truth;
+  runtime::Polyline sp;
+  photoWithStroke(&truth, &sp);
+  const runtime::Polyline s = annotate::suggestSpine(truth);
+  ASSERT_GE(s.size(), 2u);
+  // Rule without hint: start at the end nearer the top-left (x + y smaller): the left end.
+  EXPECT_LT(s.front().x, s.back().x);
+  // Within 3% of the stroke's length of the true spine everywhere (the bound).
+  const double tol = 0.03 * runtime::polylineLength(sp);
+  for (const auto& p : runtime::resampleBySpacing(s, 2.0)) {
+    double best = 1e9;
+    for (const auto& q : sp) best = std::min(best, cv::norm(p - q));
+    EXPECT_LT(best, tol);
+  }
+  EXPECT_LT(cv::norm(s.front() - sp.front()), 10.0);
+  EXPECT_LT(cv::norm(s.back() - sp.back()), 10.0);
+  const runtime::Polyline r = annotate::suggestSpine(truth, sp.back());
+  EXPECT_GT(r.front().x, r.back().x);
+  EXPECT_THROW(annotate::suggestSpine(cv::Mat::zeros(20, 20, CV_8UC1)), ExtractError);
+}
+
+namespace {
+/// A red stroke (left to right) painted over a blue one (top to bottom).
+cv::Mat crossing(db::Annotation& a, bool overlap = true) {
+  cv::Mat img(260, 300, CV_8UC3, kPaper);
+  const float bx = overlap ? 150.0f : 40.0f;
+  cv::line(img, cv::Point(cvRound(bx), 30), cv::Point(cvRound(bx) + 10, 230), cv::Scalar(160, 40, 20), 26);  // blue
+  cv::line(img, {70, 120}, {260, 130}, cv::Scalar(30, 30, 200), 20);      // red on top
+  a.region = cv::Rect(10, 10, 280, 240);
+  a.spine = {{72, 120}, {160, 125}, {258, 130}};
+  a.background_spine = {{bx, 32}, {bx + 5, 130}, {bx + 10, 228}};
+  return img;
+}
+}  // namespace
+
+TEST(ExtractPair, SmearCrossingGivesOverlapTrailingAndEightPolylines) {
+  db::Annotation a;
+  const cv::Mat img = crossing(a);
+  const annotate::PairResult r = annotate::extractPair(img, {}, a, db::Role::Smear);
+  EXPECT_EQ(runtime::validateInteraction(r.interaction), "");
+  EXPECT_GT(cv::countNonZero(r.overlap), 300);
+  EXPECT_GT(cv::countNonZero(r.trailing), 1000);  // everything of F after the crossing
+  // Ω lies around the crossing at x ~ 155.
+  const cv::Moments m = cv::moments(r.overlap, true);
+  EXPECT_NEAR(m.m10 / m.m00 + r.crop.x, 155, 8);
+  // p5 upstream of p6 along the red stroke's travel (+x).
+  EXPECT_LT(r.interaction.p[5].x, r.interaction.p[6].x);
+  EXPECT_GT(r.interaction.overlap_length, 0.03);
+  EXPECT_EQ(r.feature.size(), cv::Size(50, 100));
+  EXPECT_FALSE(r.smear_operator.empty());
+  EXPECT_EQ(runtime::checkFolds(r.foreground.uv).folded_pixels, 0);
+  EXPECT_EQ(runtime::checkFolds(r.background.uv).folded_pixels, 0);
+}
+
+TEST(ExtractPair, NoOverlapIsRefused) {
+  db::Annotation a;
+  const cv::Mat img = crossing(a, false);
+  EXPECT_NE(errorOf([&] { annotate::extractPair(img, {}, a, db::Role::Smear); }).find("no overlap"), std::string::npos);
+}
+
+TEST(ExtractLibrary, FailuresAreRecordedAndTheOthersGoOn) {
+  const fs::path dir = fs::temp_directory_path() / ("rb-annotate-lib-" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const fs::path file = dir / "t.rblib";
+  fs::remove(file);
+  {
+    db::Library lib = db::Library::create(file);
+    db::Medium m;
+    m.name = "ink";
+    const auto mid = lib.addMedium(m);
+    runtime::Polyline sp;
+    const cv::Mat photo = photoWithStroke(nullptr, &sp);
+    db::Capture c;
+    c.medium_id = mid;
+    cv::imencode(".png", photo, c.bytes);
+    c.format = "png";
+    c.width = photo.cols;
+    c.height = photo.rows;
+    c.source = "file";
+    c.original_name = "synthetic.png";
+    const auto cid = lib.addCapture(c);
+    db::Exemplar good;
+    good.medium_id = mid;
+    good.capture_id = cid;
+    good.name = "good";
+    good.annotation = annotationFor(photo, sp);
+    lib.addExemplar(good);
+    db::Exemplar bad = good;
+    bad.name = "beside";
+    for (auto& p : bad.annotation.spine) p.y += 70;
+    lib.addExemplar(bad);
+  }
+  db::Library lib = db::Library::open(file);
+  std::vector<std::string> seen;
+  const auto rep = annotate::extractLibrary(lib, {}, [&](int, int, const annotate::ExemplarOutcome& o) { seen.push_back(o.name); });
+  EXPECT_EQ(rep.extracted, 1);
+  EXPECT_EQ(rep.failed, 1);
+  EXPECT_EQ(seen.size(), 2u);
+  const auto mid = lib.findMedium("ink")->id;
+  const auto g = lib.findExemplar(mid, "good"), b = lib.findExemplar(mid, "beside");
+  EXPECT_EQ(g->state, db::ExemplarState::Extracted);
+  EXPECT_EQ(b->state, db::ExemplarState::Failed);
+  EXPECT_FALSE(b->failure_reason.empty());
+  EXPECT_TRUE(lib.derived(b->id).empty());
+  EXPECT_TRUE(lib.derived(g->id, "uv"));
+  // An unknown exemplar in the filter is an error, not a silent no-op.
+  annotate::ExemplarFilter f;
+  f.exemplar = "nope";
+  EXPECT_THROW(annotate::extractLibrary(lib, f), ExtractError);
+  fs::remove_all(dir);
+}

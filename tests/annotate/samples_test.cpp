@@ -1,0 +1,200 @@
+// Extraction against the sample media's ground truth (the "Done when").
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <random>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+
+#include "realbrush/annotate/extract.hpp"
+#include "realbrush/db/library.hpp"
+#include "realbrush/runtime/interaction.hpp"
+#include "realbrush/samples/ground_truth.hpp"
+
+namespace fs = std::filesystem;
+using namespace realbrush;
+
+namespace {
+
+fs::path samplesDir() {
+  const char* d = std::getenv("REALBRUSH_SAMPLES_DIR");
+  return d ? fs::path(d) : fs::path();
+}
+
+/// A private copy of the shared fixture library: extraction writes to it.
+fs::path copyLibrary(const std::string& tag) {
+  const fs::path src = samplesDir() / "samples.rblib";
+  const fs::path dir = fs::temp_directory_path() / ("rb-annotate-" + tag + "-" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const fs::path dst = dir / "samples.rblib";
+  fs::copy_file(src, dst, fs::copy_options::overwrite_existing);
+  return dst;
+}
+
+/// Pastes a crop-frame mask into the region frame.
+cv::Mat toRegion(const cv::Mat& m, const cv::Rect& crop, const cv::Rect& region) {
+  cv::Mat out = cv::Mat::zeros(region.size(), CV_8UC1);
+  const cv::Rect both = (crop & region);
+  m(both - crop.tl()).copyTo(out(both - region.tl()));
+  return out;
+}
+
+double iou(const cv::Mat& a, const cv::Mat& b) {
+  const double i = cv::countNonZero((a != 0) & (b != 0)), u = cv::countNonZero((a != 0) | (b != 0));
+  return u > 0 ? i / u : 0;
+}
+
+double hausdorff(const runtime::Polyline& a, const runtime::Polyline& b) {
+  const auto da = runtime::resampleBySpacing(a, 1.0), dbb = runtime::resampleBySpacing(b, 1.0);
+  auto directed = [](const runtime::Polyline& x, const runtime::Polyline& y) {
+    double worst = 0;
+    for (const auto& p : x) {
+      double best = 1e18;
+      for (const auto& q : y) best = std::min(best, cv::norm(p - q));
+      worst = std::max(worst, best);
+    }
+    return worst;
+  };
+  return std::max(directed(da, dbb), directed(dbb, da));
+}
+
+double pearson(const cv::Mat& a, const cv::Mat& b, const cv::Mat& where) {
+  double sa = 0, sb = 0, saa = 0, sbb = 0, sab = 0;
+  long n = 0;
+  for (int y = 0; y < a.rows; ++y)
+    for (int x = 0; x < a.cols; ++x) {
+      if (!where.at<uchar>(y, x)) continue;
+      const double p = a.at<float>(y, x), q = b.at<float>(y, x);
+      sa += p; sb += q; saa += p * p; sbb += q * q; sab += p * q; ++n;
+    }
+  if (n < 2) return 0;
+  const double cov = sab - sa * sb / n, va = saa - sa * sa / n, vb = sbb - sb * sb / n;
+  return va > 0 && vb > 0 ? cov / std::sqrt(va * vb) : 0;
+}
+
+cv::Mat toRegionF(const cv::Mat& m, const cv::Rect& crop, const cv::Rect& region) {
+  cv::Mat out = cv::Mat::zeros(region.size(), CV_32FC1);
+  const cv::Rect both = (crop & region);
+  m(both - crop.tl()).copyTo(out(both - region.tl()));
+  return out;
+}
+
+}  // namespace
+
+class SampleExtraction : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    if (samplesDir().empty() || !fs::exists(samplesDir() / "samples.rblib"))
+      FAIL() << "REALBRUSH_SAMPLES_DIR/samples.rblib missing: run with the sample_library fixture";
+  }
+};
+
+TEST_F(SampleExtraction, EveryExemplarExtractsAndMatchesTheGroundTruth) {
+  const samples::SampleManifest man = samples::readManifest(samplesDir());
+  const fs::path file = copyLibrary("gt");
+  db::Library lib = db::Library::open(file);
+  const annotate::ExtractionReport rep = annotate::extractLibrary(lib);
+  for (const auto& o : rep.outcomes) EXPECT_TRUE(o.extracted) << o.name << ": " << o.reason;
+  ASSERT_EQ(rep.outcomes.size(), man.exemplars.size());
+
+  double worst_shape_iou = 1, worst_b_iou = 1, worst_smear_f_iou = 1, worst_smudge_f_iou = 1, worst_haus = 0,
+         worst_smear = 1, worst_smudge = 1;
+  for (const auto& se : man.exemplars) {
+    SCOPED_TRACE(se.name);
+    const auto med = lib.findMedium(se.medium);
+    ASSERT_TRUE(med);
+    const auto ex = lib.findExemplar(med->id, se.name);
+    ASSERT_TRUE(ex);
+    EXPECT_EQ(ex->state, db::ExemplarState::Extracted) << ex->failure_reason;
+    const cv::Mat photo = lib.decodeCapture(ex->capture_id);
+    const cv::Rect region = se.region;
+    const cv::Mat gtF = samples::readMask(man, se, se.foreground.mask_file);
+    if (ex->role == db::Role::Shape) {
+      const annotate::ShapeResult r = annotate::extractShape(photo, ex->annotation);
+      const cv::Mat mine = toRegion(r.stroke.mask, r.crop, region);
+      const double m_iou = iou(mine, gtF);
+      worst_shape_iou = std::min(worst_shape_iou, m_iou);
+      EXPECT_GE(m_iou, 0.95) << "mask IoU";
+      // Suggested spine from the mask alone, started at the end nearer the user's start.
+      const cv::Point2f hint = ex->annotation.spine.front() - cv::Point2f(region.tl());
+      runtime::Polyline sug = annotate::suggestSpine(mine, hint);
+      for (auto& q : sug) q += cv::Point2f(region.tl());
+      const double L = runtime::polylineLength(se.foreground.spine);
+      const double h = hausdorff(sug, se.foreground.spine) / L;
+      worst_haus = std::max(worst_haus, h);
+      EXPECT_LE(h, 0.03) << "suggested spine Hausdorff / length";
+      EXPECT_LT(cv::norm(sug.front() - se.foreground.spine.front()), cv::norm(sug.front() - se.foreground.spine.back()))
+          << "suggested spine runs the wrong way";
+      const runtime::FoldReport f = runtime::checkFolds(r.stroke.uv);
+      EXPECT_EQ(f.folded_pixels, 0) << "u,v folds (min det " << f.min_jacobian << ")";
+      EXPECT_GT(f.checked_pixels, 100);
+      std::printf("%-22s IoU %.3f  spine H/L %.3f  folds %d/%d\n", se.name.c_str(), m_iou, h, f.folded_pixels,
+                  f.checked_pixels);
+    } else {
+      cv::Mat before;
+      if (ex->annotation.before_capture_id) before = lib.decodeCapture(*ex->annotation.before_capture_id);
+      const annotate::PairResult r = annotate::extractPair(photo, before, ex->annotation, ex->role);
+      const cv::Mat gtB = samples::readMask(man, se, se.background.mask_file);
+      const double f_iou = iou(toRegion(r.foreground.mask, r.crop, region), gtF);
+      const double b_iou = iou(toRegion(r.background.mask, r.crop, region), gtB);
+      worst_b_iou = std::min(worst_b_iou, b_iou);
+      EXPECT_GE(b_iou, 0.95) << "background mask IoU";
+      for (const auto* g : {&r.foreground, &r.background}) {
+        const runtime::FoldReport f = runtime::checkFolds(g->uv);
+        EXPECT_EQ(f.folded_pixels, 0) << "u,v folds (min det " << f.min_jacobian << ")";
+      }
+      const std::string bad = runtime::validateInteraction(r.interaction);
+      EXPECT_EQ(bad, "") << "interaction geometry";
+      EXPECT_GT(cv::countNonZero(r.overlap), 0);
+      EXPECT_EQ(cv::countNonZero(r.overlap & r.trailing), 0) << "Ω and Ψ overlap";
+      EXPECT_EQ(r.feature.size(), cv::Size(50, 100));
+      double corr = 0;
+      const cv::Mat both = toRegion(r.foreground.mask, r.crop, region) & gtF;
+      if (ex->role == db::Role::Smear) {
+        worst_smear_f_iou = std::min(worst_smear_f_iou, f_iou);
+        EXPECT_GE(f_iou, 0.95) << "foreground mask IoU";
+        corr = pearson(toRegionF(r.smear_operator, r.crop, region), samples::readOperator(man, se, se.smear_operator_file), both);
+        worst_smear = std::min(worst_smear, corr);
+      } else {
+        worst_smudge_f_iou = std::min(worst_smudge_f_iou, f_iou);
+        // The finger's footprint past its last visible trace cannot be seen in the photos.
+        EXPECT_GE(f_iou, 0.75) << "smudge footprint IoU";
+        corr = pearson(toRegionF(r.smudge_operator, r.crop, region), samples::readOperator(man, se, se.smudge_operator_file), both);
+        worst_smudge = std::min(worst_smudge, corr);
+      }
+      EXPECT_GE(corr, 0.9) << "operator Pearson correlation";
+      std::printf("%-22s F IoU %.3f  B IoU %.3f  operator r %.3f  L(Omega) %.3f L(Psi) %.3f\n", se.name.c_str(), f_iou,
+                  b_iou, corr, r.interaction.overlap_length, r.interaction.trailing_length);
+    }
+  }
+  std::printf("worst: shape IoU %.3f, B IoU %.3f, smear F IoU %.3f, smudge F IoU %.3f, spine H/L %.3f, smear r %.3f, "
+              "smudge r %.3f\n",
+              worst_shape_iou, worst_b_iou, worst_smear_f_iou, worst_smudge_f_iou, worst_haus, worst_smear, worst_smudge);
+  fs::remove_all(file.parent_path());
+}
+
+TEST_F(SampleExtraction, ReExtractionReplacesDerivedDataAndKeepsTheSameRecords) {
+  const fs::path file = copyLibrary("rerun");
+  db::Library lib = db::Library::open(file);
+  annotate::ExemplarFilter f;
+  const auto media = lib.media();
+  ASSERT_FALSE(media.empty());
+  const auto exs = lib.exemplars(media.front().id);
+  ASSERT_FALSE(exs.empty());
+  f.medium = media.front().name;
+  f.exemplar = exs.front().name;
+  ASSERT_EQ(annotate::extractLibrary(lib, f).extracted, 1);
+  const auto first = lib.derived(exs.front().id);
+  ASSERT_EQ(annotate::extractLibrary(lib, f).extracted, 1);
+  const auto second = lib.derived(exs.front().id);
+  ASSERT_EQ(first.size(), second.size());
+  for (size_t i = 0; i < first.size(); ++i) {
+    EXPECT_EQ(first[i].name, second[i].name);
+    EXPECT_EQ(first[i].json, second[i].json);
+  }
+  // Others were not touched.
+  for (size_t i = 1; i < exs.size(); ++i) EXPECT_EQ(lib.exemplar(exs[i].id).state, db::ExemplarState::Annotated);
+  fs::remove_all(file.parent_path());
+}
