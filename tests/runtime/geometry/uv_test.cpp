@@ -120,10 +120,15 @@ TEST(CheckFolds, FlaggedWhenTheParameterizationIsMirrored) {
   EXPECT_LT(f.min_jacobian, 0);
 }
 
-TEST(RasterizeStroke, CoversTheMaskOfAStraightStroke) {
+TEST(RasterizeStroke, CoversTheOutlineOfAStraightStrokeButTheCaps) {
   auto st = straightStroke();
-  Vectorization v = vectorize(st.spine, st.mask);
+  VectorizeParams vp;
+  Vectorization v = vectorize(st.spine, st.mask, vp);
   cv::Mat r = rasterizeStroke(v, st.mask.size());
-  const double inter = cv::countNonZero(r & st.mask), uni = cv::countNonZero(r | st.mask);
-  EXPECT_GT(inter / uni, 0.85);
+  const cv::Mat dom = domainOf(st.mask, vp.outline_margin);
+  // Everything rasterized lies within the outline (1 px for the polygon edges).
+  EXPECT_EQ(cv::countNonZero(r & ~domainOf(dom, 1)), 0);
+  // The outline is covered but for the caps beyond the end ribs (half a half-width each).
+  const double inter = cv::countNonZero(r & dom), uni = cv::countNonZero(r | dom);
+  EXPECT_GT(inter / uni, 0.9);
 }
