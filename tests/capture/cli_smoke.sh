@@ -3,6 +3,10 @@
 # calibration from a photographed sheet, grid and component splits, live view, errors.
 set -euo pipefail
 RB="$1"
+HERE="$(cd "$(dirname "$0")" && pwd)"
+# Only matters in the sanitizer build: libgphoto2's drivers leak on load (lsan.supp).
+export LSAN_OPTIONS="suppressions=$HERE/lsan.supp${LSAN_OPTIONS:+:$LSAN_OPTIONS}"
+export ASAN_OPTIONS="fast_unwind_on_malloc=0${ASAN_OPTIONS:+:$ASAN_OPTIONS}"
 W="$(mktemp -d)"
 trap 'rm -rf "$W"' EXIT
 cd "$W"

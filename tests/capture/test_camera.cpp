@@ -194,6 +194,7 @@ TEST(GPhoto2, UnsupportedOperationsSaySoClearly) {
   cam.open().get();
   EXPECT_EQ(messageOf([&] { cam.captureOne().get(); }), "this camera does not support capture");
   EXPECT_EQ(messageOf([&] { cam.liveViewFrame().get(); }), "this camera does not support live view");
+  EXPECT_EQ(messageOf([&] { cam.properties().get(); }), "this camera does not support reading properties");
   EXPECT_EQ(kindOf([&] { cam.downloadFile("/missing.jpg").get(); }), Kind::NotFound);
   // Still usable after the errors.
   EXPECT_NO_THROW(cam.listFiles().get());
