@@ -99,11 +99,25 @@ void TiledCanvas::read(const cv::Rect& rect, cv::Mat& lab, cv::Mat& coverage) co
   }
 }
 
+void Canvas::composite(cv::Point origin, const cv::Mat& q, const cv::Mat& alpha, Lab colour) {
+  composite(origin, q, alpha, cv::Mat(q.size(), CV_32FC3, cv::Scalar(colour[0], colour[1], colour[2])));
+}
+
 void TiledCanvas::composite(cv::Point origin, const cv::Mat& q, const cv::Mat& alpha,
                             const cv::Mat& colour) {
-  if (q.type() != CV_8UC1 || alpha.type() != CV_32FC1 || colour.type() != CV_32FC3 ||
-      q.size() != alpha.size() || q.size() != colour.size()) {
-    throw std::invalid_argument("composite: q, alpha, colour must be 8UC1/32FC1/32FC3 of one size");
+  if (colour.type() != CV_32FC3 || q.size() != colour.size())
+    throw std::invalid_argument("composite: colour must be CV_32FC3 of q's size");
+  compositeImpl(origin, q, alpha, &colour, Lab());
+}
+
+void TiledCanvas::composite(cv::Point origin, const cv::Mat& q, const cv::Mat& alpha, Lab colour) {
+  compositeImpl(origin, q, alpha, nullptr, colour);
+}
+
+void TiledCanvas::compositeImpl(cv::Point origin, const cv::Mat& q, const cv::Mat& alpha,
+                                const cv::Mat* colour, Lab uniform) {
+  if (q.type() != CV_8UC1 || alpha.type() != CV_32FC1 || q.size() != alpha.size()) {
+    throw std::invalid_argument("composite: q and alpha must be CV_8UC1 and CV_32FC1 of one size");
   }
   last_touched_ = 0;
   const cv::Rect placed(origin, q.size());
@@ -124,13 +138,13 @@ void TiledCanvas::composite(cv::Point origin, const cv::Mat& q, const cv::Mat& a
       for (int y = 0; y < part.height; ++y) {
         const uchar* qr = q.ptr<uchar>(in_q.y + y) + in_q.x;
         const float* ar = alpha.ptr<float>(in_q.y + y) + in_q.x;
-        const cv::Vec3f* cr = colour.ptr<cv::Vec3f>(in_q.y + y) + in_q.x;
+        const cv::Vec3f* cr = colour ? colour->ptr<cv::Vec3f>(in_q.y + y) + in_q.x : nullptr;
         cv::Vec3f* lr = t.lab.ptr<cv::Vec3f>(in_tile.y + y) + in_tile.x;
         uchar* cov = t.coverage.ptr<uchar>(in_tile.y + y) + in_tile.x;
         for (int x = 0; x < part.width; ++x) {
           if (!qr[x]) continue;
           const float a = ar[x];
-          lr[x] = lr[x] * (1.f - a) + cr[x] * a;
+          lr[x] = lr[x] * (1.f - a) + (cr ? cr[x] : uniform) * a;
           cov[x] = 255;
         }
       }

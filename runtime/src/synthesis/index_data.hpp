@@ -35,6 +35,8 @@ struct IndexedExemplar {
   std::vector<float> turning;                  ///< per sample, windowed turning angle
   /// Paint width / rib width: the ribs reach the outline plus its margin, the paint less.
   float paint_fraction = 1.f;
+  /// Per sample: paint extent |v| on the left and right (0.2..1); samples.width is paint width.
+  std::vector<float> fraction_left, fraction_right;
 };
 
 struct KdTree;  // nanoflann, in library_index.cpp

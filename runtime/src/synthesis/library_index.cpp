@@ -277,17 +277,41 @@ IndexedExemplar prepareFromImages(std::int64_t id, const std::string& name, cons
       x.appearance[k][b] += x.opacity.at<float>(r, c) * B / rows;
     }
   }
-  // Paint extent across v: where the mean opacity profile stays above half its peak.
-  {
+  // Paint extent across v, where the opacity profile stays above half its peak: over the
+  // whole exemplar (paint_fraction) and per sample on each side, since ribs reach past the
+  // paint by a margin that varies along the stroke.
+  const auto extent = [&](int c0, int c1, float& left, float& right) {
     std::vector<double> prof(static_cast<std::size_t>(rows), 0.0);
-    for (int r = 0; r < rows; ++r) prof[r] = cv::mean(x.opacity.row(r))[0];
+    for (int r = 0; r < rows; ++r) prof[r] = cv::mean(x.opacity.row(r).colRange(c0, c1 + 1))[0];
     const double peak = *std::max_element(prof.begin(), prof.end());
+    if (peak < 0.05) return false;
     int lo = 0, hi = rows - 1;
     while (lo < rows - 1 && prof[lo] < 0.5 * peak) ++lo;
     while (hi > 0 && prof[hi] < 0.5 * peak) --hi;
-    const float v_lo = -1.f + 2.f * lo / (rows - 1), v_hi = -1.f + 2.f * hi / (rows - 1);
-    x.paint_fraction = std::clamp((v_hi - v_lo) * 0.5f, 0.3f, 1.f);
-    x.summary.median_width *= x.paint_fraction;
+    left = std::clamp(1.f - 2.f * lo / (rows - 1), 0.2f, 1.f);
+    right = std::clamp(2.f * hi / (rows - 1) - 1.f, 0.2f, 1.f);
+    return true;
+  };
+  {
+    float l = 1, r = 1;
+    if (!extent(0, cols - 1, l, r)) throw GeometryError("no paint between the ribs");
+    x.paint_fraction = std::clamp((l + r) * 0.5f, 0.3f, 1.f);
+    x.fraction_left.assign(static_cast<std::size_t>(n), l);
+    x.fraction_right.assign(static_cast<std::size_t>(n), r);
+    for (int k = 0; k < n; ++k) {
+      float kl, kr;
+      if (extent(std::max(0, (k - 2) * R), std::min(cols - 1, (k + 2) * R), kl, kr)) {
+        x.fraction_left[k] = kl;
+        x.fraction_right[k] = kr;
+      }
+      const Sample& t = x.samples.t[k];
+      // Matching compares paint widths, not rib widths.
+      x.samples.width[k] = float(cv::norm(t.l - t.x)) * x.fraction_left[k] +
+                           float(cv::norm(t.r - t.x)) * x.fraction_right[k];
+    }
+    std::vector<float> pw = x.samples.width;
+    std::nth_element(pw.begin(), pw.begin() + pw.size() / 2, pw.end());
+    x.summary.median_width = pw[pw.size() / 2];
   }
   x.summary.samples = n;
   return x;

@@ -9,8 +9,7 @@ namespace realbrush::runtime {
 
 void paintStroke(Canvas& canvas, const SynthesizedStroke& stroke) {
   if (stroke.rect.empty()) return;
-  const cv::Mat ink(stroke.Q.size(), CV_32FC3, cv::Scalar(stroke.ink[0], stroke.ink[1], stroke.ink[2]));
-  canvas.composite(stroke.rect.tl(), stroke.Q, stroke.alpha, ink);
+  canvas.composite(stroke.rect.tl(), stroke.Q, stroke.alpha, stroke.ink);
 }
 
 StrokeQuery toQuery(const ScriptStroke& s) {

@@ -100,6 +100,7 @@ Samples prepareQuery(const IndexData& d, const StrokeQuery& q, const SynthesisPa
   if (vec.samples.size() < 2) throw GeometryError("stroke too short to vectorize");
   Samples s = detail::resampleSamples(vec.samples, d.params.sample_spacing, true);
   if (s.t.size() < 2) throw GeometryError("stroke has zero length");
+  for (float& w : s.width) w *= d.paint_fraction;  // paint width, as exemplars' features
   detail::computeFeatures(s, d.params.sample_spacing, d.endpoint_saturation, nullptr);
   return s;
 }
@@ -264,8 +265,9 @@ void planJoins(const IndexData& d, std::vector<Segment>& segs, int overlap) {
 // Bilinear lookup in an exemplar's opacity grid at (exemplar sample, v).
 float sampleOpacity(const IndexedExemplar& x, float ie, float v, float paint_fraction) {
   const cv::Mat& A = x.opacity;
-  // Each exemplar's paint extent in v is stretched onto the query's.
-  v *= x.paint_fraction / paint_fraction;
+  // The exemplar's local paint extent in v is stretched onto the query's.
+  const std::size_t i = static_cast<std::size_t>(std::clamp(static_cast<int>(ie + 0.5f), 0, x.summary.samples - 1));
+  v *= (v < 0 ? x.fraction_left[i] : x.fraction_right[i]) / paint_fraction;
   const float c = std::clamp(ie, 0.f, float(x.summary.samples - 1)) * x.texels_per_sample;
   const float r = std::clamp((v + 1.f) * 0.5f, 0.f, 1.f) * (A.rows - 1);
   const int c0 = std::min(static_cast<int>(c), A.cols - 2), r0 = std::min(static_cast<int>(r), A.rows - 2);
@@ -276,11 +278,12 @@ float sampleOpacity(const IndexedExemplar& x, float ie, float v, float paint_fra
 }
 
 // Rasterizes the query's rib quads (two triangles per half quad) into (sample index, v).
-void rasterizeQueryUV(const Samples& q, cv::Rect rect, cv::Mat& K, cv::Mat& V) {
-  K.create(rect.size(), CV_32F);
-  V.create(rect.size(), CV_32F);
-  K.setTo(std::numeric_limits<float>::quiet_NaN());
-  V.setTo(2.f);
+// uv holds (sample index, v) and NaN where no quad reaches; spans[y] the row's touched x range.
+void rasterizeQueryUV(const Samples& q, cv::Rect rect, cv::Mat& uv, std::vector<cv::Vec2i>& spans) {
+  uv.create(rect.size(), CV_32FC2);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  uv.setTo(cv::Scalar(nan, nan));
+  spans.assign(static_cast<std::size_t>(rect.height), cv::Vec2i(rect.width, -1));
   const auto tri = [&](cv::Point2f p0, cv::Point2f p1, cv::Point2f p2, cv::Vec2f a0, cv::Vec2f a1, cv::Vec2f a2) {
     const float area = (p1.x - p0.x) * (p2.y - p0.y) - (p2.x - p0.x) * (p1.y - p0.y);
     if (std::abs(area) < 1e-6f) return;
@@ -291,8 +294,8 @@ void rasterizeQueryUV(const Samples& q, cv::Rect rect, cv::Mat& K, cv::Mat& V) {
     const float inv = 1.f / area;
     constexpr float eps = -1e-4f;
     for (int y = y0; y <= y1; ++y) {
-      float* kr = K.ptr<float>(y - rect.y);
-      float* vr = V.ptr<float>(y - rect.y);
+      cv::Vec2f* row = uv.ptr<cv::Vec2f>(y - rect.y);
+      cv::Vec2i& span = spans[y - rect.y];
       for (int x = x0; x <= x1; ++x) {
         const float w1 = ((x - p0.x) * (p2.y - p0.y) - (p2.x - p0.x) * (y - p0.y)) * inv;
         const float w2 = ((p1.x - p0.x) * (y - p0.y) - (x - p0.x) * (p1.y - p0.y)) * inv;
@@ -300,9 +303,11 @@ void rasterizeQueryUV(const Samples& q, cv::Rect rect, cv::Mat& K, cv::Mat& V) {
         if (w0 < eps || w1 < eps || w2 < eps) continue;
         const float v = w0 * a0[1] + w1 * a1[1] + w2 * a2[1];
         // Where ribs fold over at tight curves, the sample nearer the spine wins.
-        if (std::abs(v) >= std::abs(vr[x - rect.x])) continue;
-        vr[x - rect.x] = v;
-        kr[x - rect.x] = w0 * a0[0] + w1 * a1[0] + w2 * a2[0];
+        cv::Vec2f& px = row[x - rect.x];
+        if (!std::isnan(px[0]) && std::abs(v) >= std::abs(px[1])) continue;
+        px = cv::Vec2f(w0 * a0[0] + w1 * a1[0] + w2 * a2[0], v);
+        span[0] = std::min(span[0], x - rect.x);
+        span[1] = std::max(span[1], x - rect.x);
       }
     }
   };
@@ -352,13 +357,14 @@ SynthesizedStroke synthesizeStroke(const MediumIndex& index, const StrokeQuery& 
   if (!clip.empty()) rect &= clip;
   out.rect = rect;
   const Lab target = srgbToLab(colour);
+  out.target = target;
   const float ink_L = d.ink_lightness;
   const float ink_alpha = (100.f - ink_L) / 100.f;
   out.ink = Lab(ink_L, ink_alpha * target[1], ink_alpha * target[2]);
   if (rect.empty()) return out;
 
-  cv::Mat K, V;
-  rasterizeQueryUV(q, rect, K, V);
+  std::vector<cv::Vec2i> spans;
+  rasterizeQueryUV(q, rect, out.uv, spans);
   // Segments with weight at each query sample interval [k, k+1].
   std::vector<std::vector<int>> segs_at(static_cast<std::size_t>(N));
   for (std::size_t s = 0; s < segs.size(); ++s) {
@@ -371,49 +377,48 @@ SynthesizedStroke synthesizeStroke(const MediumIndex& index, const StrokeQuery& 
   }
   out.Q = cv::Mat::zeros(rect.size(), CV_8UC1);
   out.alpha = cv::Mat::zeros(rect.size(), CV_32F);
-  out.uv.create(rect.size(), CV_32FC2);
-  out.L.create(rect.size(), CV_32F);
-  out.Cf.create(rect.size(), CV_32FC3);
-  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const float inv_n = N > 1 ? 1.f / float(N - 1) : 0.f;
   for (int y = 0; y < rect.height; ++y) {
-    const float* kr = K.ptr<float>(y);
-    const float* vr = V.ptr<float>(y);
+    cv::Vec2f* uvr = out.uv.ptr<cv::Vec2f>(y);
     uchar* qr = out.Q.ptr<uchar>(y);
     float* ar = out.alpha.ptr<float>(y);
-    cv::Vec2f* uvr = out.uv.ptr<cv::Vec2f>(y);
-    float* lr = out.L.ptr<float>(y);
-    cv::Vec3f* cr = out.Cf.ptr<cv::Vec3f>(y);
-    for (int x = 0; x < rect.width; ++x) {
-      const float k = kr[x];
-      if (std::isnan(k)) {
-        uvr[x] = cv::Vec2f(nan, nan);
-        lr[x] = 100.f;
-        cr[x] = Lab(100.f, 0.f, 0.f);
-        continue;
-      }
-      const float v = vr[x];
-      uvr[x] = cv::Vec2f(N > 1 ? k / (N - 1) : 0.f, v);
+    for (int x = spans[y][0]; x <= spans[y][1]; ++x) {
+      const float k = uvr[x][0];
+      if (std::isnan(k)) continue;
+      const float v = uvr[x][1];
+      uvr[x][0] = k * inv_n;
       const int ki = std::clamp(static_cast<int>(k), 0, N - 1);
       float acc = 0, wsum = 0;
       for (int s : segs_at[ki]) {
         const Segment& sg = segs[s];
-        float w = sg.weight(k);
-        if (segs.size() == 1) w = 1.f;
+        const float w = segs.size() == 1 ? 1.f : sg.weight(k);
         if (w <= 0.f) continue;
         const float ie = sg.ex_first + (k - sg.first) * sg.scale;
         acc += w * sampleOpacity(d.exemplars[sg.exemplar], ie, v, d.paint_fraction);
         wsum += w;
       }
       const float a = wsum > 0 ? acc / wsum : 0.f;
-      const float L = 100.f - a * (100.f - ink_L);
-      lr[x] = L;
-      cr[x] = foregroundColor(L, target);
       if (a > 1.f / 255.f) {
         qr[x] = 255;
         ar[x] = a;
       }
     }
   }
+  return out;
+}
+
+cv::Mat lightnessOf(const SynthesizedStroke& s) {
+  cv::Mat L;
+  if (s.alpha.empty()) return L;
+  s.alpha.convertTo(L, CV_32F, -(100.0 - s.ink[0]), 100.0);
+  return L;
+}
+
+cv::Mat foregroundColourOf(const SynthesizedStroke& s) {
+  const cv::Mat L = lightnessOf(s);
+  cv::Mat out(L.size(), CV_32FC3);
+  for (int y = 0; y < L.rows; ++y)
+    for (int x = 0; x < L.cols; ++x) out.at<cv::Vec3f>(y, x) = foregroundColor(L.at<float>(y, x), s.target);
   return out;
 }
 

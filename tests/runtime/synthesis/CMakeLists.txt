@@ -2,9 +2,21 @@
 if(TARGET realbrush_runtime)
   add_executable(synthesis_tests
     color_test.cpp svg_path_test.cpp script_test.cpp canvas_test.cpp
-    synthetic_media.cpp synthesis_test.cpp)
+    synthetic_media.cpp synthesis_test.cpp library_index_test.cpp)
   target_include_directories(synthesis_tests PRIVATE ${PROJECT_SOURCE_DIR}/runtime/src/synthesis)
-  target_link_libraries(synthesis_tests PRIVATE realbrush::runtime opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json
+  target_link_libraries(synthesis_tests PRIVATE realbrush::runtime realbrush::db opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json
                         GTest::gtest_main)
   gtest_discover_tests(synthesis_tests TEST_PREFIX "synthesis." DISCOVERY_MODE PRE_TEST)
+endif()
+
+# Hold-one-out on the extracted sample media: needs the sample_extracted fixture.
+if(TARGET realbrush_runtime)
+  add_executable(synthesis_sample_tests hold_one_out_test.cpp)
+  target_include_directories(synthesis_sample_tests PRIVATE ${PROJECT_SOURCE_DIR}/runtime/src/synthesis)
+  target_compile_definitions(synthesis_sample_tests PRIVATE REALBRUSH_SAMPLES_DIR="${REALBRUSH_SAMPLES_DIR}")
+  target_link_libraries(synthesis_sample_tests PRIVATE realbrush::runtime realbrush::db opencv_imgproc
+                        opencv_imgcodecs nlohmann_json::nlohmann_json GTest::gtest_main)
+  add_test(NAME synthesis.HoldOneOutOnSampleMedia COMMAND synthesis_sample_tests)
+  set_tests_properties(synthesis.HoldOneOutOnSampleMedia PROPERTIES FIXTURES_REQUIRED sample_extracted
+                       ENVIRONMENT REALBRUSH_SAMPLES_DIR=${REALBRUSH_SAMPLES_DIR} TIMEOUT 600)
 endif()

@@ -108,12 +108,13 @@ TEST(Synthesis, ForegroundColourIsThePapersFormulaAndCompositingReproducesIt) {
   const cv::Rect r = s.rect & cv::Rect(0, 0, 400, 200);
   c.read(r, lab, cov);
   int checked = 0;
+  const cv::Mat Ls = lightnessOf(s), Cf = foregroundColourOf(s);
   for (int y = 0; y < r.height; ++y)
     for (int x = 0; x < r.width; ++x) {
       const cv::Point p = cv::Point(x, y) + r.tl() - s.rect.tl();
       if (!s.Q.at<uchar>(p)) continue;
-      const float L = s.L.at<float>(p);
-      const Lab f = s.Cf.at<cv::Vec3f>(p);
+      const float L = Ls.at<float>(p);
+      const Lab f = Cf.at<cv::Vec3f>(p);
       const Lab expect = foregroundColor(L, t);
       ASSERT_NEAR(f[1], expect[1], 1e-4);
       // Over white paper the composite is C_f (up to white's L* of 100 vs 99.99...).
@@ -285,6 +286,19 @@ TEST(SynthesisHoldOneOut, SyntheticMediaSilhouettesMatchAndBeatTheNaiveMode) {
     const double j = iou(placed(dp, s.L.size()), s.paint);
     iou_sum += j;
     EXPECT_GT(j, 0.75) << s.name;
+    if (j <= 0.75 || std::getenv("REALBRUSH_TEST_OUT")) {
+      // Real | synthesized | naive lightness, for looking at.
+      const char* env = std::getenv("REALBRUSH_TEST_OUT");
+      const std::string dir = env ? env : testing::TempDir();
+      cv::Mat a(s.L.size(), CV_32F, cv::Scalar(100)), b = a.clone();
+      lightnessOf(dp).copyTo(a(dp.rect));
+      lightnessOf(nv).copyTo(b(nv.rect));
+      cv::Mat row;
+      cv::hconcat(std::vector<cv::Mat>{s.L, a, b}, row);
+      row.convertTo(row, CV_8U, 2.55);
+      cv::imwrite(dir + "/holdout-" + s.name + ".png", row);
+      std::printf("wrote %s/holdout-%s.png\n", dir.c_str(), s.name.c_str());
+    }
     // Lightness statistics inside the real stroke: mean and standard deviation.
     // Synthesized strokes composited on the real exemplar's paper, as on a canvas of it.
     float paper = 0;
@@ -312,29 +326,4 @@ TEST(SynthesisHoldOneOut, SyntheticMediaSilhouettesMatchAndBeatTheNaiveMode) {
   }
   EXPECT_GE(iou_sum / n, 0.85);
   EXPECT_LT(err_dp, err_naive);
-}
-
-// Writes the hold-one-out images when REALBRUSH_TEST_OUT is set (for looking at them).
-TEST(SynthesisHoldOneOut, DumpWhenAsked) {
-  const char* dir = std::getenv("REALBRUSH_TEST_OUT");
-  if (!dir) GTEST_SKIP() << "set REALBRUSH_TEST_OUT to write images";
-  for (const SyntheticStroke& s : strokes()) {
-    const MediumIndex rest = index().without(s.name);
-    StrokeQuery q;
-    q.points = s.spine;
-    q.widths = s.width;
-    q.seed = 11;
-    const cv::Rect frame(0, 0, s.L.cols, s.L.rows);
-    SynthesisParams naive;
-    naive.naive = true;
-    const SynthesizedStroke dp = synthesizeStroke(rest, q, Rgb8(0, 0, 0), {}, frame);
-    const SynthesizedStroke nv = synthesizeStroke(rest, q, Rgb8(0, 0, 0), naive, frame);
-    cv::Mat a(s.L.size(), CV_32F, cv::Scalar(100)), b = a.clone();
-    dp.L.copyTo(a(dp.rect));
-    nv.L.copyTo(b(nv.rect));
-    cv::Mat row;
-    cv::hconcat(std::vector<cv::Mat>{s.L, a, b}, row);
-    row.convertTo(row, CV_8U, 2.55);
-    cv::imwrite(std::string(dir) + "/" + s.name + ".png", row);
-  }
 }

@@ -27,6 +27,9 @@ class Canvas {
   /// clipped. Pixels where q is zero are never touched.
   virtual void composite(cv::Point origin, const cv::Mat& q, const cv::Mat& alpha,
                          const cv::Mat& colour) = 0;
+  /// The same with one colour for every pixel (a freshly synthesized stroke's ink).
+  /// The default builds the colour image; implementations may do better.
+  virtual void composite(cv::Point origin, const cv::Mat& q, const cv::Mat& alpha, Lab colour);
 };
 
 /// A canvas stored as square tiles allocated on first touch: memory and work per stroke are
@@ -46,6 +49,7 @@ class TiledCanvas final : public Canvas {
   void read(const cv::Rect& rect, cv::Mat& lab, cv::Mat& coverage) const override;
   void composite(cv::Point origin, const cv::Mat& q, const cv::Mat& alpha,
                  const cv::Mat& colour) override;
+  void composite(cv::Point origin, const cv::Mat& q, const cv::Mat& alpha, Lab colour) override;
 
   /// Tiles allocated so far (each kTileSize^2 pixels).
   std::size_t allocatedTiles() const;
@@ -62,6 +66,8 @@ class TiledCanvas final : public Canvas {
   const Tile* findTile(int tx, int ty) const;
   void initTile(Tile& t, int tx, int ty) const;
   cv::Rect tileRect(int tx, int ty) const;
+  void compositeImpl(cv::Point origin, const cv::Mat& q, const cv::Mat& alpha, const cv::Mat* colour,
+                     Lab uniform);
 
   cv::Size size_;
   int tiles_x_ = 0, tiles_y_ = 0;

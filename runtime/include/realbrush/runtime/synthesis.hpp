@@ -39,7 +39,7 @@ struct SynthesisParams {
   float switch_cost = 60.f;       ///< per new segment
   float appearance_weight = 40.f; ///< join discontinuity (squared opacity bins) weight
   float tie_jitter = 6.f;         ///< seeded per-exemplar cost offsets 0..tie_jitter
-  int overlap_samples = 3;        ///< cross-dissolve half-width at a join
+  int overlap_samples = 6;        ///< cross-dissolve half-width at a join, samples
   int smooth_iterations = 6;      ///< Laplacian passes on the query spine (2 px spacing)
   MergeMode merge = MergeMode::Alpha;
   bool naive = false;             ///< Table 1 baseline: one straight exemplar stretched
@@ -59,13 +59,18 @@ struct SynthesizedStroke {
   cv::Mat Q;        ///< CV_8UC1, 255 where the stroke is (query mask)
   cv::Mat uv;       ///< CV_32FC2, u 0..1 along, v -1..1 across; NaN outside the quads
   cv::Mat alpha;    ///< CV_32FC1, opacity 0..1 for compositing (0 outside Q)
-  cv::Mat L;        ///< CV_32FC1, synthesized lightness over white paper
-  cv::Mat Cf;       ///< CV_32FC3, foreground colour (CIELAB) by the paper's formula
-  Lab ink;          ///< colour composited with `alpha`: over white it reproduces Cf
+  Lab target;       ///< the user's colour in CIELAB
+  Lab ink;          ///< colour composited with `alpha`: over white it reproduces C_f
   std::vector<SegmentTrace> segments;
   int query_samples = 0;
   double cost = 0;
 };
+
+/// Synthesized lightness L over white paper, CV_32FC1 over stroke.rect: 100 - alpha (100 - L_ink).
+cv::Mat lightnessOf(const SynthesizedStroke& stroke);
+/// Foreground colour C_f (CIELAB, CV_32FC3) by the paper's formula from that lightness.
+/// Computed on request: painting needs only alpha and the ink.
+cv::Mat foregroundColourOf(const SynthesizedStroke& stroke);
 
 /// Throws GeometryError for a query that cannot be painted (fewer than two distinct points,
 /// zero length, non-finite coordinates, widths or pressure out of range). `clip` limits the
