@@ -16,9 +16,11 @@
 namespace realbrush::capture {
 namespace {
 
-// Ink mask: darker than ink_fraction of the paper level (the 90th percentile of lightness).
+// Ink mask: darker than ink_fraction of the paper level (the 90th percentile of lightness),
+// after evening out the light with a flat field fitted to the image's own paper, so that
+// vignetted corners or a lamp's falloff are not taken for ink.
 cv::Mat inkMask(const cv::Mat& image, double ink_fraction) {
-  cv::Mat g = image;
+  cv::Mat g = applyFlatField(image, flatFieldGain(image));
   if (g.channels() == 3) cv::cvtColor(g, g, cv::COLOR_BGR2GRAY);
   else if (g.channels() == 4) cv::cvtColor(g, g, cv::COLOR_BGRA2GRAY);
   if (g.depth() == CV_16U) g.convertTo(g, CV_8U, 1.0 / 257.0);
