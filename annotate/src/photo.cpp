@@ -135,14 +135,19 @@ void checkNotCut(const cv::Mat& mask, const cv::Rect& area, cv::Size photo, cons
 StrokeGeometry vectorizeStroke(const cv::Mat& mask, const runtime::Polyline& spine, const ExtractParams& p, const char* what) {
   StrokeGeometry g;
   g.mask = mask;
+  // The outline envelops dry-brush lanes and pores: ribs cast in the raw mask would stop at
+  // every gap between lanes.
+  cv::Mat closed;
+  cv::morphologyEx(mask, closed, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_ELLIPSE, {7, 7}));
+  closed |= mask;
   try {
-    g.vectorization = runtime::vectorize(spine, mask, p.vectorize);
+    g.vectorization = runtime::vectorize(spine, closed, p.vectorize);
   } catch (const runtime::GeometryError& e) {
     throw ExtractError(std::string(what) + ": " + e.what());
   }
   const int r = static_cast<int>(std::ceil(p.vectorize.outline_margin));
-  if (r > 0) cv::dilate(mask, g.domain, cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * r + 1, 2 * r + 1}));
-  else g.domain = mask.clone();
+  if (r > 0) cv::dilate(closed, g.domain, cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * r + 1, 2 * r + 1}));
+  else g.domain = closed;
   g.uv = runtime::computeUV(g.vectorization, g.domain, p.uv);
   return g;
 }

@@ -60,8 +60,10 @@ runtime::Polyline suggestSpine(const cv::Mat& mask_in, std::optional<cv::Point2f
   if (mask_in.empty() || cv::countNonZero(mask_in) == 0) throw ExtractError("cannot suggest a spine: mask is empty");
   cv::Mat mask = detail::toMask8(mask_in);
   // Smooth the outline first: every bump of a ragged edge would grow a skeleton spur.
+  // Close the gaps between dry-brush lanes first, then smooth the outline.
   cv::Mat soft;
-  cv::GaussianBlur(mask, soft, cv::Size(0, 0), 2.0);
+  cv::morphologyEx(mask, soft, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_ELLIPSE, {9, 9}));
+  cv::GaussianBlur(soft, soft, cv::Size(0, 0), 2.0);
   soft = soft > 127;
   if (cv::countNonZero(soft) == 0) soft = mask;
   // Largest component only.

@@ -206,16 +206,30 @@ Vectorization vectorize(const Polyline& rough_spine, const cv::Mat& mask, const 
   spine = resampleCount(spine, n);
   if (selfIntersects(spine)) throw GeometryError("spine intersects itself");
 
-  const auto tg = tangents(spine);
-  std::vector<cv::Point2f> nl(tg.size()), nr(tg.size());
-  for (size_t i = 0; i < tg.size(); ++i) {
-    nl[i] = leftNormal(tg[i]);
-    nr[i] = -nl[i];
-  }
   const float max_len = static_cast<float>(mask.cols + mask.rows);
-  auto len_of = [&](size_t i, cv::Point2f d) { return march(domain, spine[i], d, max_len); };
-  auto left = placeRibs(spine, nl, len_of);
-  auto right = placeRibs(spine, nr, len_of);
+  std::vector<cv::Point2f> left, right;
+  for (int pass = 0;; ++pass) {
+    const auto tg = tangents(spine);
+    std::vector<cv::Point2f> nl(tg.size()), nr(tg.size());
+    for (size_t i = 0; i < tg.size(); ++i) {
+      nl[i] = leftNormal(tg[i]);
+      nr[i] = -nl[i];
+    }
+    auto len_of = [&](size_t i, cv::Point2f d) { return march(domain, spine[i], d, max_len); };
+    left = placeRibs(spine, nl, len_of);
+    right = placeRibs(spine, nr, len_of);
+    if (pass >= params.recenter_iterations) break;
+    // A hand-drawn spine runs off-centre: move it to the middle of its ribs (the ends stay,
+    // they were placed on the tangent), smooth, and cast the ribs again.
+    Polyline centred = spine;
+    for (size_t i = 1; i + 1 < spine.size(); ++i) {
+      const cv::Point2f mid = 0.5f * (left[i] + right[i]);
+      if (inside(domain, mid)) centred[i] = mid;
+    }
+    centred = smoothPolyline(centred, 2);
+    if (selfIntersects(centred)) break;
+    spine = resampleCount(centred, n);
+  }
   return assemble(spine, left, right);
 }
 
