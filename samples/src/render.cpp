@@ -466,7 +466,11 @@ Drag dragBackground(const StrokeSpec& tool, const StrokeField& tf, const cv::Mat
       const float bg = bilinear(bg_density, q.x - bg_box.x, q.y - bg_box.y);
       const float hw = tool.width[k] / 2;
       float w = std::abs(d) <= hw ? 1.0f : 0.0f;
-      if (p.soft_edge > 0 && w > 0) w = std::clamp((1 - std::abs(d) / hw) / p.soft_edge, 0.0f, 1.0f);
+      if (p.soft_edge > 0 && w > 0) {
+        // A finger lands softly: contact fades in across its width and over its first px.
+        w = std::clamp((1 - std::abs(d) / hw) / p.soft_edge, 0.0f, 1.0f) *
+            smoothstep(0.0f, 1.0f, static_cast<float>(k) / std::max(8.0f, hw));
+      }
       const float pick = std::min(1.0f, p.pickup * lane_f) * w;
       // Smear: the brush loads with background paint over the overlap, then lays it down.
       if (bg * w > 0.05f) c += (std::min(0.9f, pick * bg) - c) * rise;

@@ -57,7 +57,8 @@ inline const SampleManifest& quickSamples() {
     MakeOptions o;
     o.out = freshDir("quick");
     o.quick = true;
-    return makeSamples(o);
+    makeSamples(o);
+    return readManifest(o.out);  // what tests compare with is what is on disk
   }();
   return m;
 }
