@@ -89,6 +89,13 @@ std::future<cv::Mat> Camera::liveViewFrame() {
 std::future<std::vector<Property>> Camera::properties() {
   return submit([](CameraDevice& d) { return d.properties(); });
 }
+std::future<std::optional<Property>> Camera::property(const std::string& name) {
+  return submit([name](CameraDevice& d) -> std::optional<Property> {
+    for (auto& p : d.properties())
+      if (p.name == name) return p;
+    return std::nullopt;
+  });
+}
 std::future<void> Camera::setProperty(const std::string& name, const std::string& value) {
   return submit([name, value](CameraDevice& d) { d.setProperty(name, value); });
 }

@@ -148,6 +148,8 @@ TEST(FakeCamera, PropertiesListSetAndRejectBadValues) {
   for (const auto& p : cam.properties().get())
     if (p.name == "shutterspeed") found = p.value == "1/60";
   EXPECT_TRUE(found);
+  EXPECT_EQ(cam.property("shutterspeed").get()->value, "1/60");
+  EXPECT_FALSE(cam.property("no-such-thing").get().has_value());
   EXPECT_THROW(cam.setProperty("iso", "123456").get(), rc::CameraError);
   EXPECT_EQ(kindOf([&] { cam.setProperty("serialnumber", "x").get(); }), Kind::NotSupported);
   const cv::Mat live = cam.liveViewFrame().get();

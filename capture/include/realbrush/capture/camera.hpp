@@ -111,6 +111,8 @@ class Camera {
   std::future<Photo> captureOne();
   std::future<cv::Mat> liveViewFrame();
   std::future<std::vector<Property>> properties();
+  /// One property by name; nullopt when the device has no such property.
+  std::future<std::optional<Property>> property(const std::string& name);
   std::future<void> setProperty(const std::string& name, const std::string& value);
   std::future<std::vector<std::string>> listFiles();
   std::future<Photo> downloadFile(const std::string& path);
