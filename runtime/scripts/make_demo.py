@@ -24,14 +24,15 @@ def wave(x0, x1, y, amp, phase, n=12):
     return [(x0 + (x1 - x0) * i / (n - 1), y + amp * math.sin(phase + 2.5 * i / (n - 1))) for i in range(n)]
 
 
-# Sky: broad watercolor washes.
-for i, y in enumerate([60, 100, 140, 180]):
-    add("watercolor", ["#3a6fb0", "#4f86c6", "#6b9bd1", "#8fb4dc"][i],
-        wave(30 + rng.uniform(0, 30), 770 - rng.uniform(0, 30), y, 8, rng.uniform(0, 3)), width=44)
-# Sun.
-add("oil", "#e8a020", [(640 + 28 * math.cos(a / 10 * 2 * math.pi), 110 + 28 * math.sin(a / 10 * 2 * math.pi))
-                       for a in range(0, 9)], width=22)
-add("oil", "#f0c040", [(625, 110), (640, 100), (655, 112)], width=18)
+# Sky: broad watercolor washes, short enough to overlap like a real wash.
+for i, y in enumerate([50, 85, 120, 155, 190]):
+    for j in range(2):
+        x0 = 20 + 380 * j + rng.uniform(-10, 10)
+        add("watercolor", ["#3a6fb0", "#4f86c6", "#5f92cc", "#7aa6d6", "#8fb4dc"][i],
+            wave(x0, x0 + 400, y + rng.uniform(-6, 6), 10, rng.uniform(0, 3)), width=40)
+# Sun: a spiral of oil.
+add("oil", "#e0a030", [(640 + (34 - 3 * t) * math.cos(t * 0.6), 105 + (34 - 3 * t) * math.sin(t * 0.6))
+                       for t in range(0, 10)], width=20)
 # Far hills: watercolor; near hills: oil.
 add("watercolor", "#6a8f5a", wave(20, 420, 300, 30, 0.3, 16), width=40)
 add("watercolor", "#58804c", wave(360, 780, 290, 25, 1.5, 16), width=40)

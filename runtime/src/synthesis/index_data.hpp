@@ -22,6 +22,10 @@ struct Samples {
   std::vector<Sample> t;
   std::vector<float> width;
   std::vector<Feature> feature;
+  /// Arc position of each sample from the first rib, px (negative in the start extension);
+  /// `length` is the unextended spine length. Endpoint features are measured from these.
+  std::vector<float> arc;
+  float length = 0;
 };
 
 struct IndexedExemplar {

@@ -77,12 +77,17 @@ Samples resampleSamples(const std::vector<Sample>& in, double spacing, bool exte
   const cv::Point2f t1 = unit(in.back().x - pointAt(L - probe).x);
   double e0 = 0, e1 = 0;
   if (extend_ends) {
-    e0 = std::clamp(double(halfWidth(in.front())), 2.0, 60.0);
-    e1 = std::clamp(double(halfWidth(in.back())), 2.0, 60.0);
+    // The median half width, not the end ribs': exemplar tips taper, queries need not, and
+    // both must extend alike for their end features to agree.
+    std::vector<float> hw;
+    for (const Sample& s : in) hw.push_back(halfWidth(s));
+    std::nth_element(hw.begin(), hw.begin() + hw.size() / 2, hw.end());
+    e0 = e1 = std::clamp(double(hw[hw.size() / 2]), 2.0, 60.0);
   }
   const double total = L + e0 + e1;
   const int n = std::max(2, static_cast<int>(std::lround(total / spacing)) + 1);
   const double step = total / (n - 1);
+  out.length = float(L);
   out.t.reserve(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i) {
     const double s = -e0 + i * step;
@@ -97,12 +102,13 @@ Samples resampleSamples(const std::vector<Sample>& in, double spacing, bool exte
       smp = pointAt(s);
     }
     out.t.push_back(smp);
+    out.arc.push_back(float(s));
     out.width.push_back(float(cv::norm(smp.l - smp.x) + cv::norm(smp.r - smp.x)));
   }
   return out;
 }
 
-void computeFeatures(Samples& s, double spacing, float saturation, std::vector<float>* turning) {
+void computeFeatures(Samples& s, double /*spacing*/, float saturation, std::vector<float>* turning) {
   const int n = static_cast<int>(s.t.size());
   constexpr int kWindow = 2;
   constexpr float kTurnScale = 25.f;  // 0.2 rad over the window weighs like 5 px of width
@@ -116,8 +122,9 @@ void computeFeatures(Samples& s, double spacing, float saturation, std::vector<f
     float ang = 0;
     if (cv::norm(d1) > 1e-4 && cv::norm(d2) > 1e-4)
       ang = std::atan2(d1.x * d2.y - d1.y * d2.x, d1.x * d2.x + d1.y * d2.y);
-    const float ds = std::min(float(i * spacing), saturation);
-    const float de = std::min(float((n - 1 - i) * spacing), saturation);
+    // From the first and last rib, so extensions of different lengths still line up.
+    const float ds = std::clamp(s.arc[i], -saturation, saturation);
+    const float de = std::clamp(s.length - s.arc[i], -saturation, saturation);
     s.feature[i] = {ang * kTurnScale, s.width[i], ds * kEndScale, de * kEndScale};
     if (turning) (*turning)[i] = ang;
   }

@@ -37,7 +37,7 @@ struct SynthesisParams {
   int candidates = 24;            ///< kNN per query sample
   int successors = 24;            ///< best states at a sample whose continuations are kept
   float switch_cost = 60.f;       ///< per new segment
-  float appearance_weight = 40.f; ///< join discontinuity (squared opacity bins) weight
+  float appearance_weight = 150.f; ///< join discontinuity (squared opacity bins) weight
   float tie_jitter = 6.f;         ///< seeded per-exemplar cost offsets 0..tie_jitter
   int overlap_samples = 6;        ///< cross-dissolve half-width at a join, samples
   int smooth_iterations = 6;      ///< Laplacian passes on the query spine (2 px spacing)
