@@ -258,11 +258,20 @@ PairResult extractPair(const cv::Mat& photo_in, const cv::Mat& before_in, const 
         throw ExtractError("smudge exemplar without a 'before' photo needs a foreground mask");
       cv::Mat diff;
       cv::absdiff(r.lightness, Lb, diff);
-      cv::GaussianBlur(diff, diff, cv::Size(0, 0), 2.0);
+      cv::GaussianBlur(diff, diff, cv::Size(0, 0), 3.0);  // streaks of a smudge are thin: pool them
       const double contrast = std::max(5.0, lv.paper - lv.stroke);
       cv::Mat Fraw = diff > p.smudge_difference * contrast;
+      // The smudge shows as separate pieces (lightened streaks inside B, the trail below
+      // it): every piece the finger's spine runs through, closed into one footprint.
       cv::morphologyEx(Fraw, Fraw, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_ELLIPSE, {7, 7}));
-      F = detail::selectStroke(Fraw, fsp, p, "foreground (smudge) stroke");
+      cv::Mat pieces = componentsOnSpine(Fraw, fsp, "foreground (smudge) stroke");
+      for (int k : {21, 41, 61}) {
+        cv::Mat closed, lab;
+        cv::morphologyEx(pieces, closed, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_ELLIPSE, {k, k}));
+        const bool one = cv::connectedComponents(closed, lab, 8) <= 2;
+        if (one || k == 61) { pieces = closed; break; }
+      }
+      F = detail::selectStroke(pieces, fsp, p, "foreground (smudge) stroke");
     }
   }
   detail::checkNotCut(F, region, photo.size(), "foreground stroke");
