@@ -385,8 +385,8 @@ SynthesizedStroke synthesizeStroke(const MediumIndex& index, const StrokeQuery& 
     for (int x = spans[y][0]; x <= spans[y][1]; ++x) {
       const float k = uvr[x][0];
       if (std::isnan(k)) continue;
-      const float v = uvr[x][1];
-      uvr[x][0] = k * inv_n;
+      const float v = std::clamp(uvr[x][1], -1.f, 1.f);  // barycentric round-off at edges
+      uvr[x] = cv::Vec2f(std::clamp(k * inv_n, 0.f, 1.f), v);
       const int ki = std::clamp(static_cast<int>(k), 0, N - 1);
       float acc = 0, wsum = 0;
       for (int s : segs_at[ki]) {
