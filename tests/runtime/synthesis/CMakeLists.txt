@@ -20,3 +20,18 @@ if(TARGET realbrush_runtime)
   set_tests_properties(synthesis.HoldOneOutOnSampleMedia PROPERTIES FIXTURES_REQUIRED sample_extracted
                        ENVIRONMENT REALBRUSH_SAMPLES_DIR=${REALBRUSH_SAMPLES_DIR} TIMEOUT 600)
 endif()
+
+if(TARGET rb-paint)
+  add_test(NAME synthesis.cli.BadInputFailsCleanlyAndKeepsTheOutput
+           COMMAND ${CMAKE_COMMAND} -DRB_PAINT=$<TARGET_FILE:rb-paint> -DWORK=${CMAKE_CURRENT_BINARY_DIR}/cli
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.cmake)
+endif()
+if(TARGET rb-paint)
+  # The demo picture from the extracted sample library (look at demo.png in this folder).
+  add_test(NAME synthesis.cli.DemoScriptPaintsFromTheSampleLibrary
+           COMMAND rb-paint ${PROJECT_SOURCE_DIR}/runtime/scripts/demo.json
+                   --library ${REALBRUSH_SAMPLES_DIR}/extracted.rblib
+                   -o ${CMAKE_CURRENT_BINARY_DIR}/demo.png --trace ${CMAKE_CURRENT_BINARY_DIR}/demo-trace.json)
+  set_tests_properties(synthesis.cli.DemoScriptPaintsFromTheSampleLibrary PROPERTIES
+                       FIXTURES_REQUIRED sample_extracted TIMEOUT 300)
+endif()
