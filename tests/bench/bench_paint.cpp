@@ -95,6 +95,21 @@ BENCHMARK(BM_Stroke1000)->Arg(150)->Arg(400)->Arg(1200)->Unit(benchmark::kMillis
 void BM_Stroke8192(benchmark::State& state) { paintOne(state, {8192, 8192}, float(state.range(0))); }
 BENCHMARK(BM_Stroke8192)->Arg(400)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
 
+// What the query's u,v would cost through MBA (computeUV) instead of the analytic rib
+// triangles synthesizeStroke uses: vectorize + rasterize + computeUV for the same stroke.
+void BM_QueryUVByMBA(benchmark::State& state) {
+  const float length = float(state.range(0));
+  const Polyline spine = resampleBySpacing(curve({100, 500}, length), 4.0);
+  const std::vector<float> hw(spine.size(), 0.5f * media().index->typicalWidth());
+  for (auto _ : state) {
+    const Vectorization vec = vectorizeFromWidths(spine, hw);
+    const cv::Mat domain = rasterizeStroke(vec, {1000, 1000});
+    const cv::Mat uv = computeUV(vec, domain);
+    benchmark::DoNotOptimize(uv.data);
+  }
+}
+BENCHMARK(BM_QueryUVByMBA)->Arg(400)->Unit(benchmark::kMillisecond)->Repetitions(3)->ReportAggregatesOnly(true);
+
 void BM_IndexLoad(benchmark::State& state) {
   const fs::path f = libraryFile();
   if (!fs::exists(f)) {

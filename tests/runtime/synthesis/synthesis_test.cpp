@@ -327,3 +327,48 @@ TEST(SynthesisHoldOneOut, SyntheticMediaSilhouettesMatchAndBeatTheNaiveMode) {
   EXPECT_GE(iou_sum / n, 0.85);
   EXPECT_LT(err_dp, err_naive);
 }
+
+TEST(Painting, SynthesizedStrokeChangesNoPixelOutsideItsQueryMask) {
+  TiledCanvas canvas({600, 400}, Rgb8(0xf4, 0xef, 0xe4));
+  const SynthesizedStroke first = synthesizeStroke(index(), queryOf(arc({300, 380}, 250, 3.6f, 5.8f), 4),
+                                                   Rgb8(30, 60, 160), {}, cv::Rect(0, 0, 600, 400));
+  paintStroke(canvas, first);
+  const cv::Mat before = canvas.toBgr();
+  const SynthesizedStroke s = synthesizeStroke(index(), queryOf(sCurve({40, 200}, 500, 50), 9), Rgb8(160, 40, 30), {},
+                                               cv::Rect(0, 0, 600, 400));
+  paintStroke(canvas, s);
+  const cv::Mat after = canvas.toBgr();
+  cv::Mat q = placed(s, before.size());
+  cv::Mat diff, changed;
+  cv::absdiff(before, after, diff);
+  cv::cvtColor(diff, changed, cv::COLOR_BGR2GRAY);
+  EXPECT_GT(cv::countNonZero(changed), 5000);
+  EXPECT_EQ(cv::countNonZero((changed > 0) & ~q), 0);
+  // Tiles the stroke touched: about its footprint, far fewer than the canvas's 70.
+  EXPECT_LT(canvas.lastTouchedTiles(), 40u);
+}
+
+TEST(Painting, SameScriptAndLibraryGiveTheSamePixels) {
+  LibraryIndex lib(std::vector<MediumIndex>{index()});
+  Script script;
+  script.width = 500;
+  script.height = 300;
+  for (int i = 0; i < 6; ++i) {
+    ScriptStroke st;
+    st.index = i;
+    st.seed = 100 + i;
+    st.medium = "synthetic";
+    st.color = Rgb8(40 * i, 100, 200 - 30 * i);
+    st.points = sCurve({20.f + 10 * i, 60.f + 40 * i}, 400, 20.f + 5 * i);
+    script.strokes.push_back(st);
+  }
+  TiledCanvas a({500, 300}, script.paper), b({500, 300}, script.paper);
+  paintScript(script, lib, a);
+  paintScript(script, lib, b);
+  EXPECT_EQ(cv::norm(a.toBgr(), b.toBgr(), cv::NORM_INF), 0.0);
+  // Another seed for one stroke changes its pixels (near-ties broken differently).
+  script.strokes[2].seed = 7777;
+  TiledCanvas c({500, 300}, script.paper);
+  paintScript(script, lib, c);
+  EXPECT_GT(cv::norm(a.toBgr(), c.toBgr(), cv::NORM_INF), 0.0);
+}
