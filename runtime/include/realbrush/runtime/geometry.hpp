@@ -60,7 +60,7 @@ struct VectorizeParams {
   double spine_tolerance = 3.0;    ///< px the smoothed spine may stray outside the outline
   double min_length = 12.0;        ///< px; shorter strokes are refused as too small
   double max_overshoot = 0.25;     ///< fraction of the spine allowed past the mask's ends (trimmed)
-  int recenter_iterations = 2;     ///< passes moving the spine to the middle of its ribs (0..5)
+  int recenter_iterations = 1;     ///< passes moving the spine to the middle of its ribs (0..5)
 };
 
 /// Vectorizes a stroke from its rough spine and binary mask (CV_8UC1, nonzero = stroke):
