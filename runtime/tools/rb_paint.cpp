@@ -54,11 +54,14 @@ int main(int argc, char** argv) {
   CLI::App app{"Paint a stroke script with photographed media (RealBrush)"};
   std::string script_file, library_file, out_file, trace_file;
   bool naive = false;
+  std::string merge = "alpha";
   app.add_option("script", script_file, "stroke script (JSON, see runtime/README.md)")->required();
   app.add_option("--library,-l", library_file, "media library (.rblib)")->required();
   app.add_option("-o,--output", out_file, "output PNG")->required();
   app.add_option("--trace", trace_file, "write which exemplars and samples each stroke used (JSON)");
   app.add_flag("--naive", naive, "baseline: stretch one nearly straight exemplar along each stroke");
+  app.add_option("--merge", merge, "merging of matched segments: alpha (cross-dissolve) or seam")
+      ->check(CLI::IsMember({"alpha", "seam"}));
   CLI11_PARSE(app, argc, argv);
 
   try {
@@ -80,6 +83,7 @@ int main(int argc, char** argv) {
     LibraryIndex library(library_file);
     SynthesisParams params;
     params.naive = naive;
+    params.merge = merge == "seam" ? MergeMode::Seam : MergeMode::Alpha;
     const PaintReport report = paintScript(script, library, *canvas, params);
     for (const std::string& w : report.warnings) std::cerr << "rb-paint: warning: " << w << "\n";
     const cv::Mat image = canvas->toBgr();

@@ -112,11 +112,21 @@ struct Segment {
   float scale = 1;          // exemplar samples per query sample
   // Cross-dissolve at the left and right joins: centre and half-width in query samples.
   float left_p = -1e9f, left_h = 0, right_p = 1e9f, right_h = 0;
-  float weight(float k) const {
+  // Seam merge: per v row, the query sample where the join's seam runs (empty: dissolve).
+  std::vector<float> left_seam, right_seam;
+  static constexpr float kFeather = 0.35f;  // samples each side of a seam
+  static float seamAt(const std::vector<float>& seam, float v) {
+    const int r = std::clamp(static_cast<int>((v + 1.f) * 0.5f * (seam.size() - 1) + 0.5f), 0,
+                             static_cast<int>(seam.size()) - 1);
+    return seam[static_cast<std::size_t>(r)];
+  }
+  float weight(float k, float v) const {
     float w = 1.f;
-    if (left_h > 0) w *= std::clamp((k - (left_p - left_h)) / (2 * left_h), 0.f, 1.f);
+    if (!left_seam.empty()) w *= std::clamp((k - seamAt(left_seam, v)) / (2 * kFeather) + 0.5f, 0.f, 1.f);
+    else if (left_h > 0) w *= std::clamp((k - (left_p - left_h)) / (2 * left_h), 0.f, 1.f);
     else if (k < left_p) w = 0.f;
-    if (right_h > 0) w *= std::clamp((right_p + right_h - k) / (2 * right_h), 0.f, 1.f);
+    if (!right_seam.empty()) w *= std::clamp((seamAt(right_seam, v) - k) / (2 * kFeather) + 0.5f, 0.f, 1.f);
+    else if (right_h > 0) w *= std::clamp((right_p + right_h - k) / (2 * right_h), 0.f, 1.f);
     else if (k >= right_p) w = 0.f;
     return w;
   }
@@ -278,6 +288,53 @@ float sampleOpacity(const IndexedExemplar& x, float ie, float v, float paint_fra
 }
 
 // Rasterizes the query's rib quads (two triangles per half quad) into (sample index, v).
+// Graph-cut style seams (§5.1 option): in each join's overlap strip, over a (v, k) grid,
+// the path across the stroke that minimizes the opacity difference of the two segments
+// (dynamic programming: exact for a strip whose seam crosses each row once), feathered.
+void planSeams(const IndexData& d, std::vector<Segment>& segs) {
+  constexpr int kRows = 33, kColsPerSample = 4;
+  for (std::size_t j = 0; j + 1 < segs.size(); ++j) {
+    Segment& a = segs[j];
+    Segment& b = segs[j + 1];
+    const float h = a.right_h;
+    if (h <= 0.5f) continue;
+    const float k0 = a.right_p - h + Segment::kFeather, k1 = a.right_p + h - Segment::kFeather;
+    const int cols = std::max(2, static_cast<int>((k1 - k0) * kColsPerSample) + 1);
+    std::vector<float> cost(static_cast<std::size_t>(kRows * cols)), acc(cost.size());
+    std::vector<int> from(cost.size());
+    for (int r = 0; r < kRows; ++r) {
+      const float v = -1.f + 2.f * r / (kRows - 1);
+      for (int c = 0; c < cols; ++c) {
+        const float k = k0 + (k1 - k0) * c / (cols - 1);
+        const float oa = sampleOpacity(d.exemplars[a.exemplar], a.ex_first + (k - a.first) * a.scale, v, d.paint_fraction);
+        const float ob = sampleOpacity(d.exemplars[b.exemplar], b.ex_first + (k - b.first) * b.scale, v, d.paint_fraction);
+        cost[r * cols + c] = std::abs(oa - ob);
+      }
+    }
+    for (int c = 0; c < cols; ++c) acc[c] = cost[c];
+    for (int r = 1; r < kRows; ++r)
+      for (int c = 0; c < cols; ++c) {
+        int best = c;
+        for (int dc = -1; dc <= 1; ++dc) {
+          const int cc = c + dc;
+          if (cc >= 0 && cc < cols && acc[(r - 1) * cols + cc] < acc[(r - 1) * cols + best]) best = cc;
+        }
+        acc[r * cols + c] = cost[r * cols + c] + acc[(r - 1) * cols + best];
+        from[r * cols + c] = best;
+      }
+    int c = 0;
+    for (int cc = 1; cc < cols; ++cc)
+      if (acc[(kRows - 1) * cols + cc] < acc[(kRows - 1) * cols + c]) c = cc;
+    std::vector<float> seam(kRows);
+    for (int r = kRows - 1; r >= 0; --r) {
+      seam[r] = k0 + (k1 - k0) * c / (cols - 1);
+      if (r > 0) c = from[r * cols + c];
+    }
+    a.right_seam = seam;
+    b.left_seam = seam;
+  }
+}
+
 // uv holds (sample index, v) and NaN where no quad reaches; spans[y] the row's touched x range.
 void rasterizeQueryUV(const Samples& q, cv::Rect rect, cv::Mat& uv, std::vector<cv::Vec2i>& spans) {
   uv.create(rect.size(), CV_32FC2);
@@ -338,6 +395,7 @@ SynthesizedStroke synthesizeStroke(const MediumIndex& index, const StrokeQuery& 
     segs = matchPiecewise(d, q, params, query.seed, out.cost);
   }
   planJoins(d, segs, std::max(0, params.overlap_samples));
+  if (params.merge == MergeMode::Seam) planSeams(d, segs);
   for (const Segment& s : segs) {
     const IndexedExemplar& x = d.exemplars[s.exemplar];
     out.segments.push_back({x.summary.name, x.summary.id, s.first, s.last, s.ex_first,
@@ -391,7 +449,7 @@ SynthesizedStroke synthesizeStroke(const MediumIndex& index, const StrokeQuery& 
       float acc = 0, wsum = 0;
       for (int s : segs_at[ki]) {
         const Segment& sg = segs[s];
-        const float w = segs.size() == 1 ? 1.f : sg.weight(k);
+        const float w = segs.size() == 1 ? 1.f : sg.weight(k, v);
         if (w <= 0.f) continue;
         const float ie = sg.ex_first + (k - sg.first) * sg.scale;
         acc += w * sampleOpacity(d.exemplars[sg.exemplar], ie, v, d.paint_fraction);

@@ -372,3 +372,24 @@ TEST(Painting, SameScriptAndLibraryGiveTheSamePixels) {
   paintScript(script, lib, c);
   EXPECT_GT(cv::norm(a.toBgr(), c.toBgr(), cv::NORM_INF), 0.0);
 }
+
+TEST(Synthesis, SeamMergeTakesEachOverlapPixelMostlyFromOneSegment) {
+  const StrokeQuery q = queryOf(sCurve({20, 300}, 700, 80), 3);
+  SynthesisParams seam;
+  seam.merge = MergeMode::Seam;
+  const SynthesizedStroke a = synthesizeStroke(index(), q, Rgb8(0, 0, 0));
+  const SynthesizedStroke b = synthesizeStroke(index(), q, Rgb8(0, 0, 0), seam);
+  ASSERT_GE(b.segments.size(), 2u);
+  ASSERT_EQ(a.rect, b.rect);
+  // Same silhouette, different pixels in the overlaps: cross-dissolve averages, seams pick.
+  const double inter = cv::countNonZero(a.Q & b.Q), uni = cv::countNonZero(a.Q | b.Q);
+  EXPECT_GT(inter / uni, 0.9);
+  EXPECT_GT(cv::norm(a.alpha, b.alpha, cv::NORM_INF), 0.05);
+  // Averaging lowers texture contrast; seams keep more of it.
+  cv::Scalar ma, sa, mb, sb;
+  cv::meanStdDev(a.alpha, ma, sa, a.Q);
+  cv::meanStdDev(b.alpha, mb, sb, b.Q);
+  EXPECT_GE(sb[0], sa[0] * 0.99);
+  const SynthesizedStroke again = synthesizeStroke(index(), q, Rgb8(0, 0, 0), seam);
+  EXPECT_EQ(cv::norm(b.alpha, again.alpha, cv::NORM_INF), 0.0);
+}

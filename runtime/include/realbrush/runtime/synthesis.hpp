@@ -29,7 +29,10 @@ struct StrokeQuery {
   std::uint64_t seed = 0;       ///< breaks near-ties between matches, deterministically
 };
 
-enum class MergeMode { Alpha };
+/// Alpha: cross-dissolve in the overlaps (default). Seam: a minimum-difference seam across
+/// each overlap, feathered over ~1 px (the graph-cut option of §5.1, without the
+/// gradient-domain compositing).
+enum class MergeMode { Alpha, Seam };
 
 /// Parameters of synthesis. Version 1. Costs are in feature units (~px of width error).
 struct SynthesisParams {
