@@ -72,9 +72,6 @@ TEST(HoldOneOutOnSampleMedia, SilhouettesMatchAndLightnessBeatsTheNaiveMode) {
       naive.naive = true;
       const cv::Rect frame(0, 0, L.cols, L.rows);
       SynthesisParams params;
-      if (const char* e = std::getenv("RB_SWITCH")) params.switch_cost = std::stof(e);
-      if (const char* e = std::getenv("RB_APP")) params.appearance_weight = std::stof(e);
-      if (const char* e = std::getenv("RB_OVERLAP")) params.overlap_samples = std::stoi(e);
       const SynthesizedStroke dp = synthesizeStroke(rest, q, Rgb8(0, 0, 0), params, frame);
       const SynthesizedStroke nv = synthesizeStroke(rest, q, Rgb8(0, 0, 0), naive, frame);
       const auto placedAlpha = [&](const SynthesizedStroke& s) {
@@ -101,11 +98,6 @@ TEST(HoldOneOutOnSampleMedia, SilhouettesMatchAndLightnessBeatsTheNaiveMode) {
       med.err_dp += std::abs(dmu - rmu[0]) + std::abs(dsd - rsd[0]);
       med.err_naive += std::abs(nmu - rmu[0]) + std::abs(nsd - rsd[0]);
       ++med.n;
-      if (std::getenv("RB_SEGS")) {
-        for (const auto& sg : dp.segments)
-          std::printf("   %s q[%d,%d] e[%.0f,%.0f]\n", sg.exemplar.c_str(), sg.query_first, sg.query_last,
-                      sg.exemplar_first, sg.exemplar_last);
-      }
       if (out_env) {
         cv::Mat row;
         const cv::Mat sd = (1.0 - a_dp) * ex.paper_lightness + a_dp * ink;
