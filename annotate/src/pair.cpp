@@ -117,6 +117,27 @@ cv::Mat componentsOnSpine(const cv::Mat& raw, const runtime::Polyline& spine, co
   return out;
 }
 
+/// The part of the rough spine inside `mask` (grown by `tol` px): its longest inside run.
+/// A smudging finger lifts while moving, so its spine runs on past the visible trail.
+runtime::Polyline trimToMask(const runtime::Polyline& spine, const cv::Mat& mask, int tol) {
+  cv::Mat grown;
+  cv::dilate(mask, grown, cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * tol + 1, 2 * tol + 1}));
+  const runtime::Polyline dense = runtime::resampleBySpacing(spine, 1.0);
+  runtime::Polyline best, cur;
+  for (const auto& q : dense) {
+    const int x = cvRound(q.x), y = cvRound(q.y);
+    if (x >= 0 && y >= 0 && x < grown.cols && y < grown.rows && grown.at<uchar>(y, x)) {
+      cur.push_back(q);
+    } else {
+      if (cur.size() > best.size()) best = cur;
+      cur.clear();
+    }
+  }
+  if (cur.size() > best.size()) best = cur;
+  if (best.size() < 2 || runtime::polylineLength(best) < 4.0) return spine;
+  return runtime::resampleBySpacing(best, 4.0);
+}
+
 /// Homography mapping the before area's pixels to the region's, by ORB features + RANSAC.
 std::optional<cv::Mat> registerBefore(const cv::Mat& before_gray, const cv::Mat& after_gray, int min_inliers) {
   auto orb = cv::ORB::create(3000);
@@ -217,7 +238,17 @@ PairResult extractPair(const cv::Mat& photo_in, const cv::Mat& before_in, const 
     cv::GaussianBlur(dbg, dbg, cv::Size(0, 0), 0.8);
     const cv::Mat Fraw = a.foreground_mask.empty() ? cv::Mat(dfg > p.smear_density_threshold)
                                                    : overrideMask(a.foreground_mask, a.region, region, "foreground mask");
-    F = detail::selectStroke(Fraw, fsp, p, "foreground stroke");
+    if (a.foreground_mask.empty()) {
+      // Under the overlap the blue pigment can outweigh the red: span the red stroke across
+      // the blue one (a crossing hides a straight-ish piece of F, as bridgeUnder for B).
+      const cv::Mat blueish = dbg > p.smear_density_threshold;
+      cv::Mat vis = Fraw & ~blueish;
+      cv::morphologyEx(vis, vis, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_ELLIPSE, {3, 3}));
+      cv::Mat spanned = bridgeUnder(componentsOnSpine(vis | Fraw, fsp, "foreground stroke"), blueish & paint);
+      F = detail::selectStroke(spanned | Fraw, fsp, p, "foreground stroke");
+    } else {
+      F = detail::selectStroke(Fraw, fsp, p, "foreground stroke");
+    }
     if (!a.background_mask.empty()) {
       B = detail::selectStroke(overrideMask(a.background_mask, a.region, region, "background mask"), bsp, p,
                                "background stroke");
@@ -279,7 +310,9 @@ PairResult extractPair(const cv::Mat& photo_in, const cv::Mat& before_in, const 
 
   ExtractParams pf = p;
   if (role == db::Role::Smudge) pf.vectorize.max_overshoot = std::max(p.vectorize.max_overshoot, p.smudge_overshoot);
-  r.foreground = detail::vectorizeStroke(F, fsp, pf, "foreground stroke");
+  // The visible mark is the stroke: vectorize the part of the rough spine that lies on it.
+  const runtime::Polyline fsp_on = role == db::Role::Smudge ? trimToMask(fsp, F, 2) : fsp;
+  r.foreground = detail::vectorizeStroke(F, fsp_on, pf, "foreground stroke");
   r.background = detail::vectorizeStroke(B, bsp, p, "background stroke");
 
   runtime::InteractionRegions ir;

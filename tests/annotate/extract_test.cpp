@@ -190,6 +190,22 @@ TEST(ExtractPair, SmearCrossingGivesOverlapTrailingAndEightPolylines) {
   EXPECT_EQ(runtime::checkFolds(r.background.uv).folded_pixels, 0);
 }
 
+TEST(ExtractPair, SmearForegroundSpansTheOverlapWhereTheBluePigmentHidesIt) {
+  db::Annotation a;
+  cv::Mat img = crossing(a);
+  // Blue over the red in the crossing: unmixing sees no red there, yet F runs under it.
+  cv::Mat band = cv::Mat::zeros(img.size(), CV_8UC1);
+  cv::line(band, {70, 120}, {260, 130}, cv::Scalar(255), 20);
+  cv::Mat blue = cv::Mat::zeros(img.size(), CV_8UC1);
+  cv::line(blue, {150, 30}, {160, 230}, cv::Scalar(255), 26);
+  img.setTo(cv::Scalar(160, 40, 20), band & blue);
+  const annotate::PairResult r = annotate::extractPair(img, {}, a, db::Role::Smear);
+  const cv::Point in_crossing = cv::Point(155, 125) - r.crop.tl();
+  EXPECT_NE(r.foreground.mask.at<uchar>(in_crossing), 0) << "F is cut at the crossing";
+  EXPECT_EQ(runtime::validateInteraction(r.interaction), "");
+  EXPECT_EQ(runtime::checkFolds(r.foreground.uv).folded_pixels, 0);
+}
+
 TEST(ExtractPair, NoOverlapIsRefused) {
   db::Annotation a;
   const cv::Mat img = crossing(a, false);
