@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <set>
 #include <stdexcept>
 
@@ -97,8 +98,13 @@ std::vector<cv::Rect> findStrokeRegions(const cv::Mat& image, const SplitParams&
   }
   cv::Mat labels, stats, centroids;
   const int n = cv::connectedComponentsWithStats(joined, labels, stats, centroids, 8, CV_32S);
-  std::vector<cv::Rect> rects;
   const cv::Rect bounds(0, 0, image.cols, image.rows);
+  struct Piece {
+    int label;
+    cv::Rect box;
+    double width;  // the stroke's width: twice the deepest ink pixel's distance to paper
+  };
+  std::vector<Piece> pieces;
   for (int i = 1; i < n; ++i) {
     // Area counted on the un-dilated body so merging does not promote specks.
     const cv::Rect box(stats.at<int>(i, cv::CC_STAT_LEFT), stats.at<int>(i, cv::CC_STAT_TOP),
@@ -108,8 +114,47 @@ std::vector<cv::Rect> findStrokeRegions(const cv::Mat& image, const SplitParams&
     // The table around the sheet: dark, touching the frame, bigger than any stroke.
     const bool touches = box.x == 0 || box.y == 0 || box.br().x == image.cols || box.br().y == image.rows;
     if (touches && (box.width > image.cols / 2 || box.height > image.rows / 2)) continue;
-    rects.push_back((box - cv::Point(p.padding_px, p.padding_px) + cv::Size(2 * p.padding_px, 2 * p.padding_px)) & bounds);
+    cv::Mat padded, dist;
+    cv::copyMakeBorder(in_comp, padded, 1, 1, 1, 1, cv::BORDER_CONSTANT, cv::Scalar(0));
+    cv::distanceTransform(padded, dist, cv::DIST_L2, 5);
+    double deepest = 0;
+    cv::minMaxLoc(dist, nullptr, &deepest);
+    pieces.push_back({i, box, 2 * deepest});
   }
+  // Grain and dry-brush gaps break a wide stroke (charcoal above all) into pieces farther apart
+  // than merge_px; pieces closer than a fraction of the wider one's stroke width are one stroke,
+  // while separate strokes on a sheet lie several widths apart.
+  std::vector<std::size_t> root(pieces.size());
+  for (std::size_t a = 0; a < root.size(); ++a) root[a] = a;
+  auto find = [&](std::size_t a) {
+    while (root[a] != a) a = root[a] = root[root[a]];
+    return a;
+  };
+  for (std::size_t a = 0; a < pieces.size(); ++a) {
+    const int reach = static_cast<int>(std::ceil(std::max<double>(p.merge_px, p.gap_width_fraction * pieces[a].width)));
+    if (reach <= p.merge_px) continue;  // the dilation has already joined these
+    const cv::Rect roi = (pieces[a].box - cv::Point(reach, reach) + cv::Size(2 * reach, 2 * reach)) & bounds;
+    cv::Mat outside = labels(roi) != pieces[a].label, dist;
+    cv::distanceTransform(outside, dist, cv::DIST_L2, 5);
+    for (std::size_t b = 0; b < pieces.size(); ++b) {
+      if (b == a || (pieces[b].box & roi).area() == 0) continue;
+      const cv::Rect ov = pieces[b].box & roi;
+      const cv::Mat of_b = labels(ov) == pieces[b].label;
+      if (cv::countNonZero(of_b) == 0) continue;
+      double nearest = 0;
+      cv::minMaxLoc(dist(ov - roi.tl()), &nearest, nullptr, nullptr, nullptr, of_b);
+      // Both pieces were dilated by merge_px / 2 each side, so gaps in `labels` look merge_px smaller.
+      if (nearest <= reach - p.merge_px) root[find(b)] = find(a);
+    }
+  }
+  std::map<std::size_t, cv::Rect> merged;
+  for (std::size_t a = 0; a < pieces.size(); ++a) {
+    auto [it, fresh] = merged.try_emplace(find(a), pieces[a].box);
+    if (!fresh) it->second |= pieces[a].box;
+  }
+  std::vector<cv::Rect> rects;
+  for (const auto& [r, box] : merged)
+    rects.push_back((box - cv::Point(p.padding_px, p.padding_px) + cv::Size(2 * p.padding_px, 2 * p.padding_px)) & bounds);
   sortReadingOrder(rects);
   return rects;
 }

@@ -66,6 +66,27 @@ TEST(Split, SheetOfStrokesGivesOneRegionPerStrokeIgnoringGridNumbersAndSpecks) {
   EXPECT_LT(regions[0].y + regions[0].height / 2, regions[3].y);
 }
 
+TEST(Split, WideStrokeBrokenByGapsWiderThanMergePxStaysOneWhileItsNeighbourStaysApart) {
+  // Charcoal grain: a 90 px wide stroke falls apart into three pieces 30 px apart (twice
+  // merge_px, a third of its width); a second stroke of the same width lies 150 px below.
+  cv::Mat img(900, 1400, CV_8UC3, cv::Scalar(238, 240, 242));
+  const cv::Scalar ink(35, 40, 60);
+  cv::rectangle(img, cv::Rect(100, 200, 350, 90), ink, cv::FILLED);
+  cv::rectangle(img, cv::Rect(480, 200, 350, 90), ink, cv::FILLED);
+  cv::rectangle(img, cv::Rect(860, 200, 400, 90), ink, cv::FILLED);
+  cv::rectangle(img, cv::Rect(100, 440, 1160, 90), ink, cv::FILLED);
+  const auto regions = rc::findStrokeRegions(img);
+  ASSERT_EQ(regions.size(), 2u);
+  for (const cv::Point c : {cv::Point(275, 245), cv::Point(655, 245), cv::Point(1060, 245)})
+    EXPECT_EQ(regionsContaining({regions[0]}, c), 1) << c;
+  EXPECT_EQ(regionsContaining({regions[1]}, cv::Point(680, 485)), 1);
+  EXPECT_EQ(regionsContaining({regions[0]}, cv::Point(680, 485)), 0);
+  // With the width rule off only merge_px joins pieces, and the three fall apart again.
+  rc::SplitParams p;
+  p.gap_width_fraction = 0;
+  EXPECT_EQ(rc::findStrokeRegions(img, p).size(), 4u);
+}
+
 TEST(Split, CaptureSplitsIntoExemplarsLinkedToItWithRegionsAndNoSpine) {
   TestLibrary t;
   TempDir d("split");

@@ -25,6 +25,9 @@ struct SplitParams {
   int min_area_px = 400;
   /// Pieces of one stroke closer than this are merged (dry brush breaks up), px.
   int merge_px = 15;
+  /// Pieces closer than this fraction of the wider piece's stroke width are also merged: grain
+  /// and dry-brush gaps grow with the stroke, separate strokes lie several widths apart.
+  double gap_width_fraction = 0.5;
   int padding_px = 12;
   /// Grid mode: a cell holds a stroke when this fraction of it is ink.
   double min_cell_coverage = 0.01;
