@@ -55,11 +55,16 @@ int main(int argc, char** argv) {
   std::string script_file, library_file, out_file, trace_file;
   bool naive = false;
   std::string merge = "alpha";
+  std::string colour_model = "user";
   app.add_option("script", script_file, "stroke script (JSON, see runtime/README.md)")->required();
   app.add_option("--library,-l", library_file, "media library (.rblib)")->required();
   app.add_option("-o,--output", out_file, "output PNG")->required();
   app.add_option("--trace", trace_file, "write which exemplars and samples each stroke used (JSON)");
   app.add_flag("--naive", naive, "baseline: stretch one nearly straight exemplar along each stroke");
+  app.add_option("--colour-model", colour_model,
+                 "user: paint in the user's colour, texture from the exemplars (default); paper: the paper's "
+                 "L_f = L, a_f = αa_t, b_f = αb_t (every colour as dark as the photographed ink)")
+      ->check(CLI::IsMember({"user", "paper"}));
   app.add_option("--merge", merge, "merging of matched segments: alpha (cross-dissolve) or seam")
       ->check(CLI::IsMember({"alpha", "seam"}));
   CLI11_PARSE(app, argc, argv);
@@ -84,6 +89,8 @@ int main(int argc, char** argv) {
     SynthesisParams params;
     params.naive = naive;
     params.merge = merge == "seam" ? MergeMode::Seam : MergeMode::Alpha;
+    params.colour_model = colour_model == "paper" ? SynthesisParams::ColourModel::Paper
+                                                  : SynthesisParams::ColourModel::UserLightness;
     const PaintReport report = paintScript(script, library, *canvas, params);
     for (const std::string& w : report.warnings) std::cerr << "rb-paint: warning: " << w << "\n";
     const cv::Mat image = canvas->toBgr();

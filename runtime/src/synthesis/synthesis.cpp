@@ -418,7 +418,9 @@ SynthesizedStroke synthesizeStroke(const MediumIndex& index, const StrokeQuery& 
   out.target = target;
   const float ink_L = d.ink_lightness;
   const float ink_alpha = (100.f - ink_L) / 100.f;
-  out.ink = Lab(ink_L, ink_alpha * target[1], ink_alpha * target[2]);
+  out.ink = params.colour_model == SynthesisParams::ColourModel::Paper
+                ? Lab(ink_L, ink_alpha * target[1], ink_alpha * target[2])
+                : target;
   if (rect.empty()) return out;
 
   std::vector<cv::Vec2i> spans;

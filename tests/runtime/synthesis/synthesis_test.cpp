@@ -100,7 +100,9 @@ TEST(Synthesis, StrokeCoversTheQueryShape) {
 TEST(Synthesis, ForegroundColourIsThePapersFormulaAndCompositingReproducesIt) {
   StrokeQuery q = queryOf(line({50, 50}, {300, 80}));
   const Rgb8 colour(40, 90, 200);
-  const SynthesizedStroke s = synthesizeStroke(index(), q, colour);
+  SynthesisParams paper;
+  paper.colour_model = SynthesisParams::ColourModel::Paper;
+  const SynthesizedStroke s = synthesizeStroke(index(), q, colour, paper);
   const Lab t = srgbToLab(colour);
   TiledCanvas c({400, 200}, Rgb8(255, 255, 255));
   paintStroke(c, s);
@@ -122,6 +124,40 @@ TEST(Synthesis, ForegroundColourIsThePapersFormulaAndCompositingReproducesIt) {
       ASSERT_NEAR(got[0], f[0], 0.05);
       ASSERT_NEAR(got[1], f[1], 0.05);
       ASSERT_NEAR(got[2], f[2], 0.05);
+      ++checked;
+    }
+  EXPECT_GT(checked, 1000);
+}
+
+TEST(Synthesis, UserLightnessModelPaintsALightColourLightWithTheExemplarsTexture) {
+  StrokeQuery q = queryOf(line({50, 50}, {300, 80}));
+  const Rgb8 yellow(240, 200, 40);
+  const SynthesizedStroke user = synthesizeStroke(index(), q, yellow);  // the default model
+  SynthesisParams paper;
+  paper.colour_model = SynthesisParams::ColourModel::Paper;
+  const SynthesizedStroke dark = synthesizeStroke(index(), q, yellow, paper);
+  const Lab t = srgbToLab(yellow);
+  EXPECT_NEAR(user.ink[0], t[0], 1e-3);
+  EXPECT_NEAR(user.ink[1], t[1], 1e-3);
+  EXPECT_NEAR(user.ink[2], t[2], 1e-3);
+  EXPECT_LT(dark.ink[0], user.ink[0] - 20);  // the paper's model paints yellow as dark ink
+  // Same texture: the opacity does not depend on the colour model.
+  ASSERT_EQ(user.rect, dark.rect);
+  EXPECT_EQ(cv::norm(user.alpha, dark.alpha, cv::NORM_INF), 0.0);
+  // Over white paper the composite lies between white and the user's colour, by alpha.
+  TiledCanvas c({400, 200}, Rgb8(255, 255, 255));
+  paintStroke(c, user);
+  cv::Mat lab, cov;
+  const cv::Rect r = user.rect & cv::Rect(0, 0, 400, 200);
+  c.read(r, lab, cov);
+  int checked = 0;
+  for (int y = 0; y < r.height; ++y)
+    for (int x = 0; x < r.width; ++x) {
+      const cv::Point p = cv::Point(x, y) + r.tl() - user.rect.tl();
+      if (!user.Q.at<uchar>(p)) continue;
+      const float a = user.alpha.at<float>(p);
+      const Lab got = lab.at<cv::Vec3f>(y, x);
+      ASSERT_NEAR(got[0], 100.f + a * (t[0] - 100.f), 0.2);
       ++checked;
     }
   EXPECT_GT(checked, 1000);

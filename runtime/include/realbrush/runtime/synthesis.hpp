@@ -46,6 +46,11 @@ struct SynthesisParams {
   int smooth_iterations = 6;      ///< Laplacian passes on the query spine (2 px spacing)
   MergeMode merge = MergeMode::Alpha;
   bool naive = false;             ///< Table 1 baseline: one straight exemplar stretched
+  /// Colour model. Paper (§5): L_f = L, a_f = αa_t, b_f = αb_t with the medium's ink
+  /// lightness, so every colour paints as dark as the photographed ink (a yellow comes out
+  /// brown). UserLightness keeps the user's colour (its L too) as the ink and takes only
+  /// the texture (opacity) from the exemplars.
+  enum class ColourModel { Paper, UserLightness } colour_model = ColourModel::UserLightness;
 };
 
 /// Which exemplar piece covers which part of the query (for --trace).
