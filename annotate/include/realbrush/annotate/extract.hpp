@@ -37,7 +37,7 @@ struct ExtractParams {
   double mask_contrast_fraction = 0.35;
   int join_distance = 3;             ///< px: mask components this close to the main one join it
   double min_stroke_pixels = 150;    ///< a smaller mask is "too small" (px)
-  double smear_density_threshold = 0.15;  ///< relative pigment density for F and B (smear)
+  double smear_density_threshold = 0.25;  ///< relative pigment density for F and B (smear)
   double smudge_difference = 0.06;   ///< fraction of the stroke contrast a smudge must change
   /// A smudge's finger runs on past its last visible trace: this fraction of its spine may
   /// lie beyond the foreground mask's ends (0..0.9).
