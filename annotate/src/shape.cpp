@@ -11,8 +11,11 @@ namespace rd = runtime::derived;
 ShapeResult extractShape(const cv::Mat& photo_in, const db::Annotation& a, const ExtractParams& p) {
   const cv::Mat photo = detail::toBgr8(photo_in);
   const cv::Rect region = detail::regionIn(photo, a.region);
-  const runtime::Polyline spine = detail::clipToSize(detail::shifted(a.spine, -cv::Point2f(region.tl())), region.size());
-  if (spine.size() < 2) throw ExtractError("no spine (need a rough spine of at least 2 points)");
+  runtime::Polyline spine = detail::clipToSize(detail::shifted(a.spine, -cv::Point2f(region.tl())), region.size());
+  // Batch work (e.g. exemplars split from a sheet): no spine marked, so the largest stroke is
+  // taken and its spine suggested from the mask's skeleton.
+  const bool suggest = spine.size() < 2;
+  if (suggest) spine.clear();
 
   const cv::Mat colour = flatField(photo, region, p);
   const cv::Mat L = lightnessOf(colour);
@@ -32,6 +35,10 @@ ShapeResult extractShape(const cv::Mat& photo_in, const db::Annotation& a, const
   }
   cv::Mat mask = detail::selectStroke(raw, spine, p, "stroke");
   detail::checkNotCut(mask, region, photo.size(), "stroke");
+  if (suggest) {
+    spine = suggestSpine(mask);
+    if (spine.size() < 2) throw ExtractError("no spine marked and none could be suggested from the mask");
+  }
 
   // Crop to the stroke plus margin (kept inside the region).
   const cv::Rect bb = cv::boundingRect(mask);

@@ -81,6 +81,33 @@ TEST(ExtractShape, SyntheticStrokeGivesItsMaskAFoldFreeUVAndFlatPaper) {
   EXPECT_EQ(names, (std::vector<std::string>{"crop", "lightness", "mask", "uv", "vectorization"}));
 }
 
+TEST(ExtractShape, WithoutAMarkedSpineTheSuggestedOneIsUsed) {
+  cv::Mat truth;
+  runtime::Polyline sp;
+  const cv::Mat photo = photoWithStroke(&truth, &sp);
+  db::Annotation a = annotationFor(photo, sp);
+  a.spine.clear();  // as after rb-capture split: a region, no spine
+  const annotate::ShapeResult r = annotate::extractShape(photo, a);
+  cv::Mat mine = cv::Mat::zeros(photo.size(), CV_8UC1);
+  r.stroke.mask.copyTo(mine(r.crop));
+  EXPECT_GT(iou(mine, truth), 0.97);
+  EXPECT_EQ(runtime::checkFolds(r.stroke.uv).folded_pixels, 0);
+  // The spine found runs along the true one: its length is the true length within 15%
+  // (the vectorized spine stops short of the round caps).
+  const runtime::Polyline got = r.stroke.vectorization.spine();
+  const double L = runtime::polylineLength(sp);
+  EXPECT_NEAR(runtime::polylineLength(got), L, 0.15 * L);
+  // Every vectorized spine point lies near the true spine (crop frame -> photo frame); beyond
+  // the true ends the spine runs on into the round caps, which is what vectorize does.
+  for (const auto& q : got) {
+    const cv::Point2f pq = q + cv::Point2f(r.crop.tl());
+    if (pq.x < sp.front().x || pq.x > sp.back().x) continue;
+    double best = 1e9;
+    for (const auto& t : sp) best = std::min(best, double(cv::norm(pq - t)));
+    ASSERT_LT(best, 4.0) << pq;
+  }
+}
+
 TEST(ExtractShape, MaskThresholdOverrideIsHonoured) {
   runtime::Polyline sp;
   const cv::Mat photo = photoWithStroke(nullptr, &sp);
