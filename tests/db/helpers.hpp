@@ -3,6 +3,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -11,6 +12,16 @@
 #include "realbrush/db/library.hpp"
 
 namespace rbtest {
+
+/// The message of the realbrush::db::Error fn throws, or "<no error>".
+inline std::string errorOf(const std::function<void()>& fn) {
+  try {
+    fn();
+  } catch (const realbrush::db::Error& e) {
+    return e.what();
+  }
+  return "<no error>";
+}
 
 /// A fresh directory under $TMPDIR, removed with everything in it at the end of the test.
 class TempDir {

@@ -8,17 +8,9 @@
 #include "realbrush/db/library.hpp"
 
 using namespace realbrush::db;
+using rbtest::errorOf;
 
 namespace {
-
-std::string errorOf(const std::function<void()>& fn) {
-  try {
-    fn();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "<no error>";
-}
 
 void putBe32(std::vector<std::uint8_t>& b, std::size_t at, std::uint32_t v) {
   b[at] = v >> 24; b[at + 1] = (v >> 16) & 255; b[at + 2] = (v >> 8) & 255; b[at + 3] = v & 255;

@@ -8,18 +8,10 @@
 #include "realbrush/db/library.hpp"
 
 using namespace realbrush::db;
+using rbtest::errorOf;
 using rbtest::TempDir;
 
 namespace {
-
-std::string errorOf(const std::function<void()>& fn) {
-  try {
-    fn();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "<no error>";
-}
 
 /// Two media; "oil" has a calibrated capture, a before photo, a pair with masks, derived data.
 struct Source {

@@ -10,11 +10,11 @@
 
 namespace realbrush::samples::testing {
 
-/// Stroke mask (CV_8UC1 0/255) of a photo crop (8-bit BGR).
-inline cv::Mat simpleStrokeMask(const cv::Mat& bgr_crop) {
+/// CIELAB (CV_32FC3) of a photo crop (8-bit BGR), white-balanced on its paper: the 90th
+/// percentile of each channel (most of a region is paper) is taken as 0.95.
+inline cv::Mat whiteBalancedLab(const cv::Mat& bgr_crop) {
   cv::Mat f;
   bgr_crop.convertTo(f, CV_32FC3, 1.0 / 255);
-  // Paper white: the 90th percentile of each channel (most of a region is paper).
   std::vector<cv::Mat> ch;
   cv::split(f, ch);
   for (auto& c : ch) {
@@ -27,6 +27,12 @@ inline cv::Mat simpleStrokeMask(const cv::Mat& bgr_crop) {
   cv::min(f, 1.0f, f);
   cv::Mat lab;
   cv::cvtColor(f, lab, cv::COLOR_BGR2Lab);
+  return lab;
+}
+
+/// Stroke mask (CV_8UC1 0/255) of a photo crop (8-bit BGR).
+inline cv::Mat simpleStrokeMask(const cv::Mat& bgr_crop) {
+  const cv::Mat lab = whiteBalancedLab(bgr_crop);
   cv::Mat L;
   cv::extractChannel(lab, L, 0);
   cv::Mat L8;

@@ -17,6 +17,7 @@
 
 #include "realbrush/samples/ground_truth.hpp"
 #include "realbrush/samples/maker.hpp"
+#include "simple_extraction.hpp"
 
 namespace realbrush::samples::testing {
 
@@ -70,21 +71,8 @@ inline cv::Mat photoRegion(const SampleManifest& m, const SampleExemplar& e) {
 
 /// Lab b* (negative = blue) of a white-balanced crop, CV_32F.
 inline cv::Mat blueness(const cv::Mat& bgr8) {
-  cv::Mat f;
-  bgr8.convertTo(f, CV_32FC3, 1.0 / 255);
-  std::vector<cv::Mat> ch;
-  cv::split(f, ch);
-  for (auto& c : ch) {
-    std::vector<float> v(c.begin<float>(), c.end<float>());
-    auto k = v.begin() + static_cast<long>(v.size() * 9 / 10);
-    std::nth_element(v.begin(), k, v.end());
-    c *= 0.95f / std::max(1e-3f, *k);
-  }
-  cv::merge(ch, f);
-  cv::min(f, 1.0f, f);
-  cv::Mat lab, b;
-  cv::cvtColor(f, lab, cv::COLOR_BGR2Lab);
-  cv::extractChannel(lab, b, 2);
+  cv::Mat b;
+  cv::extractChannel(whiteBalancedLab(bgr8), b, 2);
   return b;
 }
 
