@@ -54,6 +54,7 @@ int main(int argc, char** argv) {
   CLI::App app{"Paint a stroke script with photographed media (RealBrush)"};
   std::string script_file, library_file, out_file, trace_file;
   bool naive = false;
+  bool no_smear = false;
   std::string merge = "alpha";
   std::string colour_model = "user";
   app.add_option("script", script_file, "stroke script (JSON, see runtime/README.md)")->required();
@@ -65,6 +66,9 @@ int main(int argc, char** argv) {
                  "user: paint in the user's colour, texture from the exemplars (default); paper: the paper's "
                  "L_f = L, a_f = αa_t, b_f = αb_t (every colour as dark as the photographed ink)")
       ->check(CLI::IsMember({"user", "paper"}));
+  app.add_flag("--no-smear", no_smear,
+               "paint strokes never smear into the paint they cross (a stroke's \"smear\": false does this "
+               "for one stroke; \"tool\": \"smudge\" strokes still smudge)");
   app.add_option("--merge", merge, "merging of matched segments: alpha (cross-dissolve) or seam")
       ->check(CLI::IsMember({"alpha", "seam"}));
   CLI11_PARSE(app, argc, argv);
@@ -91,7 +95,9 @@ int main(int argc, char** argv) {
     params.merge = merge == "seam" ? MergeMode::Seam : MergeMode::Alpha;
     params.colour_model = colour_model == "paper" ? SynthesisParams::ColourModel::Paper
                                                   : SynthesisParams::ColourModel::UserLightness;
-    const PaintReport report = paintScript(script, library, *canvas, params);
+    PaintOptions options;
+    options.smear = !no_smear;
+    const PaintReport report = paintScript(script, library, *canvas, params, options);
     for (const std::string& w : report.warnings) std::cerr << "rb-paint: warning: " << w << "\n";
     const cv::Mat image = canvas->toBgr();
     writeAtomically(out_file, [&](const fs::path& p) { return cv::imwrite(p.string(), image); });

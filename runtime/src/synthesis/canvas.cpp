@@ -32,6 +32,14 @@ TiledCanvas::TiledCanvas(cv::Size size, Rgb8 paper)
   tiles_.resize(static_cast<std::size_t>(tiles_x_) * tiles_y_);
 }
 
+TiledCanvas::TiledCanvas(const TiledCanvas& o)
+    : size_(o.size_), tiles_x_(o.tiles_x_), tiles_y_(o.tiles_y_), paper_lab_(o.paper_lab_),
+      paper_rgb_(o.paper_rgb_), background_bgr_(o.background_bgr_), last_touched_(o.last_touched_) {
+  tiles_.resize(o.tiles_.size());
+  for (std::size_t i = 0; i < o.tiles_.size(); ++i)
+    if (o.tiles_[i]) tiles_[i] = std::make_unique<Tile>(Tile{o.tiles_[i]->lab.clone(), o.tiles_[i]->coverage.clone()});
+}
+
 TiledCanvas::TiledCanvas(cv::Size size, const cv::Mat& background_bgr)
     : TiledCanvas(size, Rgb8(255, 255, 255)) {
   if (background_bgr.type() != CV_8UC3 || background_bgr.size() != size) {

@@ -14,6 +14,7 @@
 #include "index_data.hpp"
 #include "realbrush/db/library.hpp"
 #include "realbrush/runtime/exemplar_data.hpp"
+#include "realbrush/runtime/stroke_interaction.hpp"
 
 namespace realbrush::runtime {
 namespace detail {
@@ -435,10 +436,11 @@ struct LibraryIndex::Impl {
   std::optional<db::Library> lib;
   IndexParams params;
   std::map<std::string, MediumIndex> media;
+  std::map<std::string, InteractionIndex> interactions;
 };
 
 LibraryIndex::LibraryIndex(const std::filesystem::path& file, IndexParams params)
-    : impl_(std::make_unique<Impl>(Impl{db::Library::open(file, db::OpenMode::ReadOnly), params, {}})) {}
+    : impl_(std::make_unique<Impl>(Impl{db::Library::open(file, db::OpenMode::ReadOnly), params, {}, {}})) {}
 LibraryIndex::LibraryIndex(std::vector<MediumIndex> media) : impl_(std::make_unique<Impl>()) {
   for (MediumIndex& m : media) impl_->media.emplace(m.medium(), std::move(m));
 }
@@ -454,6 +456,17 @@ const MediumIndex& LibraryIndex::medium(const std::string& name) {
       throw IndexError("unknown medium '" + name + "' (media: " + (names.empty() ? "none" : names) + ")");
     }
     it = impl_->media.emplace(name, MediumIndex::load(*impl_->lib, name, impl_->params)).first;
+  }
+  return it->second;
+}
+
+const InteractionIndex& LibraryIndex::interactions(const std::string& name) {
+  auto it = impl_->interactions.find(name);
+  if (it == impl_->interactions.end()) {
+    medium(name);  // an unknown medium fails here, with the list of media
+    it = impl_->interactions
+             .emplace(name, impl_->lib ? InteractionIndex::load(*impl_->lib, name) : InteractionIndex::empty(name))
+             .first;
   }
   return it->second;
 }

@@ -34,6 +34,8 @@ nlohmann::json PaintReport::traceJson(bool naive) const {
     }
     strokes_j.push_back({{"index", s.index},
                          {"medium", s.medium},
+                         {"tool", s.tool},
+                         {"interactions", s.interactions.toJson()},
                          {"seed", s.seed},
                          {"mode", naive ? "naive" : "piecewise"},
                          {"skipped", s.skipped},
@@ -45,11 +47,15 @@ nlohmann::json PaintReport::traceJson(bool naive) const {
 }
 
 PaintReport paintScript(const Script& script, LibraryIndex& library, Canvas& canvas,
-                        const SynthesisParams& params) {
+                        const SynthesisParams& params, const PaintOptions& options) {
   // Every medium first: a typo in stroke 40 fails before 39 strokes of work.
   for (const ScriptStroke& s : script.strokes) {
     try {
       library.medium(s.medium);
+      const bool interacts = s.tool == "smudge" || (options.smear && s.smear);
+      if (interacts && s.tool == "smudge" && library.interactions(s.medium).smudgeCount() == 0)
+        throw IndexError("medium '" + s.medium + "' has no smudge exemplars to smudge with");
+      if (interacts) library.interactions(s.medium);
     } catch (const std::exception& e) {
       throw ScriptError("stroke " + std::to_string(s.index) + ": " + e.what());
     }
@@ -62,9 +68,12 @@ PaintReport paintScript(const Script& script, LibraryIndex& library, Canvas& can
     r.index = s.index;
     r.medium = s.medium;
     r.seed = s.seed;
+    r.tool = s.tool;
+    const bool smudging = s.tool == "smudge";
     SynthesizedStroke out;
     try {
-      out = synthesizeStroke(library.medium(s.medium), toQuery(s), s.color, params, bounds);
+      out = smudging ? strokeFootprint(library.medium(s.medium), toQuery(s), params, bounds)
+                     : synthesizeStroke(library.medium(s.medium), toQuery(s), s.color, params, bounds);
     } catch (const std::exception& e) {
       throw ScriptError("stroke " + std::to_string(s.index) + ": " + e.what());
     }
@@ -76,7 +85,17 @@ PaintReport paintScript(const Script& script, LibraryIndex& library, Canvas& can
                                 std::to_string(bounds.width) + "x" + std::to_string(bounds.height) +
                                 " canvas; skipped");
     } else {
-      paintStroke(canvas, out);
+      try {
+        if (smudging) {
+          r.interactions = smudge(canvas, out, library.interactions(s.medium), options.interaction);
+        } else if (options.smear && s.smear) {
+          r.interactions = paintSmearing(canvas, out, library.interactions(s.medium), options.interaction);
+        } else {
+          paintStroke(canvas, out);
+        }
+      } catch (const std::exception& e) {
+        throw ScriptError("stroke " + std::to_string(s.index) + ": " + e.what());
+      }
     }
     r.milliseconds = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     report.strokes.push_back(std::move(r));

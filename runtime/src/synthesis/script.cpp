@@ -44,7 +44,12 @@ ScriptStroke parseStroke(const json& s, int index, Polyline* svg_points) {
   if (s.contains("tool")) {
     if (!s["tool"].is_string()) fail(where, "\"tool\" must be a string");
     st.tool = s["tool"].get<std::string>();
-    if (st.tool != "paint") fail(where, "tool \"" + st.tool + "\" is not supported (only \"paint\")");
+    if (st.tool != "paint" && st.tool != "smudge")
+      fail(where, "tool \"" + st.tool + "\" is not supported (\"paint\" or \"smudge\")");
+  }
+  if (s.contains("smear")) {
+    if (!s["smear"].is_boolean()) fail(where, "\"smear\" must be true or false");
+    st.smear = s["smear"].get<bool>();
   }
   if (s.contains("seed")) {
     if (!s["seed"].is_number_unsigned())

@@ -379,6 +379,30 @@ void rasterizeQueryUV(const Samples& q, cv::Rect rect, cv::Mat& uv, std::vector<
   }
 }
 
+// Pixels the query's quads can reach, limited to `clip` when given.
+cv::Rect queryRect(const Samples& q, cv::Rect clip) {
+  float x0 = 1e30f, y0 = 1e30f, x1 = -1e30f, y1 = -1e30f;
+  for (const Sample& s : q.t)
+    for (const cv::Point2f& p : {s.x, s.l, s.r}) {
+      x0 = std::min(x0, p.x); y0 = std::min(y0, p.y);
+      x1 = std::max(x1, p.x); y1 = std::max(y1, p.y);
+    }
+  cv::Rect rect(static_cast<int>(std::floor(x0)) - 1, static_cast<int>(std::floor(y0)) - 1, 0, 0);
+  rect.width = static_cast<int>(std::ceil(x1)) + 2 - rect.x;
+  rect.height = static_cast<int>(std::ceil(y1)) + 2 - rect.y;
+  if (!clip.empty()) rect &= clip;
+  return rect;
+}
+
+Vectorization shapeOf(const Samples& q) {
+  Vectorization v;
+  v.samples = q.t;
+  const std::size_t n = q.t.size();
+  v.u.resize(n);
+  for (std::size_t i = 0; i < n; ++i) v.u[i] = n > 1 ? float(i) / float(n - 1) : 0.f;
+  return v;
+}
+
 }  // namespace
 
 SynthesizedStroke synthesizeStroke(const MediumIndex& index, const StrokeQuery& query, Rgb8 colour,
@@ -402,18 +426,9 @@ SynthesizedStroke synthesizeStroke(const MediumIndex& index, const StrokeQuery& 
                             s.ex_first + (s.last - s.first) * s.scale});
   }
 
-  // Pixels the query's quads can reach.
-  float x0 = 1e30f, y0 = 1e30f, x1 = -1e30f, y1 = -1e30f;
-  for (const Sample& s : q.t)
-    for (const cv::Point2f& p : {s.x, s.l, s.r}) {
-      x0 = std::min(x0, p.x); y0 = std::min(y0, p.y);
-      x1 = std::max(x1, p.x); y1 = std::max(y1, p.y);
-    }
-  cv::Rect rect(static_cast<int>(std::floor(x0)) - 1, static_cast<int>(std::floor(y0)) - 1, 0, 0);
-  rect.width = static_cast<int>(std::ceil(x1)) + 2 - rect.x;
-  rect.height = static_cast<int>(std::ceil(y1)) + 2 - rect.y;
-  if (!clip.empty()) rect &= clip;
-  out.rect = rect;
+  out.rect = queryRect(q, clip);
+  const cv::Rect rect = out.rect;
+  out.shape = shapeOf(q);
   const Lab target = srgbToLab(colour);
   out.target = target;
   const float ink_L = d.ink_lightness;
@@ -462,6 +477,32 @@ SynthesizedStroke synthesizeStroke(const MediumIndex& index, const StrokeQuery& 
         qr[x] = 255;
         ar[x] = a;
       }
+    }
+  }
+  return out;
+}
+
+SynthesizedStroke strokeFootprint(const MediumIndex& index, const StrokeQuery& query, const SynthesisParams& params,
+                                  cv::Rect clip) {
+  const Samples q = prepareQuery(index.data(), query, params);
+  const int N = static_cast<int>(q.t.size());
+  SynthesizedStroke out;
+  out.query_samples = N;
+  out.rect = queryRect(q, clip);
+  out.shape = shapeOf(q);
+  if (out.rect.empty()) return out;
+  std::vector<cv::Vec2i> spans;
+  rasterizeQueryUV(q, out.rect, out.uv, spans);
+  out.Q = cv::Mat::zeros(out.rect.size(), CV_8UC1);
+  out.alpha = cv::Mat::zeros(out.rect.size(), CV_32F);
+  const float inv_n = N > 1 ? 1.f / float(N - 1) : 0.f;
+  for (int y = 0; y < out.rect.height; ++y) {
+    cv::Vec2f* uvr = out.uv.ptr<cv::Vec2f>(y);
+    for (int x = spans[y][0]; x <= spans[y][1]; ++x) {
+      if (std::isnan(uvr[x][0])) continue;
+      uvr[x] = cv::Vec2f(std::clamp(uvr[x][0] * inv_n, 0.f, 1.f), std::clamp(uvr[x][1], -1.f, 1.f));
+      out.Q.at<uchar>(y, x) = 255;
+      out.alpha.at<float>(y, x) = 1.f;
     }
   }
   return out;

@@ -30,6 +30,9 @@ class Canvas {
   /// The same with one colour for every pixel (a freshly synthesized stroke's ink).
   /// The default builds the colour image; implementations may do better.
   virtual void composite(cv::Point origin, const cv::Mat& q, const cv::Mat& alpha, Lab colour);
+  /// True when the background itself counts as paint for smearing and smudging (a
+  /// photograph loaded as the canvas, Figure 18); coverage then reads as painted everywhere.
+  virtual bool backgroundIsPaint() const { return false; }
 };
 
 /// A canvas stored as square tiles allocated on first touch: memory and work per stroke are
@@ -44,12 +47,16 @@ class TiledCanvas final : public Canvas {
   /// A photograph as background (CV_8UC3 BGR, resized to `size` by the caller).
   TiledCanvas(cv::Size size, const cv::Mat& background_bgr);
   ~TiledCanvas() override;
+  /// A deep copy (tiles included): benchmarks and undo restore a canvas state with it.
+  TiledCanvas(const TiledCanvas& other);
+  TiledCanvas& operator=(const TiledCanvas&) = delete;
 
   cv::Size size() const override { return size_; }
   void read(const cv::Rect& rect, cv::Mat& lab, cv::Mat& coverage) const override;
   void composite(cv::Point origin, const cv::Mat& q, const cv::Mat& alpha,
                  const cv::Mat& colour) override;
   void composite(cv::Point origin, const cv::Mat& q, const cv::Mat& alpha, Lab colour) override;
+  bool backgroundIsPaint() const override { return !background_bgr_.empty(); }
 
   /// Tiles allocated so far (each kTileSize^2 pixels).
   std::size_t allocatedTiles() const;

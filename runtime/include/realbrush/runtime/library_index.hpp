@@ -45,6 +45,7 @@ struct ExemplarSummary {
 namespace detail {
 struct IndexData;  // private: src/synthesis/index_data.hpp
 }
+class InteractionIndex;  // stroke_interaction.hpp
 
 class MediumIndex {
  public:
@@ -87,6 +88,9 @@ class LibraryIndex {
   LibraryIndex(LibraryIndex&&) noexcept;
   /// Throws IndexError naming the medium and listing the library's media when unknown.
   const MediumIndex& medium(const std::string& name);
+  /// The medium's smear and smudge exemplars (§6), loaded on first use; empty for media
+  /// given in memory without any and for media without pairs.
+  const InteractionIndex& interactions(const std::string& name);
   std::vector<std::string> mediaNames() const;
 
  private:

@@ -9,6 +9,7 @@
 
 #include "realbrush/runtime/canvas.hpp"
 #include "realbrush/runtime/script.hpp"
+#include "realbrush/runtime/stroke_interaction.hpp"
 #include "realbrush/runtime/synthesis.hpp"
 
 namespace realbrush::runtime {
@@ -22,6 +23,8 @@ StrokeQuery toQuery(const ScriptStroke& s);
 struct StrokeReport {
   int index = 0;
   std::string medium;
+  std::string tool = "paint";
+  InteractionReport interactions;     ///< overlap regions smeared or smudged, and those left out
   std::uint64_t seed = 0;
   cv::Rect rect;                      ///< clipped to the canvas
   std::vector<SegmentTrace> segments;
@@ -36,10 +39,18 @@ struct PaintReport {
   nlohmann::json traceJson(bool naive) const;
 };
 
-/// Paints every stroke in order. Media are loaded before the first stroke is painted.
-/// Throws ScriptError naming the stroke by index and the cause (unknown medium, a medium
-/// without usable exemplars, a stroke that cannot be synthesized).
+/// What painting a script does besides synthesis.
+struct PaintOptions {
+  bool smear = true;  ///< smear where paint crosses paint of a medium with smear exemplars
+  InteractionSynthesisParams interaction;
+};
+
+/// Paints every stroke in order: "paint" strokes are synthesized and smear into the paint
+/// they cross (unless the stroke or the options turn it off), "smudge" strokes smudge.
+/// Media are loaded before the first stroke is painted. Throws ScriptError naming the
+/// stroke by index and the cause (unknown medium, a medium without usable exemplars, a
+/// smudge with a medium that has no smudge exemplars, a stroke that cannot be synthesized).
 PaintReport paintScript(const Script& script, LibraryIndex& library, Canvas& canvas,
-                        const SynthesisParams& params = {});
+                        const SynthesisParams& params = {}, const PaintOptions& options = {});
 
 }  // namespace realbrush::runtime

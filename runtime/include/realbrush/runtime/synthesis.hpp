@@ -69,6 +69,9 @@ struct SynthesizedStroke {
   cv::Mat alpha;    ///< CV_32FC1, opacity 0..1 for compositing (0 outside Q)
   Lab target;       ///< the user's colour in CIELAB
   Lab ink;          ///< colour composited with `alpha`: over white it reproduces C_f
+  /// The query's matching samples with ribs, canvas px; sample i has u = i / (n - 1), the
+  /// u of `uv` (interactions place their key points and polylines with it).
+  Vectorization shape;
   std::vector<SegmentTrace> segments;
   int query_samples = 0;
   double cost = 0;
@@ -85,5 +88,11 @@ cv::Mat foregroundColourOf(const SynthesizedStroke& stroke);
 /// raster work to a canvas rectangle (empty = no clip).
 SynthesizedStroke synthesizeStroke(const MediumIndex& index, const StrokeQuery& query, Rgb8 colour,
                                    const SynthesisParams& params = {}, cv::Rect clip = {});
+
+/// The footprint of a stroke without paint (a finger's smudge, §6.6): the query's shape and
+/// u,v as synthesizeStroke places them, Q = every pixel the ribs reach, alpha 1 there, no
+/// matching. Throws GeometryError as synthesizeStroke does.
+SynthesizedStroke strokeFootprint(const MediumIndex& index, const StrokeQuery& query,
+                                  const SynthesisParams& params = {}, cv::Rect clip = {});
 
 }  // namespace realbrush::runtime

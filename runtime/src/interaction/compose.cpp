@@ -1,0 +1,297 @@
+// Matching (§6.2), colour integration (§6.4), smearing (§6.5) and smudging (§6.6).
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "interaction_data.hpp"
+#include "realbrush/runtime/interaction.hpp"
+#include "realbrush/runtime/painting.hpp"
+
+namespace realbrush::runtime {
+
+namespace {
+
+using detail::InteractionExemplar;
+using detail::RegionFrame;
+using detail::RegionWork;
+
+constexpr int kFeatureSize = 50;       // annotate's default; exemplars of another size are matched at theirs
+constexpr double kFeaturePadding = 0.5;
+
+/// The canvas under a rect (which may reach past the canvas: unpainted there).
+struct Patch {
+  cv::Mat lab;       // CV_32FC3
+  cv::Mat coverage;  // CV_8UC1
+};
+
+Patch readUnder(const Canvas& canvas, cv::Rect rect) {
+  Patch p;
+  p.lab = cv::Mat::zeros(rect.size(), CV_32FC3);
+  p.coverage = cv::Mat::zeros(rect.size(), CV_8UC1);
+  const cv::Rect in = rect & cv::Rect(0, 0, canvas.size().width, canvas.size().height);
+  if (in.empty()) return p;
+  cv::Mat lab, cov;
+  canvas.read(in, lab, cov);
+  if (canvas.backgroundIsPaint()) cov.setTo(255);
+  lab.copyTo(p.lab(in - rect.tl()));
+  cov.copyTo(p.coverage(in - rect.tl()));
+  return p;
+}
+
+/// Copies the part of `src` (placed at src_origin) that falls into a frame at dst_origin.
+void place(const cv::Mat& src, cv::Point src_origin, cv::Mat& dst, cv::Point dst_origin) {
+  const cv::Rect a(src_origin, src.size()), b(dst_origin, dst.size());
+  const cv::Rect both = a & b;
+  if (both.empty()) return;
+  src(both - src_origin).copyTo(dst(both - dst_origin));
+}
+
+/// §6.2: the query region's two-channel square, channel 1 the background's alpha matte
+/// (coverage of the canvas at t-1), channel 2 every stroke around (that coverage and Q).
+cv::Mat queryFeature(const Canvas& canvas, const SynthesizedStroke& s, const cv::Mat& omega, int size) {
+  const cv::Rect bb = cv::boundingRect(omega) + s.rect.tl();
+  const double half = 0.5 * std::hypot(double(bb.width), double(bb.height)) * (1 + kFeaturePadding) * 1.42 + 2;
+  const cv::Point c(bb.x + bb.width / 2, bb.y + bb.height / 2);
+  const int h = static_cast<int>(std::ceil(half));
+  const cv::Rect R = cv::Rect(c.x - h, c.y - h, 2 * h + 1, 2 * h + 1) & cv::Rect(0, 0, canvas.size().width, canvas.size().height);
+  cv::Mat lab, cov;
+  canvas.read(R, lab, cov);
+  if (canvas.backgroundIsPaint()) cov.setTo(255);
+  cv::Mat q = cv::Mat::zeros(R.size(), CV_8UC1), om = cv::Mat::zeros(R.size(), CV_8UC1);
+  place(s.Q, s.rect.tl(), q, R.tl());
+  place(omega, s.rect.tl(), om, R.tl());
+  cv::Mat ch1, ch2;
+  cov.convertTo(ch1, CV_32F, 1.0 / 255);
+  cv::Mat(cov | q).convertTo(ch2, CV_32F, 1.0 / 255);
+  Vectorization vec = s.shape;
+  const cv::Point2f off(static_cast<float>(R.x), static_cast<float>(R.y));
+  for (Sample& t : vec.samples) { t.x -= off; t.l -= off; t.r -= off; }
+  return interactionFeature(ch1, ch2, om, vec, size, kFeaturePadding);
+}
+
+struct Match {
+  const InteractionExemplar* x = nullptr;
+  double distance = std::numeric_limits<double>::infinity();
+  bool mirrored = false;
+};
+
+/// L2 nearest neighbour over the exemplars of one kind, each also mirrored.
+Match match(const Canvas& canvas, const SynthesizedStroke& s, const cv::Mat& omega, const detail::InteractionData& d,
+            bool smudge, bool mirror) {
+  std::map<int, cv::Mat> features;  // by square size
+  Match best;
+  for (const InteractionExemplar& x : d.exemplars) {
+    if (x.smudge != smudge) continue;
+    const int size = x.feature.cols;
+    auto it = features.find(size);
+    if (it == features.end()) it = features.emplace(size, queryFeature(canvas, s, omega, size)).first;
+    const double dist = cv::norm(it->second, x.feature, cv::NORM_L2SQR);
+    if (dist < best.distance) best = {&x, dist, false};
+    if (mirror) {
+      const double dm = cv::norm(it->second, x.feature_mirror, cv::NORM_L2SQR);
+      if (dm < best.distance) best = {&x, dm, true};
+    }
+  }
+  if (best.x) best.distance = std::sqrt(best.distance);
+  return best;
+}
+
+/// §6.4: for every pixel of Π, C_b = Σ w_i c_i / Σ w_i over the painted pixels of Ω with
+/// smaller u and the same v, w_i = 1 / (du + ε). Same v is a bin of the stroke's v; u bins
+/// are ~1.5 px. Pixels with nothing upstream keep no C_b (valid 0).
+class ColourIntegral {
+ public:
+  ColourIntegral(const SynthesizedStroke& s, const cv::Mat& lab, const cv::Mat& coverage, const cv::Mat& omega,
+                 double eps)
+      : eps_(static_cast<float>(eps)) {
+    const double length = std::max(1.0, s.shape.length());
+    const std::vector<float> w = s.shape.widths();
+    double mw = 0;
+    for (float x : w) mw += x;
+    mw = w.empty() ? 8 : mw / double(w.size());
+    nu_ = std::max(16, static_cast<int>(std::lround(length / 1.5)));
+    nv_ = std::clamp(static_cast<int>(std::lround(mw / 1.5)), 8, 96);
+    rows_.resize(static_cast<std::size_t>(nv_));
+    std::map<std::pair<int, int>, std::pair<cv::Vec3f, int>> acc;
+    for (int y = 0; y < omega.rows; ++y) {
+      const uchar* m = omega.ptr<uchar>(y);
+      const uchar* c = coverage.ptr<uchar>(y);
+      const cv::Vec2f* q = s.uv.ptr<cv::Vec2f>(y);
+      const cv::Vec3f* l = lab.ptr<cv::Vec3f>(y);
+      for (int x = 0; x < omega.cols; ++x) {
+        if (!m[x] || !c[x] || !std::isfinite(q[x][0])) continue;  // unpainted pixels do not contribute
+        auto& a = acc[{vbin(q[x][1]), ubin(q[x][0])}];
+        a.first += l[x];
+        ++a.second;
+      }
+    }
+    for (const auto& [key, val] : acc) rows_[key.first].push_back({key.second, val.first * (1.f / val.second), val.second});
+    cache_.assign(static_cast<std::size_t>(nu_) * nv_, cv::Vec4f(0, 0, 0, -1));
+  }
+
+  /// C_b at (u, v); false when no painted pixel lies upstream at that v.
+  bool at(float u, float v, cv::Vec3f& out) {
+    const int vb = vbin(v), ub = ubin(u);
+    cv::Vec4f& c = cache_[static_cast<std::size_t>(vb) * nu_ + ub];
+    if (c[3] < 0) {
+      cv::Vec3f sum(0, 0, 0);
+      float wsum = 0;
+      // The same v bin, else its neighbours (a thin row may hold no painted pixel).
+      for (int r : {vb, vb - 1, vb + 1}) {
+        if (r < 0 || r >= nv_) continue;
+        for (const Cell& cell : rows_[r]) {
+          if (cell.ub >= ub) continue;
+          const float wgt = cell.n / (float(ub - cell.ub) / nu_ + eps_);
+          sum += cell.mean * wgt;
+          wsum += wgt;
+        }
+        if (wsum > 0) break;
+      }
+      c = wsum > 0 ? cv::Vec4f(sum[0] / wsum, sum[1] / wsum, sum[2] / wsum, 1) : cv::Vec4f(0, 0, 0, 0);
+    }
+    out = cv::Vec3f(c[0], c[1], c[2]);
+    return c[3] > 0;
+  }
+
+ private:
+  struct Cell {
+    int ub;
+    cv::Vec3f mean;
+    int n;
+  };
+  int ubin(float u) const { return std::clamp(static_cast<int>(u * nu_), 0, nu_ - 1); }
+  int vbin(float v) const { return std::clamp(static_cast<int>((v + 1.f) * 0.5f * nv_), 0, nv_ - 1); }
+  float eps_;
+  int nu_ = 16, nv_ = 8;
+  std::vector<std::vector<Cell>> rows_;
+  std::vector<cv::Vec4f> cache_;
+};
+
+/// The warped operator (§6.5, §6.6) at a pixel of Π: its frame coordinates (s, t) on the
+/// query looked up in the exemplar's canonical grid; smudges times the attenuation mask.
+float operatorAt(const RegionWork& w, const InteractionExemplar& x, bool mirrored, bool in_omega, cv::Vec2f uv) {
+  const RegionFrame& f = w.frame;
+  const float t = std::clamp((uv[1] - f.v_lo) / (f.v_hi - f.v_lo), 0.f, 1.f);
+  const float up = f.upAt(t), down = f.downAt(t);
+  float s, fade = 1.f;
+  if (in_omega) {
+    s = std::clamp((uv[0] - up) / std::max(1e-6f, down - up), 0.f, 1.f);
+  } else {
+    if (!(f.trail > 0.f)) return 0.f;
+    s = 1.f + (uv[0] - down) / f.trail;
+    // Ψ's curved end (§6.3) is feathered so the streaks stop softly.
+    const float end = detail::trailingEnd(f, t);
+    fade = std::clamp((end - uv[0]) / (0.25f * (end - down) + 1e-6f), 0.f, 1.f);
+  }
+  const float tt = mirrored ? 1.f - t : t;
+  float a = detail::sampleGrid(x.op, s, tt) * fade;
+  if (x.smudge) a *= detail::sampleGrid(x.attenuation, s, tt);
+  return std::clamp(a, 0.f, 1.f);
+}
+
+/// Finds, matches and vectorizes the regions; each gets its exemplar's trailing ratio.
+std::vector<std::pair<RegionWork, Match>> prepare(const Canvas& canvas, const SynthesizedStroke& s, const Patch& patch,
+                                                  const InteractionIndex& index, bool smudge,
+                                                  const InteractionSynthesisParams& p, InteractionReport& rep) {
+  std::vector<std::pair<RegionWork, Match>> out;
+  for (RegionWork& w : detail::findRegions(s, patch.coverage, p, rep.discarded)) {
+    Match m;
+    try {
+      m = match(canvas, s, w.region.omega, index.data(), smudge, p.mirror);
+    } catch (const GeometryError& e) {
+      rep.discarded.push_back("region at u " + std::to_string(w.region.u_first) + ": no feature (" + e.what() + ")");
+      continue;
+    }
+    if (!m.x) continue;
+    detail::setTrailing(w, s, m.x->trailing_ratio);
+    w.region.exemplar = m.x->name;
+    w.region.distance = m.distance;
+    w.region.mirrored = m.mirrored;
+    out.emplace_back(std::move(w), m);
+  }
+  return out;
+}
+
+/// Runs f(x, y, uv, in_omega) over the pixels of a region's Π.
+template <class F>
+void forEachPi(const SynthesizedStroke& s, const RegionWork& w, F&& f) {
+  const cv::Mat& om = w.region.omega;
+  const cv::Mat& tr = w.region.trailing;
+  for (int y = 0; y < om.rows; ++y) {
+    const uchar* a = om.ptr<uchar>(y);
+    const uchar* b = tr.ptr<uchar>(y);
+    const cv::Vec2f* q = s.uv.ptr<cv::Vec2f>(y);
+    for (int x = 0; x < om.cols; ++x)
+      if ((a[x] || b[x]) && std::isfinite(q[x][0])) f(x, y, q[x], a[x] != 0);
+  }
+}
+
+}  // namespace
+
+InteractionReport paintSmearing(Canvas& canvas, const SynthesizedStroke& stroke, const InteractionIndex& index,
+                                const InteractionSynthesisParams& params) {
+  InteractionReport rep;
+  if (stroke.rect.empty() || stroke.Q.empty()) return rep;
+  if (index.smearCount() == 0) {
+    paintStroke(canvas, stroke);
+    return rep;
+  }
+  const Patch patch = readUnder(canvas, stroke.rect);
+  auto regions = prepare(canvas, stroke, patch, index, false, params, rep);
+  if (regions.empty()) {
+    paintStroke(canvas, stroke);
+    return rep;
+  }
+  // C^0 = C_f; C^n = α C_b^n + (1 - α) C^(n-1), regions in order of u (§6.5).
+  cv::Mat colour(stroke.rect.size(), CV_32FC3, cv::Scalar(stroke.ink[0], stroke.ink[1], stroke.ink[2]));
+  for (auto& [w, m] : regions) {
+    ColourIntegral cb(stroke, patch.lab, patch.coverage, w.region.omega, params.epsilon);
+    forEachPi(stroke, w, [&](int x, int y, cv::Vec2f uv, bool in_omega) {
+      cv::Vec3f b;
+      if (!stroke.Q.at<uchar>(y, x) || !cb.at(uv[0], uv[1], b)) return;
+      const float a = operatorAt(w, *m.x, m.mirrored, in_omega, uv);
+      cv::Vec3f& c = colour.at<cv::Vec3f>(y, x);
+      c = b * a + c * (1.f - a);
+    });
+    rep.regions.push_back(std::move(w.region));
+  }
+  canvas.composite(stroke.rect.tl(), stroke.Q, stroke.alpha, colour);
+  return rep;
+}
+
+InteractionReport smudge(Canvas& canvas, const SynthesizedStroke& footprint, const InteractionIndex& index,
+                         const InteractionSynthesisParams& params) {
+  if (index.smudgeCount() == 0)
+    throw IndexError("medium '" + index.medium() + "' has no smudge exemplars to smudge with");
+  InteractionReport rep;
+  if (footprint.rect.empty() || footprint.Q.empty()) return rep;
+  const Patch patch = readUnder(canvas, footprint.rect);
+  auto regions = prepare(canvas, footprint, patch, index, true, params, rep);
+  if (regions.empty()) return rep;
+  // No pigment of its own: the canvas colour is carried along, C = α C_b + (1 - α) C.
+  cv::Mat colour = patch.lab.clone();
+  cv::Mat touched = cv::Mat::zeros(footprint.rect.size(), CV_8UC1);
+  for (auto& [w, m] : regions) {
+    ColourIntegral cb(footprint, patch.lab, patch.coverage, w.region.omega, params.epsilon);
+    forEachPi(footprint, w, [&](int x, int y, cv::Vec2f uv, bool in_omega) {
+      cv::Vec3f b;
+      if (!footprint.Q.at<uchar>(y, x) || !cb.at(uv[0], uv[1], b)) return;
+      const float a = operatorAt(w, *m.x, m.mirrored, in_omega, uv);
+      if (a <= 1.f / 255.f) return;
+      cv::Vec3f& c = colour.at<cv::Vec3f>(y, x);
+      c = b * a + c * (1.f - a);
+      touched.at<uchar>(y, x) = 255;
+    });
+    rep.regions.push_back(std::move(w.region));
+  }
+  canvas.composite(footprint.rect.tl(), touched, cv::Mat(touched.size(), CV_32FC1, cv::Scalar(1.f)), colour);
+  return rep;
+}
+
+}  // namespace realbrush::runtime
