@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <vector>
 
 #include <opencv2/imgproc.hpp>
 
@@ -13,6 +14,78 @@ namespace realbrush::runtime {
 
 namespace {
 constexpr float kMinRib = 1.5f;  // px
+
+/// A point where u,v is known on the border of the sample quads: a rib end (v = side) or a
+/// point of an end rib (cap = -1 at u = 0, +1 at u = 1; v across it).
+struct OutlinePoint {
+  cv::Point2f p;
+  float u, v, rib;
+  int cap;
+};
+
+/// Constraints for the domain pixels the sample quads do not cover (a ragged outline bulges
+/// between rib ends, a footprint runs on past an end rib): without them the B-spline fit
+/// drifts where it has no data and folds. Each such pixel takes the nearest quad-border
+/// point's u,v, pushed beyond the border (|v| > 1 past the outline, u past 0 or 1 past an
+/// end rib), so that the clamped output is flat there and the fit stays monotone across.
+void addBeyondOutline(const Vectorization& vec, const cv::Mat& domain, const cv::Rect& bbox,
+                      std::vector<OutlinePoint>& outline, std::vector<mba::ScatteredPoint>& pu,
+                      std::vector<mba::ScatteredPoint>& pv) {
+  if (bbox.empty()) return;
+  const size_t n = vec.samples.size();
+  const double length = std::max(1.0, vec.length());
+  // The end ribs, densely, as cap borders.
+  for (int end = 0; end < 2; ++end) {
+    const Sample& s = vec.samples[end == 0 ? 0 : n - 1];
+    const float u = vec.u[end == 0 ? 0 : n - 1];
+    for (int side = 0; side < 2; ++side) {
+      const cv::Point2f e = side == 0 ? s.l : s.r;
+      const float len = static_cast<float>(cv::norm(e - s.x));
+      const int k = std::max(1, static_cast<int>(std::ceil(len)));
+      for (int j = 0; j <= k; ++j) {
+        const float t = float(j) / k;
+        outline.push_back({s.x + t * (e - s.x), u, (side == 0 ? -t : t), len, end == 0 ? -1 : 1});
+      }
+    }
+  }
+  cv::Mat covered = rasterizeStroke(vec, domain.size())(bbox);
+  cv::Mat seeds(bbox.size(), CV_8UC1, cv::Scalar(255));
+  std::vector<int> owner(static_cast<size_t>(bbox.area()), -1);
+  for (size_t k = 0; k < outline.size(); ++k) {
+    const int x = static_cast<int>(std::lround(outline[k].p.x)) - bbox.x;
+    const int y = static_cast<int>(std::lround(outline[k].p.y)) - bbox.y;
+    if (x < 0 || y < 0 || x >= bbox.width || y >= bbox.height) continue;
+    seeds.at<uchar>(y, x) = 0;
+    owner[static_cast<size_t>(y) * bbox.width + x] = static_cast<int>(k);
+  }
+  // DIST_LABEL_PIXEL labels the seed pixels 1, 2, ... in raster order.
+  std::vector<int> seed_of_label(1, -1);
+  for (int y = 0; y < bbox.height; ++y)
+    for (int x = 0; x < bbox.width; ++x)
+      if (!seeds.at<uchar>(y, x)) seed_of_label.push_back(owner[static_cast<size_t>(y) * bbox.width + x]);
+  if (seed_of_label.size() < 2) return;
+  cv::Mat dist, labels;
+  cv::distanceTransform(seeds, dist, labels, cv::DIST_L2, cv::DIST_MASK_5, cv::DIST_LABEL_PIXEL);
+  const cv::Mat dom = domain(bbox);
+  for (int y = 0; y < bbox.height; ++y) {
+    const uchar* d = dom.ptr<uchar>(y);
+    const uchar* c = covered.ptr<uchar>(y);
+    const int* lab = labels.ptr<int>(y);
+    const float* ds = dist.ptr<float>(y);
+    for (int x = 0; x < bbox.width; ++x) {
+      if (!d[x] || c[x] || ds[x] < 0.5f) continue;
+      const int l = lab[x];
+      if (l <= 0 || l >= static_cast<int>(seed_of_label.size())) continue;
+      const OutlinePoint& o = outline[static_cast<size_t>(seed_of_label[static_cast<size_t>(l)])];
+      float u = o.u, v = o.v;
+      if (o.cap != 0) u += static_cast<float>(o.cap * ds[x] / length);
+      else v = o.v * (1.0f + ds[x] / std::max(o.rib, 2.0f));
+      const float px = float(x + bbox.x), py = float(y + bbox.y);
+      pu.push_back({px, py, u});
+      pv.push_back({px, py, v});
+    }
+  }
+}
 }  // namespace
 
 cv::Mat computeUV(const Vectorization& vec, const cv::Mat& domain, const UVParams& params) {
@@ -23,6 +96,7 @@ cv::Mat computeUV(const Vectorization& vec, const cv::Mat& domain, const UVParam
 
   // Constraint points: spine (v = 0), along each rib (v linear), outline (v = -1 / +1).
   std::vector<mba::ScatteredPoint> pu, pv;
+  std::vector<OutlinePoint> outline;
   auto add = [&](cv::Point2f p, float u, float v) {
     pu.push_back({p.x, p.y, u});
     pv.push_back({p.x, p.y, v});
@@ -42,6 +116,7 @@ cv::Mat computeUV(const Vectorization& vec, const cv::Mat& domain, const UVParam
       add(x + t * (end - x), u, sign * t);
     }
     add(end, u, sign);
+    outline.push_back({end, u, sign, len, 0});
   };
   const size_t n = vec.samples.size();
   for (size_t i = 0; i + 1 < n; ++i) {
@@ -93,6 +168,7 @@ cv::Mat computeUV(const Vectorization& vec, const cv::Mat& domain, const UVParam
   }
 
   cv::Rect bbox = cv::boundingRect(domain);
+  addBeyondOutline(vec, domain, bbox, outline, pu, pv);
   cv::Rect2f dom(bbox.x, bbox.y, bbox.width, bbox.height);
   for (const auto& p : pu) {
     dom.x = std::min(dom.x, p.x); dom.y = std::min(dom.y, p.y);

@@ -34,6 +34,8 @@ std::vector<cv::Point2f> tangents(const Polyline& p) {
 
 cv::Point2f leftNormal(cv::Point2f d) { return {d.y, -d.x}; }
 
+constexpr float kMaxRibTurn = 0.6f;  // rad (~35 degrees) a blocked rib may turn from its normal
+
 /// Distance from p along dir to the last domain pixel before it is left (0.25 px steps).
 float march(const cv::Mat& domain, cv::Point2f p, cv::Point2f dir, float max_len) {
   float t = 0;
@@ -82,11 +84,15 @@ std::vector<cv::Point2f> placeRibs(const Polyline& spine, const std::vector<cv::
       return false;
     };
     if (i > 0 && len > 0 && blocked(x + len * dir)) {
-      const float full = angleBetween(dir, prev_dir);
+      // Turning is for fanning round a tight curve, a little: a rib turned far from its
+      // normal runs along the stroke, reaches far, and every later rib would have to turn
+      // after it (on ragged footprints the ribs ended up along the spine and the u,v folded).
+      const float full = std::clamp(angleBetween(dir, prev_dir), -kMaxRibTurn, kMaxRibTurn);
+      const float normal_len = len;
       bool ok = false;
       for (int k = 1; k <= 4 && !ok; ++k) {
         cv::Point2f d = rotate(dir, full * k / 4.0f);
-        float l2 = length_of(i, d);
+        float l2 = std::min(length_of(i, d), normal_len);
         if (!blocked(x + l2 * d)) {
           dir = d;
           len = l2;
@@ -108,6 +114,25 @@ std::vector<cv::Point2f> placeRibs(const Polyline& spine, const std::vector<cv::
     recent.emplace_back(x, ends[i]);
   }
   return ends;
+}
+
+/// Caps each rib by its neighbours': length_i <= length_j + slope * |arc_i - arc_j|. A
+/// ragged outline (a smudge's footprint, a hook at a spine's end) casts single ribs far along
+/// the stroke, and the u,v fit folds between them and their short neighbours. Shortening a rib
+/// from its end never makes it cross another.
+void limitRibSlope(const Polyline& spine, std::vector<cv::Point2f>& ends, double slope) {
+  if (slope <= 0 || spine.size() < 2) return;
+  const size_t n = spine.size();
+  std::vector<double> arc(n, 0.0), len(n), cap(n);
+  for (size_t i = 1; i < n; ++i) arc[i] = arc[i - 1] + cv::norm(spine[i] - spine[i - 1]);
+  for (size_t i = 0; i < n; ++i) len[i] = cv::norm(ends[i] - spine[i]);
+  for (size_t i = 0; i < n; ++i) {
+    cap[i] = len[i];
+    for (size_t j = 0; j < n; ++j) cap[i] = std::min(cap[i], len[j] + slope * std::abs(arc[i] - arc[j]));
+  }
+  for (size_t i = 0; i < n; ++i)
+    if (cap[i] < len[i] && len[i] > 1e-6)
+      ends[i] = spine[i] + static_cast<float>(cap[i] / len[i]) * (ends[i] - spine[i]);
 }
 
 Vectorization assemble(const Polyline& spine, const std::vector<cv::Point2f>& left,
@@ -218,6 +243,8 @@ Vectorization vectorize(const Polyline& rough_spine, const cv::Mat& mask, const 
     auto len_of = [&](size_t i, cv::Point2f d) { return march(domain, spine[i], d, max_len); };
     left = placeRibs(spine, nl, len_of);
     right = placeRibs(spine, nr, len_of);
+    limitRibSlope(spine, left, params.max_rib_slope);
+    limitRibSlope(spine, right, params.max_rib_slope);
     if (pass >= params.recenter_iterations) break;
     // A hand-drawn spine runs off-centre: move it to the middle of its ribs (the ends stay,
     // they were placed on the tangent), smooth, and cast the ribs again.

@@ -61,6 +61,9 @@ struct VectorizeParams {
   double min_length = 12.0;        ///< px; shorter strokes are refused as too small
   double max_overshoot = 0.25;     ///< fraction of the spine allowed past the mask's ends (trimmed)
   int recenter_iterations = 1;     ///< passes moving the spine to the middle of its ribs (0..5)
+  /// Most a rib may be longer than a neighbour, per px along the spine (0 = no limit; 0..10):
+  /// single ribs cast far along a ragged outline fold the u,v.
+  double max_rib_slope = 1.5;
 };
 
 /// Vectorizes a stroke from its rough spine and binary mask (CV_8UC1, nonzero = stroke):
