@@ -1,0 +1,322 @@
+// Stroke interaction speed (issue 5, §6), one core, on a 1000x1000 canvas: a paint stroke
+// that smears into 0, 1, 4 and 10 overlap regions, a smudge over painted media, and a
+// 2,000-stroke mixed-media painting replayed to show whether cost stays constant in stroke
+// count. Media: the extracted sample library (REALBRUSH_BENCH_LIBRARY, else
+// REALBRUSH_SAMPLES_DIR/extracted.rblib); there are no synthetic smear exemplars to fall
+// back on, so every benchmark skips with an error naming the file when it is missing.
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+#include <opencv2/core/utility.hpp>
+
+#include "realbrush/runtime/canvas.hpp"
+#include "realbrush/runtime/library_index.hpp"
+#include "realbrush/runtime/painting.hpp"
+#include "realbrush/runtime/script.hpp"
+#include "realbrush/runtime/stroke_interaction.hpp"
+#include "realbrush/runtime/synthesis.hpp"
+
+namespace fs = std::filesystem;
+using namespace realbrush::runtime;
+
+namespace {
+
+const cv::Size kCanvas(1000, 1000);
+const Rgb8 kPaper(0xf4, 0xef, 0xe4);
+
+fs::path libraryFile() {
+  if (const char* e = std::getenv("REALBRUSH_BENCH_LIBRARY")) return e;
+  return fs::path(REALBRUSH_SAMPLES_DIR) / "extracted.rblib";
+}
+
+// The library, loaded once for every benchmark; null (and the reason) when unusable.
+struct Library {
+  std::unique_ptr<LibraryIndex> index;
+  std::string error;
+  std::string label;
+};
+
+Library& library() {
+  static Library l = [] {
+    Library x;
+    const fs::path f = libraryFile();
+    if (!fs::exists(f)) {
+      x.error = "no extracted sample library at " + f.string() +
+                " (build the samples, or set REALBRUSH_BENCH_LIBRARY)";
+      return x;
+    }
+    try {
+      x.index = std::make_unique<LibraryIndex>(f);
+      x.label = f.filename().string();
+    } catch (const std::exception& e) {
+      x.error = f.string() + ": " + e.what();
+    }
+    return x;
+  }();
+  return l;
+}
+
+// The library's index for `medium`, or null after SkipWithError (library missing, medium
+// unknown, or without the interaction exemplars the benchmark needs).
+LibraryIndex* requireMedium(benchmark::State& state, const std::string& medium, bool smear, bool smudge_) {
+  Library& l = library();
+  if (!l.index) {
+    state.SkipWithError(l.error.c_str());
+    return nullptr;
+  }
+  try {
+    l.index->medium(medium);
+    const InteractionIndex& ii = l.index->interactions(medium);
+    if ((smear && ii.smearCount() == 0) || (smudge_ && ii.smudgeCount() == 0)) {
+      state.SkipWithError(("medium '" + medium + "' in " + l.label + " has no " + (smear ? "smear" : "smudge") +
+                           " exemplars").c_str());
+      return nullptr;
+    }
+  } catch (const std::exception& e) {
+    state.SkipWithError((l.label + ": " + e.what()).c_str());
+    return nullptr;
+  }
+  return l.index.get();
+}
+
+// A straight line from a to b bowed sideways by `bow` px at its middle, a point every 2 px.
+Polyline bowed(cv::Point2f a, cv::Point2f b, float bow) {
+  const cv::Point2f d = b - a;
+  const float len = std::hypot(d.x, d.y);
+  const cv::Point2f n(-d.y / len, d.x / len);
+  const int steps = std::max(2, static_cast<int>(len / 2));
+  Polyline p;
+  for (int i = 0; i <= steps; ++i) {
+    const float t = float(i) / steps;
+    p.push_back(a + t * d + bow * std::sin(3.14159265f * t) * n);
+  }
+  return p;
+}
+
+StrokeQuery queryOf(Polyline points, std::uint64_t seed) {
+  StrokeQuery q;
+  q.points = std::move(points);
+  q.seed = seed;
+  return q;
+}
+
+double mean(const std::vector<double>& v) {
+  double s = 0;
+  for (double x : v) s += x;
+  return v.empty() ? 0.0 : s / double(v.size());
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const std::size_t m = v.size() / 2;
+  return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
+}
+
+// Paint stroke with smearing, as paintScript paints one: synthesizeStroke + paintSmearing.
+// The query runs left to right across the middle of the canvas; N wet oil strokes, top to
+// bottom and spread evenly along it, each give one overlap region (Figure 11 a). The
+// canvas is restored from a copy outside the timed part, so every iteration smears into
+// the same N strokes; `regions` is what paintSmearing's report says it used.
+void BM_PaintSmearing(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const std::string medium = "oil";
+  LibraryIndex* lib = requireMedium(state, medium, true, false);
+  if (!lib) return;
+  const MediumIndex& index = lib->medium(medium);
+  const InteractionIndex& interactions = lib->interactions(medium);
+  const cv::Rect bounds({0, 0}, kCanvas);
+
+  TiledCanvas base(kCanvas, kPaper);
+  const float x0 = 150, x1 = 850;
+  for (int i = 0; i < n; ++i) {
+    const float x = x0 + (x1 - x0) * (i + 0.5f) / n;
+    const StrokeQuery bg = queryOf(bowed({x, 330}, {x + 12, 670}, 6), 1000 + i);
+    paintStroke(base, synthesizeStroke(index, bg, Rgb8(30, 60, 150), {}, bounds));
+  }
+  const Polyline path = bowed({x0 - 40, 500}, {x1 + 40, 510}, 10);
+
+  std::optional<TiledCanvas> canvas;
+  std::vector<double> regions, discarded;
+  std::uint64_t seed = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    canvas.reset();
+    canvas.emplace(base);
+    const StrokeQuery q = queryOf(path, seed++ % 8);  // a few seeds: a few exemplar choices
+    state.ResumeTiming();
+    const SynthesizedStroke s = synthesizeStroke(index, q, Rgb8(170, 40, 30), {}, bounds);
+    const InteractionReport r = paintSmearing(*canvas, s, interactions);
+    benchmark::DoNotOptimize(s.alpha.data);
+    state.PauseTiming();
+    regions.push_back(double(r.regions.size()));
+    discarded.push_back(double(r.discarded.size()));
+    state.ResumeTiming();
+  }
+  state.counters["crossings"] = n;
+  state.counters["regions"] = mean(regions);
+  state.counters["regions_min"] = regions.empty() ? 0 : *std::min_element(regions.begin(), regions.end());
+  state.counters["regions_max"] = regions.empty() ? 0 : *std::max_element(regions.begin(), regions.end());
+  state.counters["discarded"] = mean(discarded);
+  state.SetLabel(library().label + ":" + medium);
+}
+BENCHMARK(BM_PaintSmearing)->ArgName("crossings")->Arg(0)->Arg(1)->Arg(4)->Arg(10)
+    ->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
+
+// A finger across a painted patch: strokeFootprint + smudge, as paintScript smudges. The
+// patch is eight overlapping strokes of the same medium; the canvas is restored outside the
+// timed part.
+void BM_Smudge(benchmark::State& state, const std::string& medium) {
+  LibraryIndex* lib = requireMedium(state, medium, false, true);
+  if (!lib) return;
+  const MediumIndex& index = lib->medium(medium);
+  const InteractionIndex& interactions = lib->interactions(medium);
+  const cv::Rect bounds({0, 0}, kCanvas);
+
+  TiledCanvas base(kCanvas, kPaper);
+  for (int i = 0; i < 8; ++i) {
+    const float x = 340 + 40 * i;
+    const StrokeQuery bg = queryOf(bowed({x, 330}, {x + 15, 670}, 8), 2000 + i);
+    paintStroke(base, synthesizeStroke(index, bg, Rgb8(40, 35, 30), {}, bounds));
+  }
+  const Polyline path = bowed({300, 480}, {700, 520}, 15);
+
+  std::optional<TiledCanvas> canvas;
+  std::vector<double> regions;
+  std::uint64_t seed = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    canvas.reset();
+    canvas.emplace(base);
+    const StrokeQuery q = queryOf(path, seed++ % 8);
+    state.ResumeTiming();
+    const SynthesizedStroke fp = strokeFootprint(index, q, {}, bounds);
+    const InteractionReport r = smudge(*canvas, fp, interactions);
+    benchmark::DoNotOptimize(fp.Q.data);
+    state.PauseTiming();
+    regions.push_back(double(r.regions.size()));
+    state.ResumeTiming();
+  }
+  state.counters["regions"] = mean(regions);
+  state.SetLabel(library().label + ":" + medium);
+}
+BENCHMARK_CAPTURE(BM_Smudge, charcoal, std::string("charcoal"))->Unit(benchmark::kMillisecond)
+    ->Repetitions(5)->ReportAggregatesOnly(true);
+BENCHMARK_CAPTURE(BM_Smudge, oil, std::string("oil"))->Unit(benchmark::kMillisecond)
+    ->Repetitions(5)->ReportAggregatesOnly(true);
+
+// 2,000 seeded random strokes of a painting session: lengths 60-450 px (log-uniform), gently
+// curved, brush sizes 0.6-1.5x the medium's typical width, oil / watercolor / charcoal, ~3%
+// smudges. Anywhere on the canvas, so later strokes cross more paint.
+Script randomPainting(int count) {
+  std::mt19937_64 rng(20130721);
+  std::uniform_real_distribution<float> unit(0.f, 1.f);
+  const char* media[] = {"oil", "watercolor", "charcoal"};
+  const Rgb8 palette[] = {{170, 40, 30}, {30, 60, 150}, {220, 180, 40}, {40, 120, 60},
+                          {30, 30, 30},  {240, 240, 235}, {120, 70, 140}, {200, 110, 50}};
+  Script s;
+  s.width = kCanvas.width;
+  s.height = kCanvas.height;
+  for (int i = 0; i < count; ++i) {
+    ScriptStroke st;
+    st.index = i;
+    st.seed = std::uint64_t(i);
+    const float m = unit(rng);
+    st.medium = media[m < 0.45f ? 0 : m < 0.7f ? 1 : 2];
+    st.tool = unit(rng) < 0.03f ? "smudge" : "paint";
+    st.color = palette[std::uniform_int_distribution<int>(0, 7)(rng)];
+    st.brush_size = 0.6f + 0.9f * unit(rng);
+    const float length = 60.f * std::pow(7.5f, unit(rng));
+    const float heading = 6.2831853f * unit(rng);
+    const float bend = 1.2f * (unit(rng) - 0.5f);  // total turning, radians
+    cv::Point2f p(50 + 900 * unit(rng), 50 + 900 * unit(rng));
+    const int steps = static_cast<int>(length / 2);
+    for (int k = 0; k <= steps; ++k) {
+      st.points.push_back(p);
+      const float a = heading + bend * float(k) / steps;
+      p += cv::Point2f(2 * std::cos(a), 2 * std::sin(a));
+    }
+    s.strokes.push_back(std::move(st));
+  }
+  return s;
+}
+
+// The painting replayed through paintScript (smearing on) in one iteration; per-stroke times
+// are paintScript's own (synthesis + smearing or smudging + compositing). Counters: median
+// ms of the first and last 200 strokes, their ratio, and the mean overlap regions per stroke
+// in each window (more regions later means more work per stroke from crossing paint, not
+// from the stroke count itself).
+void BM_ReplayPainting2000(benchmark::State& state) {
+  constexpr int kStrokes = 2000, kWindow = 200;
+  for (const char* m : {"oil", "watercolor", "charcoal"})
+    if (!requireMedium(state, m, false, false)) return;
+  LibraryIndex& lib = *library().index;
+  const Script script = randomPainting(kStrokes);
+  PaintReport report;
+  double total_s = 0;
+  for (auto _ : state) {
+    TiledCanvas canvas(kCanvas, script.paper);
+    const auto t0 = std::chrono::steady_clock::now();
+    try {
+      report = paintScript(script, lib, canvas);
+    } catch (const std::exception& e) {
+      state.SkipWithError(e.what());
+      return;
+    }
+    total_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+  auto window = [&](int first, std::vector<double>& ms, std::vector<double>& regions) {
+    for (int i = first; i < first + kWindow; ++i) {
+      const StrokeReport& r = report.strokes[std::size_t(i)];
+      if (r.skipped) continue;
+      ms.push_back(r.milliseconds);
+      regions.push_back(double(r.interactions.regions.size()));
+    }
+  };
+  std::vector<double> first_ms, first_regions, last_ms, last_regions, all_ms;
+  window(0, first_ms, first_regions);
+  window(kStrokes - kWindow, last_ms, last_regions);
+  int smudges = 0, skipped = 0;
+  for (const StrokeReport& r : report.strokes) {
+    smudges += r.tool == "smudge";
+    skipped += r.skipped;
+    if (!r.skipped) all_ms.push_back(r.milliseconds);
+  }
+  const double f = median(first_ms), l = median(last_ms);
+  state.counters["strokes"] = kStrokes;
+  state.counters["smudges"] = smudges;
+  state.counters["skipped"] = skipped;
+  state.counters["first200_med_ms"] = f;
+  state.counters["last200_med_ms"] = l;
+  state.counters["last_over_first"] = f > 0 ? l / f : 0.0;
+  state.counters["first200_regions"] = mean(first_regions);
+  state.counters["last200_regions"] = mean(last_regions);
+  state.counters["all_med_ms"] = median(all_ms);
+  state.counters["total_s"] = total_s / double(state.iterations());
+  state.SetLabel(library().label + ":oil+watercolor+charcoal");
+}
+// One run: it takes about a minute, and the figures are per stroke within it.
+BENCHMARK(BM_ReplayPainting2000)->Unit(benchmark::kSecond)->Iterations(1)->Repetitions(1);
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  cv::setNumThreads(0);  // one core: the runtime itself is single-threaded
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
