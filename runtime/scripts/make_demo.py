@@ -54,11 +54,11 @@ for i, y in enumerate([50, 85, 120, 155, 190]):
 # (watercolor into wet watercolor: the blue is pulled along and thinned).
 for k, (x, y) in enumerate([(60, 120), (250, 78), (420, 150)]):
     add("watercolor", "#f6f2ec", line((x, y), (x + 170, y - 14), 6, 6), width=24)
-# Evening glow: warm watercolor pulled down out of the wet sky; each stroke drags blue
+# Sun rays: warm watercolor pulled down and out of the wet sky; each stroke drags blue
 # along with it, fading into its own colour below the sky.
-for k, c in enumerate(["#c8503a", "#d07a20", "#b83a60", "#c8503a"]):
-    x = 470 + 70 * k
-    add("watercolor", c, line((x, 184), (x - 20, 268), 5, 4), width=30)
+for k, (c, ex) in enumerate(zip(["#c8503a", "#d07a20", "#b83a60", "#d07a20"], [520, 590, 665, 745])):
+    sx = 615 + 14 * k
+    add("watercolor", c, line((sx, 150), (ex, 262 - 6 * abs(k - 1.5)), 6, 5 - 3 * k), width=24 + 2 * (k % 2))
 # Sun: a spiral of oil laid on top (no smear), then a finger drags its paint out to the right.
 add("oil", "#e0a030", [(640 + (30 - 2.6 * t) * math.cos(t * 0.7), 105 + (30 - 2.6 * t) * math.sin(t * 0.7))
                        for t in range(0, 11)], width=24, smear=False)
