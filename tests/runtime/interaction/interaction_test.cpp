@@ -285,14 +285,10 @@ TEST(InteractionProperty, RandomCrossingsVectorizeOrAreDiscardedWithoutHolesOrNa
     const SynthesizedStroke q = strokeAlong(qs, qe, wq, {200, 40, 30}, size, 1000 + it);
     cv::Mat lab, cov;
     canvas.read(q.rect, lab, cov);
-    cv::Mat dist, dist_ribbon;
-    cv::distanceTransform(~q.Q, dist, cv::DIST_L2, 3);
-    std::vector<cv::Mat> uvc;
-    cv::split(q.uv, uvc);
-    cv::distanceTransform(~(uvc[0] == uvc[0]), dist_ribbon, cv::DIST_L2, 3);
+    const cv::Mat dist_ribbon = test::distanceToRibbon(q);
     const InteractionReport rep = findOverlapRegions(q, cov, {}, 3.0 * U(rng));
     for (const InteractionRegion& r : rep.regions) {
-      const std::string why = checkRegion(r, q, dist, dist_ribbon);
+      const std::string why = checkRegion(r, q, dist_ribbon);
       EXPECT_EQ(why, "") << what;
       ++cases[toString(r.kind)];
     }

@@ -10,6 +10,8 @@
 #include "realbrush/runtime/interaction.hpp"
 #include "realbrush/runtime/stroke_interaction.hpp"
 
+#include <opencv2/imgproc.hpp>
+
 namespace realbrush::test {
 
 using runtime::InteractionRegion;
@@ -36,22 +38,23 @@ inline bool segmentsCross(cv::Point2f a, cv::Point2f b, cv::Point2f c, cv::Point
   return true;
 }
 
-/// Empty when the region's vectorization is usable: valid, inside the stroke (its ribbon of
-/// ribs, within 1.5 px; the paint Q within 4 px), polylines not crossing.
-inline std::string checkRegion(const InteractionRegion& r, const SynthesizedStroke& s, const cv::Mat& dist_to_q,
-                        const cv::Mat& dist_to_ribbon) {
+/// Empty when the region's vectorization is usable: valid, inside the query stroke (the
+/// ribbon its ribs span, within 1.5 px: the paint's own edge is ragged and its tips round),
+/// polylines not crossing.
+inline std::string checkRegion(const InteractionRegion& r, const SynthesizedStroke& s, const cv::Mat& dist_to_ribbon) {
   if (std::string why = validateInteraction(r.geometry); !why.empty()) return why;
   if (!(r.u_first <= r.u_last)) return "u range reversed";
   for (const auto& pl : r.geometry.polylines)
     for (const cv::Point2f& p : pl) {
       if (!std::isfinite(p.x) || !std::isfinite(p.y)) return "non-finite polyline point";
       const cv::Point q(cvRound(p.x) - s.rect.x, cvRound(p.y) - s.rect.y);
-      if (q.x < 0 || q.y < 0 || q.x >= dist_to_q.cols || q.y >= dist_to_q.rows) return "polyline point outside the stroke's rect";
+      if (q.x < 0 || q.y < 0 || q.x >= dist_to_ribbon.cols || q.y >= dist_to_ribbon.rows)
+        return "polyline point outside the stroke's rect";
       if (dist_to_ribbon.at<float>(q) > 1.5f)
         return "polyline point " + std::to_string(dist_to_ribbon.at<float>(q)) + " px outside the stroke";
-      if (dist_to_q.at<float>(q) > 4.f) return "polyline point " + std::to_string(dist_to_q.at<float>(q)) + " px outside Q";
     }
   if (cv::countNonZero(r.trailing & ~s.Q) > 0) return "trailing region outside Q";
+  if (cv::countNonZero(r.omega & ~s.Q) > 0) return "overlap region outside Q";
   const auto& pls = r.geometry.polylines;
   for (std::size_t i = 0; i < pls.size(); ++i)
     for (std::size_t j = i + 1; j < pls.size(); ++j)
@@ -64,6 +67,15 @@ inline std::string checkRegion(const InteractionRegion& r, const SynthesizedStro
           if (!near_key) return "polylines " + std::to_string(i) + " and " + std::to_string(j) + " cross";
         }
   return {};
+}
+
+/// Distance to the stroke's ribbon (where its u,v is defined), CV_32FC1 over its rect.
+inline cv::Mat distanceToRibbon(const SynthesizedStroke& s) {
+  std::vector<cv::Mat> uvc;
+  cv::split(s.uv, uvc);
+  cv::Mat d;
+  cv::distanceTransform(~(uvc[0] == uvc[0]), d, cv::DIST_L2, 3);
+  return d;
 }
 
 }  // namespace realbrush::test

@@ -1,0 +1,231 @@
+// Smearing and smudging with the extracted sample media (fixture sample_extracted): the
+// invariants of issue 5 on real exemplars.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <map>
+#include <random>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "realbrush/runtime/library_index.hpp"
+#include "realbrush/runtime/painting.hpp"
+#include "realbrush/runtime/stroke_interaction.hpp"
+#include "region_checks.hpp"
+
+namespace {
+
+using namespace realbrush;
+using namespace realbrush::runtime;
+using test::checkRegion;
+using test::labOf;
+
+std::filesystem::path libraryFile() {
+  const char* dir = std::getenv("REALBRUSH_SAMPLES_DIR");
+  return std::filesystem::path(dir ? dir : REALBRUSH_SAMPLES_DIR) / "extracted.rblib";
+}
+
+LibraryIndex& library() {
+  static LibraryIndex lib(libraryFile());
+  return lib;
+}
+
+const cv::Size kCanvas(700, 500);
+const Rgb8 kPaper{245, 240, 230};
+
+Polyline line(cv::Point2f a, cv::Point2f b) {
+  Polyline p;
+  const int n = std::max(2, static_cast<int>(cv::norm(b - a) / 2));
+  for (int i = 0; i <= n; ++i) p.push_back(a + (b - a) * (float(i) / n));
+  return p;
+}
+
+SynthesizedStroke paint(const std::string& medium, cv::Point2f a, cv::Point2f b, float width, Rgb8 colour,
+                        std::uint64_t seed, cv::Size canvas = kCanvas) {
+  StrokeQuery q;
+  q.points = line(a, b);
+  q.width = width;
+  q.seed = seed;
+  return synthesizeStroke(library().medium(medium), q, colour, {}, cv::Rect({0, 0}, canvas));
+}
+
+cv::Mat changedMask(const cv::Mat& a, const cv::Mat& b) {
+  cv::Mat d;
+  cv::absdiff(a, b, d);
+  std::vector<cv::Mat> ch;
+  cv::split(d, ch);
+  return (ch[0] + ch[1] + ch[2]) > 0;
+}
+
+cv::Mat onCanvas(const cv::Mat& m, cv::Rect rect, cv::Size size) {
+  cv::Mat out = cv::Mat::zeros(size, CV_8UC1);
+  m.copyTo(out(rect));
+  return out;
+}
+
+TEST(SampleInteractions, EveryPairExemplarLoads) {
+  for (const char* medium : {"oil", "watercolor", "charcoal"}) {
+    const InteractionIndex& ix = library().interactions(medium);
+    for (const std::string& s : ix.skipped()) ADD_FAILURE() << medium << ": " << s;
+    EXPECT_EQ(ix.smudgeCount(), 10) << medium;
+    EXPECT_EQ(ix.smearCount(), std::string(medium) == "charcoal" ? 0 : 10) << medium;
+  }
+}
+
+TEST(SampleInteractions, SmearingRedOverBlueOilStaysInPiStreaksAlongAndFades) {
+  for (float angle_deg : {90.f, 45.f}) {
+    const float a = angle_deg * float(CV_PI) / 180.f;
+    const cv::Point2f c(330, 250), d(std::cos(a), std::sin(a));
+    TiledCanvas base(kCanvas, kPaper);
+    paintStroke(base, paint("oil", c - d * 200.f, c + d * 200.f, 50, {30, 60, 200}, 11));
+    // Red travels +x; the blue stroke crosses it at angle_deg.
+    const SynthesizedStroke red = paint("oil", {80, 250}, {620, 250}, 44, {200, 40, 30}, 12);
+    TiledCanvas plain(base), smeared(base);
+    paintStroke(plain, red);
+    const InteractionReport r = paintSmearing(smeared, red, library().interactions("oil"));
+    ASSERT_EQ(r.regions.size(), 1u) << angle_deg;
+    const InteractionRegion& reg = r.regions[0];
+    EXPECT_EQ(reg.kind, OverlapCase::Across);
+    const cv::Mat lp = labOf(plain), ls = labOf(smeared);
+    cv::Mat pi = onCanvas(reg.omega | reg.trailing, red.rect, kCanvas);
+    cv::dilate(pi, pi, cv::getStructuringElement(cv::MORPH_RECT, {3, 3}));
+    const cv::Mat changed = changedMask(lp, ls);
+    EXPECT_EQ(cv::countNonZero(changed & ~pi), 0) << angle_deg << ": smearing changed pixels outside Π";
+    // Blueness gained (b* lower than without smearing) along Ψ, near the spine.
+    const float x0 = reg.geometry.p[6].x, x1 = reg.geometry.p[7].x;
+    ASSERT_GT(x1, x0 + 40) << angle_deg << ": no trailing region";
+    std::vector<double> along(4, 0.0);
+    std::vector<int> n(4, 0);
+    double dx = 0, dy = 0;
+    auto blue = [&](int y, int x) { return double(lp.at<cv::Vec3f>(y, x)[2] - ls.at<cv::Vec3f>(y, x)[2]); };
+    for (int y = 240; y <= 260; ++y)
+      for (int x = int(x0) + 1; x < int(x1) - 1; ++x) {
+        if (!pi.at<uchar>(y, x)) continue;
+        const int k = std::clamp(int(4 * (x - x0) / (x1 - x0)), 0, 3);
+        along[k] += blue(y, x);
+        ++n[k];
+        dx += std::abs(blue(y, x + 1) - blue(y, x));
+        dy += std::abs(blue(y + 1, x) - blue(y, x));
+      }
+    for (int k = 0; k < 4; ++k) along[k] /= std::max(1, n[k]);
+    std::printf("angle %.0f: exemplar %s, blue gained along Psi %.1f %.1f %.1f %.1f, |d/du| %.0f |d/dv| %.0f\n",
+                angle_deg, reg.exemplar.c_str(), along[0], along[1], along[2], along[3], dx, dy);
+    EXPECT_GT(along[0], 3.0) << angle_deg << ": blue carried into Ψ";
+    EXPECT_GT(along[0], along[3]) << angle_deg << ": and decaying along it";
+    EXPECT_LT(dx, dy) << angle_deg << ": streaks run along the red stroke";
+  }
+}
+
+TEST(SampleInteractions, AnEmptyCanvasPaintsTheSameWithAndWithoutSmearing) {
+  Script script;
+  script.width = kCanvas.width;
+  script.height = kCanvas.height;
+  ScriptStroke s;
+  s.medium = "oil";
+  s.color = {200, 40, 30};
+  s.points = line({80, 250}, {620, 260});
+  script.strokes.push_back(s);
+  TiledCanvas a(kCanvas, script.paper), b(kCanvas, script.paper);
+  PaintOptions off;
+  off.smear = false;
+  paintScript(script, library(), a, {}, off);
+  const PaintReport rb = paintScript(script, library(), b, {}, PaintOptions{});
+  EXPECT_TRUE(rb.strokes[0].interactions.regions.empty());
+  EXPECT_EQ(cv::norm(a.toBgr(), b.toBgr(), cv::NORM_INF), 0.0);
+}
+
+TEST(SampleInteractions, StrokesAndSmudgesChangeNothingOutsideTheirFootprint) {
+  for (const char* medium : {"oil", "watercolor", "charcoal"}) {
+    TiledCanvas canvas(kCanvas, kPaper);
+    paintStroke(canvas, paint(medium, {150, 100}, {200, 420}, 50, {40, 40, 60}, 1));
+    paintStroke(canvas, paint(medium, {450, 80}, {420, 430}, 40, {60, 90, 40}, 2));
+    const cv::Mat before = labOf(canvas);
+    const SynthesizedStroke s = paint(medium, {60, 260}, {640, 240}, 36, {200, 40, 30}, 3);
+    const InteractionReport rp = paintSmearing(canvas, s, library().interactions(medium));
+    const cv::Mat after = labOf(canvas);
+    EXPECT_EQ(cv::countNonZero(changedMask(before, after) & ~onCanvas(s.Q, s.rect, kCanvas)), 0) << medium;
+    if (std::string(medium) != "charcoal") EXPECT_EQ(rp.regions.size(), 2u) << medium;
+
+    StrokeQuery q;
+    q.points = line({120, 200}, {520, 330});
+    q.width = 30;
+    const SynthesizedStroke f = strokeFootprint(library().medium(medium), q, {}, cv::Rect({0, 0}, kCanvas));
+    const InteractionReport rs = smudge(canvas, f, library().interactions(medium));
+    EXPECT_GE(rs.regions.size(), 2u) << medium;
+    const cv::Mat smudged = labOf(canvas);
+    const cv::Mat changed = changedMask(after, smudged);
+    EXPECT_EQ(cv::countNonZero(changed & ~onCanvas(f.Q, f.rect, kCanvas)), 0) << medium;
+    EXPECT_GT(cv::countNonZero(changed), 500) << medium << ": the smudge did nothing";
+  }
+}
+
+TEST(SampleInteractions, SmudgingAPhotographMovesItsColours) {
+  cv::Mat photo(kCanvas, CV_8UC3);
+  for (int y = 0; y < photo.rows; ++y)
+    for (int x = 0; x < photo.cols; ++x)
+      photo.at<cv::Vec3b>(y, x) = (x / 60 + y / 60) % 2 ? cv::Vec3b(30, 40, 160) : cv::Vec3b(220, 230, 240);
+  TiledCanvas canvas(kCanvas, photo);
+  StrokeQuery q;
+  q.points = line({100, 100}, {500, 380});
+  q.width = 34;
+  const SynthesizedStroke f = strokeFootprint(library().medium("charcoal"), q, {}, cv::Rect({0, 0}, kCanvas));
+  const InteractionReport r = smudge(canvas, f, library().interactions("charcoal"));
+  ASSERT_EQ(r.regions.size(), 1u);
+  EXPECT_EQ(r.regions[0].kind, OverlapCase::Whole);
+  const cv::Mat out = canvas.toBgr();
+  const cv::Mat fp = onCanvas(f.Q, f.rect, kCanvas);
+  cv::Mat diff;
+  cv::absdiff(out, photo, diff);
+  cv::cvtColor(diff, diff, cv::COLOR_BGR2GRAY);
+  EXPECT_EQ(cv::countNonZero((diff > 0) & ~fp), 0);
+  EXPECT_GT(cv::countNonZero((diff > 20) & fp), cv::countNonZero(fp) / 20) << "the photo's squares were not smudged";
+}
+
+TEST(SampleInteractionProperty, RandomCrossingsOnSampleMedia) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> U(0.f, 1.f);
+  const cv::Size size(560, 560);
+  const char* media[] = {"oil", "watercolor", "charcoal"};
+  std::map<std::string, int> cases;
+  int regions = 0;
+  for (int it = 0; it < 45; ++it) {
+    const std::string medium = media[it % 3];
+    const bool smudging = medium == "charcoal" || it % 4 == 0;
+    const float wq = 20 + 30 * U(rng), ratio = 0.2f + 4.8f * U(rng);
+    const float qa = U(rng) * 2 * float(CV_PI), angle = U(rng) * float(CV_PI);
+    const cv::Point2f c(280, 280), d(std::cos(qa), std::sin(qa)), bd(std::cos(qa + angle), std::sin(qa + angle));
+    const float len = 150 + 200 * U(rng);
+    const cv::Point2f at = c + d * (len * (U(rng) - 0.5f));
+    const std::string what = medium + " case " + std::to_string(it);
+    TiledCanvas canvas(size, kPaper);
+    paintStroke(canvas, paint(medium, at - bd * 220.f, at + bd * 220.f, wq * ratio, {30, 60, 200}, it, size));
+    StrokeQuery q;
+    q.points = line(c - d * (len / 2), c + d * (len / 2));
+    q.width = wq;
+    q.seed = 100 + it;
+    const SynthesizedStroke s = smudging ? strokeFootprint(library().medium(medium), q, {}, cv::Rect({0, 0}, size))
+                                         : synthesizeStroke(library().medium(medium), q, {200, 40, 30}, {},
+                                                            cv::Rect({0, 0}, size));
+    TiledCanvas before(canvas);
+    const InteractionReport rep = smudging ? smudge(canvas, s, library().interactions(medium))
+                                           : paintSmearing(canvas, s, library().interactions(medium));
+    const cv::Mat dist_ribbon = test::distanceToRibbon(s);
+    for (const InteractionRegion& r : rep.regions) {
+      EXPECT_EQ(checkRegion(r, s, dist_ribbon), "") << what;
+      EXPECT_FALSE(r.exemplar.empty()) << what;
+      ++cases[toString(r.kind)];
+    }
+    regions += static_cast<int>(rep.regions.size());
+    const cv::Mat l1 = labOf(canvas);
+    ASSERT_TRUE(cv::checkRange(l1)) << what;
+    EXPECT_EQ(cv::countNonZero(changedMask(labOf(before), l1) & ~onCanvas(s.Q, s.rect, size)), 0) << what;
+  }
+  std::string tally;
+  for (const auto& [k, n] : cases) tally += k + " " + std::to_string(n) + "  ";
+  std::printf("sample media random crossings: %d regions (%s)\n", regions, tally.c_str());
+  EXPECT_GT(regions, 30);
+}
+
+}  // namespace
