@@ -7,6 +7,7 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "internal.hpp"
 #include "mba.hpp"
 #include "realbrush/runtime/geometry.hpp"
 
@@ -185,15 +186,34 @@ cv::Mat computeUV(const Vectorization& vec, const cv::Mat& domain, const UVParam
   const mba::Surface sv = mba::approximate(pv, dom, mp);
 
   const float nan = std::numeric_limits<float>::quiet_NaN();
-  cv::Mat uv(domain.size(), CV_32FC2, cv::Scalar(nan, nan));
+  cv::Mat raw(domain.size(), CV_32FC2, cv::Scalar(nan, nan));
   for (int y = bbox.y; y < bbox.y + bbox.height; ++y) {
     const uchar* d = domain.ptr<uchar>(y);
-    cv::Vec2f* o = uv.ptr<cv::Vec2f>(y);
-    for (int x = bbox.x; x < bbox.x + bbox.width; ++x) {
-      if (!d[x]) continue;
-      o[x][0] = std::clamp(su(float(x), float(y)), 0.0f, 1.0f);
-      o[x][1] = std::clamp(sv(float(x), float(y)), -1.0f, 1.0f);
+    cv::Vec2f* o = raw.ptr<cv::Vec2f>(y);
+    for (int x = bbox.x; x < bbox.x + bbox.width; ++x)
+      if (d[x]) o[x] = cv::Vec2f(su(float(x), float(y)), sv(float(x), float(y)));
+  }
+  auto clamped = [&] {
+    cv::Mat uv = raw.clone();
+    for (int y = bbox.y; y < bbox.y + bbox.height; ++y) {
+      cv::Vec2f* o = uv.ptr<cv::Vec2f>(y);
+      for (int x = bbox.x; x < bbox.x + bbox.width; ++x)
+        if (std::isfinite(o[x][0])) o[x] = cv::Vec2f(std::clamp(o[x][0], 0.0f, 1.0f), std::clamp(o[x][1], -1.0f, 1.0f));
     }
+    return uv;
+  };
+  cv::Mat uv = clamped();
+  // Where the smooth fit still folds (ribs of very different lengths side by side, a spine
+  // along the outline), re-solve it there as a harmonic map of what surrounds the fold,
+  // widening the patch until it is gone.
+  for (int pass = 0; pass < params.fold_repair_passes; ++pass) {
+    const cv::Mat folded = foldedPixels(uv);
+    if (cv::countNonZero(folded) == 0) break;
+    const int radius = std::max(1, params.fold_repair_radius) * (pass + 1);
+    cv::Mat patch;
+    cv::dilate(folded, patch, cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * radius + 1, 2 * radius + 1}));
+    if (repairFolds(raw, domain, patch & domain) == 0) break;
+    uv = clamped();
   }
   return uv;
 }
@@ -219,30 +239,7 @@ FoldReport checkFolds(const cv::Mat& uv) {
   FoldReport rep;
   if (uv.empty()) return rep;
   if (uv.type() != CV_32FC2) throw GeometryError("checkFolds: u,v must be CV_32FC2");
-  std::vector<float> dets;
-  dets.reserve(static_cast<size_t>(uv.total()));
-  for (int y = 0; y + 1 < uv.rows; ++y) {
-    const cv::Vec2f* r0 = uv.ptr<cv::Vec2f>(y);
-    const cv::Vec2f* r1 = uv.ptr<cv::Vec2f>(y + 1);
-    for (int x = 0; x + 1 < uv.cols; ++x) {
-      const cv::Vec2f c = r0[x], px = r0[x + 1], py = r1[x];
-      if (!std::isfinite(c[0]) || !std::isfinite(px[0]) || !std::isfinite(py[0])) continue;
-      // Where computeUV clamped u or v the field is flat by construction: no orientation.
-      auto clamped = [](const cv::Vec2f& q) { return q[0] <= 0 || q[0] >= 1 || q[1] <= -1 || q[1] >= 1; };
-      if (clamped(c) || clamped(px) || clamped(py)) continue;
-      const float ux = px[0] - c[0], vx = px[1] - c[1], uy = py[0] - c[0], vy = py[1] - c[1];
-      dets.push_back(ux * vy - uy * vx);
-    }
-  }
-  rep.checked_pixels = static_cast<int>(dets.size());
-  if (dets.empty()) return rep;
-  std::vector<float> absd(dets.size());
-  std::transform(dets.begin(), dets.end(), absd.begin(), [](float d) { return std::abs(d); });
-  std::nth_element(absd.begin(), absd.begin() + static_cast<long>(absd.size() / 2), absd.end());
-  const float tol = 0.01f * absd[absd.size() / 2];
-  rep.min_jacobian = *std::min_element(dets.begin(), dets.end());
-  for (float d : dets)
-    if (d < -tol) ++rep.folded_pixels;
+  foldedPixels(uv, &rep);
   return rep;
 }
 

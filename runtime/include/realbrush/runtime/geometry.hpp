@@ -84,12 +84,16 @@ struct UVParams {
   int levels = 7;          ///< MBA levels; the finest lattice is 2^(levels-1)+3 per side
   float rib_step = 1.0f;   ///< px between constraint points along each rib
   float max_fine_cell = 2.0f;  ///< px; levels are added until the finest cell is this small
+  /// Where the fit folds it is re-solved as a harmonic map of the values around, within
+  /// fold_repair_radius px of the fold, wider by as much each pass (0 passes = off; 0..20).
+  int fold_repair_passes = 8;
+  int fold_repair_radius = 3;  ///< px (1..50)
 };
 
 /// u,v for every pixel of `domain` (CV_8UC1, nonzero = where u,v are wanted), as CV_32FC2
 /// of domain's size; NaN outside. u in [0,1] along the spine, v in [-1,1] left to right.
 /// Exact at the samples' spine, outline and rib points within a pixel; fold-free when the
-/// ribs do not cross.
+/// ribs do not cross; where the fit folds anyway it is repaired locally (UVParams).
 cv::Mat computeUV(const Vectorization& vec, const cv::Mat& domain, const UVParams& params = {});
 
 /// The stroke's region implied by the vectorization (union of sample quads), CV_8UC1.
