@@ -12,11 +12,14 @@
 #include <cstdint>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <memory>
 #include <optional>
 #include <random>
 #include <string>
 #include <vector>
+
+#include <time.h>
 
 #include <opencv2/core.hpp>
 #include <opencv2/core/utility.hpp>
@@ -127,7 +130,8 @@ double median(std::vector<double> v) {
 
 // Paint stroke with smearing, as paintScript paints one: synthesizeStroke + paintSmearing.
 // The query runs left to right across the middle of the canvas; N wet oil strokes, top to
-// bottom and spread evenly along it, each give one overlap region (Figure 11 a). The
+// bottom and spread evenly along it, each give one overlap region (Figure 11 a); they are
+// 30 px wide whatever N, so at N = 10 (70 px apart) they stay separate regions. The
 // canvas is restored from a copy outside the timed part, so every iteration smears into
 // the same N strokes; `regions` is what paintSmearing's report says it used.
 void BM_PaintSmearing(benchmark::State& state) {
@@ -143,7 +147,8 @@ void BM_PaintSmearing(benchmark::State& state) {
   const float x0 = 150, x1 = 850;
   for (int i = 0; i < n; ++i) {
     const float x = x0 + (x1 - x0) * (i + 0.5f) / n;
-    const StrokeQuery bg = queryOf(bowed({x, 330}, {x + 12, 670}, 6), 1000 + i);
+    StrokeQuery bg = queryOf(bowed({x, 330}, {x + 12, 670}, 6), 1000 + i);
+    bg.width = 30.f;
     paintStroke(base, synthesizeStroke(index, bg, Rgb8(30, 60, 150), {}, bounds));
   }
   const Polyline path = bowed({x0 - 40, 500}, {x1 + 40, 510}, 10);
@@ -166,6 +171,7 @@ void BM_PaintSmearing(benchmark::State& state) {
     state.ResumeTiming();
   }
   state.counters["crossings"] = n;
+  state.counters["query_width"] = index.typicalWidth();
   state.counters["regions"] = mean(regions);
   state.counters["regions_min"] = regions.empty() ? 0 : *std::min_element(regions.begin(), regions.end());
   state.counters["regions_max"] = regions.empty() ? 0 : *std::max_element(regions.begin(), regions.end());
@@ -253,61 +259,107 @@ Script randomPainting(int count) {
   return s;
 }
 
-// The painting replayed through paintScript (smearing on) in one iteration; per-stroke times
-// are paintScript's own (synthesis + smearing or smudging + compositing). Counters: median
-// ms of the first and last 200 strokes, their ratio, and the mean overlap regions per stroke
-// in each window (more regions later means more work per stroke from crossing paint, not
-// from the stroke count itself).
+// Thread CPU time, ms: on a shared machine wall time also counts other processes' turns.
+double threadCpuMs() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return 1e3 * double(t.tv_sec) + 1e-6 * double(t.tv_nsec);
+}
+
+// The painting replayed stroke by stroke through paintScript (smearing on), one iteration.
+// Each stroke is its own one-stroke script on the same canvas, so it is painted exactly as
+// in a whole script and can be timed alone: CPU ms of the thread (the figures) and
+// paintScript's own wall ms. Counters: median ms of the first and last 200 strokes, their
+// ratio, and per stroke in each window the mean overlap regions and overlap px (more paint
+// crossed means more smearing work, whatever the stroke count); canvas coverage after
+// stroke 200; the median of strokes 200-399; and the last/first ratio for paint strokes that
+// crossed no paint. REALBRUSH_BENCH_REPLAY_CSV=file writes every stroke's figures.
 void BM_ReplayPainting2000(benchmark::State& state) {
   constexpr int kStrokes = 2000, kWindow = 200;
   for (const char* m : {"oil", "watercolor", "charcoal"})
     if (!requireMedium(state, m, false, false)) return;
   LibraryIndex& lib = *library().index;
   const Script script = randomPainting(kStrokes);
-  PaintReport report;
-  double total_s = 0;
+  std::vector<double> cpu_ms, wall_ms, regions, overlap_px;
+  double coverage_at_window = 0, total_s = 0;
+  int smudges = 0, skipped = 0;
   for (auto _ : state) {
+    cpu_ms.clear(), wall_ms.clear(), regions.clear(), overlap_px.clear();
+    smudges = skipped = 0;
     TiledCanvas canvas(kCanvas, script.paper);
+    Script one = script;
     const auto t0 = std::chrono::steady_clock::now();
-    try {
-      report = paintScript(script, lib, canvas);
-    } catch (const std::exception& e) {
-      state.SkipWithError(e.what());
-      return;
+    for (const ScriptStroke& st : script.strokes) {
+      one.strokes.assign(1, st);
+      const double c0 = threadCpuMs();
+      PaintReport r;
+      try {
+        r = paintScript(one, lib, canvas);
+      } catch (const std::exception& e) {
+        state.SkipWithError(e.what());
+        return;
+      }
+      cpu_ms.push_back(threadCpuMs() - c0);
+      const StrokeReport& sr = r.strokes.front();
+      wall_ms.push_back(sr.milliseconds);
+      regions.push_back(double(sr.interactions.regions.size()));
+      double px = 0;
+      for (const InteractionRegion& g : sr.interactions.regions) px += g.area;
+      overlap_px.push_back(px);
+      smudges += sr.tool == "smudge";
+      skipped += sr.skipped;
+      if (st.index == kWindow - 1) {
+        state.PauseTiming();
+        coverage_at_window = double(cv::countNonZero(canvas.coverage())) / kCanvas.area();
+        state.ResumeTiming();
+      }
     }
     total_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
-  auto window = [&](int first, std::vector<double>& ms, std::vector<double>& regions) {
-    for (int i = first; i < first + kWindow; ++i) {
-      const StrokeReport& r = report.strokes[std::size_t(i)];
-      if (r.skipped) continue;
-      ms.push_back(r.milliseconds);
-      regions.push_back(double(r.interactions.regions.size()));
-    }
-  };
-  std::vector<double> first_ms, first_regions, last_ms, last_regions, all_ms;
-  window(0, first_ms, first_regions);
-  window(kStrokes - kWindow, last_ms, last_regions);
-  int smudges = 0, skipped = 0;
-  for (const StrokeReport& r : report.strokes) {
-    smudges += r.tool == "smudge";
-    skipped += r.skipped;
-    if (!r.skipped) all_ms.push_back(r.milliseconds);
+  // Per-stroke figures for a closer look (plotting cost against stroke index).
+  if (const char* csv = std::getenv("REALBRUSH_BENCH_REPLAY_CSV")) {
+    std::ofstream out(csv);
+    out << "stroke,medium,tool,cpu_ms,wall_ms,regions,overlap_px\n";
+    for (std::size_t i = 0; i < cpu_ms.size(); ++i)
+      out << i << ',' << script.strokes[i].medium << ',' << script.strokes[i].tool << ',' << cpu_ms[i] << ','
+          << wall_ms[i] << ',' << regions[i] << ',' << overlap_px[i] << '\n';
   }
-  const double f = median(first_ms), l = median(last_ms);
+  auto win = [&](const std::vector<double>& v, bool last) {
+    return std::vector<double>(last ? v.end() - kWindow : v.begin(), last ? v.end() : v.begin() + kWindow);
+  };
+  const double f = median(win(cpu_ms, false)), l = median(win(cpu_ms, true));
+  const double fw = median(win(wall_ms, false)), lw = median(win(wall_ms, true));
+  // Strokes 200-399: the canvas is already covered by then, so against the last 200 this
+  // separates stroke-count growth from the coverage ramp of the first 200.
+  const double s2 = median(std::vector<double>(cpu_ms.begin() + kWindow, cpu_ms.begin() + 2 * kWindow));
+  // Paint strokes that crossed nothing (mostly charcoal, which has no smear exemplars):
+  // synthesis and compositing alone, first window against last.
+  auto plain = [&](bool last) {
+    std::vector<double> v;
+    const int a = last ? kStrokes - kWindow : 0;
+    for (int i = a; i < a + kWindow; ++i)
+      if (regions[std::size_t(i)] == 0 && script.strokes[std::size_t(i)].tool == "paint") v.push_back(cpu_ms[std::size_t(i)]);
+    return median(v);
+  };
+  const double pf = plain(false), pl = plain(true);
   state.counters["strokes"] = kStrokes;
   state.counters["smudges"] = smudges;
+  state.counters["second200_med_ms"] = s2;
+  state.counters["no_overlap_last_over_first"] = pf > 0 ? pl / pf : 0.0;
   state.counters["skipped"] = skipped;
   state.counters["first200_med_ms"] = f;
   state.counters["last200_med_ms"] = l;
   state.counters["last_over_first"] = f > 0 ? l / f : 0.0;
-  state.counters["first200_regions"] = mean(first_regions);
-  state.counters["last200_regions"] = mean(last_regions);
-  state.counters["all_med_ms"] = median(all_ms);
+  state.counters["wall_last_over_first"] = fw > 0 ? lw / fw : 0.0;
+  state.counters["first200_regions"] = mean(win(regions, false));
+  state.counters["last200_regions"] = mean(win(regions, true));
+  state.counters["first200_overlap_px"] = mean(win(overlap_px, false));
+  state.counters["last200_overlap_px"] = mean(win(overlap_px, true));
+  state.counters["coverage_at_200"] = coverage_at_window;
+  state.counters["all_med_ms"] = median(cpu_ms);
   state.counters["total_s"] = total_s / double(state.iterations());
-  state.SetLabel(library().label + ":oil+watercolor+charcoal");
+  state.SetLabel(library().label + ":oil+watercolor+charcoal, ms = thread CPU");
 }
-// One run: it takes about a minute, and the figures are per stroke within it.
 BENCHMARK(BM_ReplayPainting2000)->Unit(benchmark::kSecond)->Iterations(1)->Repetitions(1);
 
 }  // namespace
