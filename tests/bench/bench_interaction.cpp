@@ -272,8 +272,8 @@ double threadCpuMs() {
 // paintScript's own wall ms. Counters: median ms of the first and last 200 strokes, their
 // ratio, and per stroke in each window the mean overlap regions and overlap px (more paint
 // crossed means more smearing work, whatever the stroke count); canvas coverage after
-// stroke 200; the median of strokes 200-399; and the last/first ratio for paint strokes that
-// crossed no paint. REALBRUSH_BENCH_REPLAY_CSV=file writes every stroke's figures.
+// stroke 200; the median of strokes 200-399; and the last/first ratio for charcoal paint
+// strokes, which never smear. REALBRUSH_BENCH_REPLAY_CSV=file writes every stroke's figures.
 void BM_ReplayPainting2000(benchmark::State& state) {
   constexpr int kStrokes = 2000, kWindow = 200;
   for (const char* m : {"oil", "watercolor", "charcoal"})
@@ -332,20 +332,22 @@ void BM_ReplayPainting2000(benchmark::State& state) {
   // Strokes 200-399: the canvas is already covered by then, so against the last 200 this
   // separates stroke-count growth from the coverage ramp of the first 200.
   const double s2 = median(std::vector<double>(cpu_ms.begin() + kWindow, cpu_ms.begin() + 2 * kWindow));
-  // Paint strokes that crossed nothing (mostly charcoal, which has no smear exemplars):
-  // synthesis and compositing alone, first window against last.
+  // Charcoal paint strokes (no smear exemplars, so never smeared; the same share of each
+  // window): synthesis and compositing alone, first window against last.
   auto plain = [&](bool last) {
     std::vector<double> v;
     const int a = last ? kStrokes - kWindow : 0;
-    for (int i = a; i < a + kWindow; ++i)
-      if (regions[std::size_t(i)] == 0 && script.strokes[std::size_t(i)].tool == "paint") v.push_back(cpu_ms[std::size_t(i)]);
+    for (int i = a; i < a + kWindow; ++i) {
+      const ScriptStroke& st = script.strokes[std::size_t(i)];
+      if (st.medium == "charcoal" && st.tool == "paint") v.push_back(cpu_ms[std::size_t(i)]);
+    }
     return median(v);
   };
   const double pf = plain(false), pl = plain(true);
   state.counters["strokes"] = kStrokes;
   state.counters["smudges"] = smudges;
   state.counters["second200_med_ms"] = s2;
-  state.counters["no_overlap_last_over_first"] = pf > 0 ? pl / pf : 0.0;
+  state.counters["charcoal_last_over_first"] = pf > 0 ? pl / pf : 0.0;
   state.counters["skipped"] = skipped;
   state.counters["first200_med_ms"] = f;
   state.counters["last200_med_ms"] = l;
