@@ -28,19 +28,25 @@ constexpr double kFeaturePadding = 0.5;
 struct Patch {
   cv::Mat lab;       // CV_32FC3
   cv::Mat coverage;  // CV_8UC1
+  cv::Mat opacity;   // CV_32FC1
+  Lab paper;
 };
 
 Patch readUnder(const Canvas& canvas, cv::Rect rect) {
   Patch p;
   p.lab = cv::Mat::zeros(rect.size(), CV_32FC3);
   p.coverage = cv::Mat::zeros(rect.size(), CV_8UC1);
+  p.opacity = cv::Mat::zeros(rect.size(), CV_32FC1);
+  p.paper = canvas.paper();
   const cv::Rect in = rect & cv::Rect(0, 0, canvas.size().width, canvas.size().height);
   if (in.empty()) return p;
-  cv::Mat lab, cov;
+  cv::Mat lab, cov, opa;
   canvas.read(in, lab, cov);
+  canvas.readOpacity(in, opa);
   if (canvas.backgroundIsPaint()) cov.setTo(255);
   lab.copyTo(p.lab(in - rect.tl()));
   cov.copyTo(p.coverage(in - rect.tl()));
+  opa.copyTo(p.opacity(in - rect.tl()));
   return p;
 }
 
@@ -53,21 +59,21 @@ void place(const cv::Mat& src, cv::Point src_origin, cv::Mat& dst, cv::Point dst
 }
 
 /// §6.2: the query region's two-channel square, channel 1 the background's alpha matte
-/// (coverage of the canvas at t-1), channel 2 every stroke around (that coverage and Q).
+/// (the canvas's paint opacity at t-1), channel 2 every stroke around (coverage and Q).
 cv::Mat queryFeature(const Canvas& canvas, const SynthesizedStroke& s, const cv::Mat& omega, int size) {
   const cv::Rect bb = cv::boundingRect(omega) + s.rect.tl();
   const double half = 0.5 * std::hypot(double(bb.width), double(bb.height)) * (1 + kFeaturePadding) * 1.42 + 2;
   const cv::Point c(bb.x + bb.width / 2, bb.y + bb.height / 2);
   const int h = static_cast<int>(std::ceil(half));
   const cv::Rect R = cv::Rect(c.x - h, c.y - h, 2 * h + 1, 2 * h + 1) & cv::Rect(0, 0, canvas.size().width, canvas.size().height);
-  cv::Mat lab, cov;
+  cv::Mat lab, cov, ch1;
   canvas.read(R, lab, cov);
+  canvas.readOpacity(R, ch1);
   if (canvas.backgroundIsPaint()) cov.setTo(255);
   cv::Mat q = cv::Mat::zeros(R.size(), CV_8UC1), om = cv::Mat::zeros(R.size(), CV_8UC1);
   place(s.Q, s.rect.tl(), q, R.tl());
   place(omega, s.rect.tl(), om, R.tl());
-  cv::Mat ch1, ch2;
-  cov.convertTo(ch1, CV_32F, 1.0 / 255);
+  cv::Mat ch2;
   cv::Mat(cov | q).convertTo(ch2, CV_32F, 1.0 / 255);
   Vectorization vec = s.shape;
   const cv::Point2f off(static_cast<float>(R.x), static_cast<float>(R.y));
@@ -104,11 +110,12 @@ Match match(const Canvas& canvas, const SynthesizedStroke& s, const cv::Mat& ome
 
 /// §6.4: for every pixel of Π, C_b = Σ w_i c_i / Σ w_i over the painted pixels of Ω with
 /// smaller u and the same v, w_i = 1 / (du + ε). Same v is a bin of the stroke's v; u bins
-/// are ~1.5 px. Pixels with nothing upstream keep no C_b (valid 0).
+/// are ~1.5 px. Pixels with nothing upstream keep no C_b (valid 0). c_i is the paint's own
+/// colour, un-composited from the paper with the canvas's opacity, and w_i also counts that
+/// opacity: a faint stroke edge carries little and does not carry paper along as paint.
 class ColourIntegral {
  public:
-  ColourIntegral(const SynthesizedStroke& s, const cv::Mat& lab, const cv::Mat& coverage, const cv::Mat& omega,
-                 double eps)
+  ColourIntegral(const SynthesizedStroke& s, const Patch& patch, const cv::Mat& omega, double eps)
       : eps_(static_cast<float>(eps)) {
     const double length = std::max(1.0, s.shape.length());
     const std::vector<float> w = s.shape.widths();
@@ -118,20 +125,29 @@ class ColourIntegral {
     nu_ = std::max(16, static_cast<int>(std::lround(length / 1.5)));
     nv_ = std::clamp(static_cast<int>(std::lround(mw / 1.5)), 8, 96);
     rows_.resize(static_cast<std::size_t>(nv_));
-    std::map<std::pair<int, int>, std::pair<cv::Vec3f, int>> acc;
+    std::vector<cv::Vec3f> sum(static_cast<std::size_t>(nu_) * nv_, cv::Vec3f(0, 0, 0));
+    std::vector<float> weight(sum.size(), 0.f);
+    const cv::Vec3f paper(patch.paper[0], patch.paper[1], patch.paper[2]);
     for (int y = 0; y < omega.rows; ++y) {
       const uchar* m = omega.ptr<uchar>(y);
-      const uchar* c = coverage.ptr<uchar>(y);
+      const uchar* c = patch.coverage.ptr<uchar>(y);
+      const float* a = patch.opacity.ptr<float>(y);
       const cv::Vec2f* q = s.uv.ptr<cv::Vec2f>(y);
-      const cv::Vec3f* l = lab.ptr<cv::Vec3f>(y);
+      const cv::Vec3f* l = patch.lab.ptr<cv::Vec3f>(y);
       for (int x = 0; x < omega.cols; ++x) {
-        if (!m[x] || !c[x] || !std::isfinite(q[x][0])) continue;  // unpainted pixels do not contribute
-        auto& a = acc[{vbin(q[x][1]), ubin(q[x][0])}];
-        a.first += l[x];
-        ++a.second;
+        if (!m[x] || !c[x] || !std::isfinite(q[x][0]) || a[x] <= 0.02f) continue;  // unpainted: no contribution
+        cv::Vec3f pigment = paper + (l[x] - paper) * (1.f / std::max(a[x], 0.25f));
+        pigment[0] = std::clamp(pigment[0], 0.f, 100.f);
+        const std::size_t k = static_cast<std::size_t>(vbin(q[x][1])) * nu_ + ubin(q[x][0]);
+        sum[k] += pigment * a[x];
+        weight[k] += a[x];
       }
     }
-    for (const auto& [key, val] : acc) rows_[key.first].push_back({key.second, val.first * (1.f / val.second), val.second});
+    for (int vb = 0; vb < nv_; ++vb)
+      for (int ub = 0; ub < nu_; ++ub) {
+        const std::size_t k = static_cast<std::size_t>(vb) * nu_ + ub;
+        if (weight[k] > 0) rows_[vb].push_back({ub, sum[k] * (1.f / weight[k]), weight[k]});
+      }
     cache_.assign(static_cast<std::size_t>(nu_) * nv_, cv::Vec4f(0, 0, 0, -1));
   }
 
@@ -163,7 +179,7 @@ class ColourIntegral {
   struct Cell {
     int ub;
     cv::Vec3f mean;
-    int n;
+    float n;  // summed opacity
   };
   int ubin(float u) const { return std::clamp(static_cast<int>(u * nu_), 0, nu_ - 1); }
   int vbin(float v) const { return std::clamp(static_cast<int>((v + 1.f) * 0.5f * nv_), 0, nv_ - 1); }
@@ -175,13 +191,17 @@ class ColourIntegral {
 
 /// The warped operator (§6.5, §6.6) at a pixel of Π: its frame coordinates (s, t) on the
 /// query looked up in the exemplar's canonical grid; smudges times the attenuation mask.
-float operatorAt(const RegionWork& w, const InteractionExemplar& x, bool mirrored, bool in_omega, cv::Vec2f uv) {
+/// `ramp_u`: the u over which the operator rises at Ω's upstream edge (a few px), so a
+/// stroke entering paint does not switch to streaks along a knife-sharp line.
+float operatorAt(const RegionWork& w, const InteractionExemplar& x, bool mirrored, bool in_omega, cv::Vec2f uv,
+                 float ramp_u) {
   const RegionFrame& f = w.frame;
   const float t = std::clamp((uv[1] - f.v_lo) / (f.v_hi - f.v_lo), 0.f, 1.f);
   const float up = f.upAt(t), down = f.downAt(t);
   float s, fade = 1.f;
   if (in_omega) {
     s = std::clamp((uv[0] - up) / std::max(1e-6f, down - up), 0.f, 1.f);
+    fade = std::clamp((uv[0] - up) / ramp_u, 0.f, 1.f);
   } else {
     if (!(f.trail > 0.f)) return 0.f;
     s = 1.f + (uv[0] - down) / f.trail;
@@ -194,6 +214,9 @@ float operatorAt(const RegionWork& w, const InteractionExemplar& x, bool mirrore
   if (x.smudge) a *= detail::sampleGrid(x.attenuation, s, tt);
   return std::clamp(a, 0.f, 1.f);
 }
+
+/// u of 3 px along a stroke.
+float rampU(const SynthesizedStroke& s) { return static_cast<float>(3.0 / std::max(3.0, s.shape.length())); }
 
 /// Finds, matches and vectorizes the regions; each gets its exemplar's trailing ratio.
 std::vector<std::pair<RegionWork, Match>> prepare(const Canvas& canvas, const SynthesizedStroke& s, const Patch& patch,
@@ -250,12 +273,18 @@ InteractionReport paintSmearing(Canvas& canvas, const SynthesizedStroke& stroke,
   }
   // C^0 = C_f; C^n = α C_b^n + (1 - α) C^(n-1), regions in order of u (§6.5).
   cv::Mat colour(stroke.rect.size(), CV_32FC3, cv::Scalar(stroke.ink[0], stroke.ink[1], stroke.ink[2]));
+  const float ramp = rampU(stroke);
   for (auto& [w, m] : regions) {
-    ColourIntegral cb(stroke, patch.lab, patch.coverage, w.region.omega, params.epsilon);
+    ColourIntegral cb(stroke, patch, w.region.omega, params.epsilon);
     forEachPi(stroke, w, [&](int x, int y, cv::Vec2f uv, bool in_omega) {
       cv::Vec3f b;
       if (!stroke.Q.at<uchar>(y, x) || !cb.at(uv[0], uv[1], b)) return;
-      const float a = operatorAt(w, *m.x, m.mirrored, in_omega, uv);
+      const float op = operatorAt(w, *m.x, m.mirrored, in_omega, uv, ramp);
+      // The operator is the background's share of the pigment at the pixel (§4.2). Old
+      // paint showing through the new stroke, (1 - α) A_b, already is background: mix only
+      // the rest into the stroke's colour so the share comes out as the exemplar's.
+      const float al = stroke.alpha.at<float>(y, x), ab = patch.opacity.at<float>(y, x);
+      const float a = al > 1e-3f ? std::clamp((op * (al + (1 - al) * ab) - (1 - al) * ab) / al, 0.f, 1.f) : op;
       cv::Vec3f& c = colour.at<cv::Vec3f>(y, x);
       c = b * a + c * (1.f - a);
     });
@@ -276,13 +305,16 @@ InteractionReport smudge(Canvas& canvas, const SynthesizedStroke& footprint, con
   if (regions.empty()) return rep;
   // No pigment of its own: the canvas colour is carried along, C = α C_b + (1 - α) C.
   cv::Mat colour = patch.lab.clone();
+  const float ramp = rampU(footprint);
   cv::Mat touched = cv::Mat::zeros(footprint.rect.size(), CV_8UC1);
   for (auto& [w, m] : regions) {
-    ColourIntegral cb(footprint, patch.lab, patch.coverage, w.region.omega, params.epsilon);
+    ColourIntegral cb(footprint, patch, w.region.omega, params.epsilon);
     forEachPi(footprint, w, [&](int x, int y, cv::Vec2f uv, bool in_omega) {
       cv::Vec3f b;
       if (!footprint.Q.at<uchar>(y, x) || !cb.at(uv[0], uv[1], b)) return;
-      const float a = operatorAt(w, *m.x, m.mirrored, in_omega, uv);
+      // A fingertip presses hardest in its middle: the smudge fades out towards its sides.
+      const float side = std::clamp((1.f - std::abs(uv[1])) / 0.35f, 0.f, 1.f);
+      const float a = operatorAt(w, *m.x, m.mirrored, in_omega, uv, ramp) * side;
       if (a <= 1.f / 255.f) return;
       cv::Vec3f& c = colour.at<cv::Vec3f>(y, x);
       c = b * a + c * (1.f - a);

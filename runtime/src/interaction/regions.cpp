@@ -73,8 +73,12 @@ std::vector<RegionWork> findRegions(const SynthesizedStroke& stroke, const cv::M
   std::vector<RegionWork> out;
   if (stroke.rect.empty() || stroke.Q.empty()) return out;
   CV_Assert(coverage.type() == CV_8UC1 && coverage.size() == stroke.Q.size());
-  const cv::Mat omega_all = stroke.Q & coverage;
+  cv::Mat omega_all = stroke.Q & coverage;
   if (cv::countNonZero(omega_all) == 0) return out;
+  // Hairline gaps between strokes (seams, a stroke's ragged edge) belong to the region they
+  // cut through: otherwise they cross the smear as unsmeared lines.
+  cv::morphologyEx(omega_all, omega_all, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_ELLIPSE, {5, 5}));
+  omega_all &= stroke.Q;
 
   const double length = std::max(1.0, stroke.shape.length());
   const std::vector<float> w = stroke.shape.widths();

@@ -1,5 +1,6 @@
 #include "realbrush/runtime/canvas.hpp"
 
+#include <algorithm>
 #include <stdexcept>
 #include <string>
 
@@ -11,6 +12,7 @@ namespace realbrush::runtime {
 struct TiledCanvas::Tile {
   cv::Mat lab;       // CV_32FC3, kTileSize^2 (smaller at the right and bottom edges)
   cv::Mat coverage;  // CV_8UC1
+  cv::Mat opacity;   // CV_32FC1, accumulated paint opacity
 };
 
 namespace {
@@ -37,7 +39,8 @@ TiledCanvas::TiledCanvas(const TiledCanvas& o)
       paper_rgb_(o.paper_rgb_), background_bgr_(o.background_bgr_), last_touched_(o.last_touched_) {
   tiles_.resize(o.tiles_.size());
   for (std::size_t i = 0; i < o.tiles_.size(); ++i)
-    if (o.tiles_[i]) tiles_[i] = std::make_unique<Tile>(Tile{o.tiles_[i]->lab.clone(), o.tiles_[i]->coverage.clone()});
+    if (o.tiles_[i]) tiles_[i] = std::make_unique<Tile>(Tile{o.tiles_[i]->lab.clone(), o.tiles_[i]->coverage.clone(),
+                                                               o.tiles_[i]->opacity.clone()});
 }
 
 TiledCanvas::TiledCanvas(cv::Size size, const cv::Mat& background_bgr)
@@ -70,6 +73,7 @@ void TiledCanvas::initTile(Tile& t, int tx, int ty) const {
     cv::cvtColor(f, t.lab, cv::COLOR_BGR2Lab);
   }
   t.coverage = cv::Mat::zeros(r.size(), CV_8UC1);
+  t.opacity = cv::Mat::zeros(r.size(), CV_32FC1);
 }
 
 TiledCanvas::Tile& TiledCanvas::tile(int tx, int ty) {
@@ -105,6 +109,34 @@ void TiledCanvas::read(const cv::Rect& rect, cv::Mat& lab, cv::Mat& coverage) co
       t->coverage(in_tile).copyTo(coverage(in_out));
     }
   }
+}
+
+void Canvas::readOpacity(const cv::Rect& rect, cv::Mat& opacity) const {
+  cv::Mat lab, cov;
+  read(rect, lab, cov);
+  cov.convertTo(opacity, CV_32F, 1.0 / 255);
+  if (backgroundIsPaint()) opacity.setTo(1.f);
+}
+
+void TiledCanvas::readOpacity(const cv::Rect& rect, cv::Mat& opacity) const {
+  if ((rect & cv::Rect(0, 0, size_.width, size_.height)) != rect || rect.empty()) {
+    throw std::out_of_range("canvas read outside the canvas");
+  }
+  opacity.create(rect.size(), CV_32FC1);
+  if (backgroundIsPaint()) {
+    opacity.setTo(1.f);
+    return;
+  }
+  opacity.setTo(0.f);
+  const int tx0 = rect.x / kTileSize, tx1 = (rect.br().x - 1) / kTileSize;
+  const int ty0 = rect.y / kTileSize, ty1 = (rect.br().y - 1) / kTileSize;
+  for (int ty = ty0; ty <= ty1; ++ty)
+    for (int tx = tx0; tx <= tx1; ++tx)
+      if (const Tile* t = findTile(tx, ty)) {
+        const cv::Rect tr = tileRect(tx, ty);
+        const cv::Rect part = tr & rect;
+        t->opacity(part - tr.tl()).copyTo(opacity(part - rect.tl()));
+      }
 }
 
 void Canvas::composite(cv::Point origin, const cv::Mat& q, const cv::Mat& alpha, Lab colour) {
@@ -149,11 +181,13 @@ void TiledCanvas::compositeImpl(cv::Point origin, const cv::Mat& q, const cv::Ma
         const cv::Vec3f* cr = colour ? colour->ptr<cv::Vec3f>(in_q.y + y) + in_q.x : nullptr;
         cv::Vec3f* lr = t.lab.ptr<cv::Vec3f>(in_tile.y + y) + in_tile.x;
         uchar* cov = t.coverage.ptr<uchar>(in_tile.y + y) + in_tile.x;
+        float* opa = t.opacity.ptr<float>(in_tile.y + y) + in_tile.x;
         for (int x = 0; x < part.width; ++x) {
           if (!qr[x]) continue;
           const float a = ar[x];
           lr[x] = lr[x] * (1.f - a) + (cr ? cr[x] : uniform) * a;
           cov[x] = 255;
+          opa[x] += std::clamp(a, 0.f, 1.f) * (1.f - opa[x]);
         }
       }
     }

@@ -146,7 +146,9 @@ TEST(SampleInteractions, StrokesAndSmudgesChangeNothingOutsideTheirFootprint) {
     const InteractionReport rp = paintSmearing(canvas, s, library().interactions(medium));
     const cv::Mat after = labOf(canvas);
     EXPECT_EQ(cv::countNonZero(changedMask(before, after) & ~onCanvas(s.Q, s.rect, kCanvas)), 0) << medium;
-    if (std::string(medium) != "charcoal") EXPECT_EQ(rp.regions.size(), 2u) << medium;
+    if (std::string(medium) != "charcoal") {
+      EXPECT_EQ(rp.regions.size(), 2u) << medium;
+    }
 
     StrokeQuery q;
     q.points = line({120, 200}, {520, 330});

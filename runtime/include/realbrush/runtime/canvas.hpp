@@ -33,6 +33,13 @@ class Canvas {
   /// True when the background itself counts as paint for smearing and smudging (a
   /// photograph loaded as the canvas, Figure 18); coverage then reads as painted everywhere.
   virtual bool backgroundIsPaint() const { return false; }
+  /// Opacity of the paint at each pixel of `rect` (CV_32FC1 0..1, accumulated over the
+  /// strokes composited there: 1 - Π(1 - alpha)); 1 everywhere when the background is
+  /// paint. Smearing un-composites the paint's own colour from it. The default reads
+  /// coverage as fully opaque paint.
+  virtual void readOpacity(const cv::Rect& rect, cv::Mat& opacity) const;
+  /// The colour under the paint where the background is paper (CIELAB).
+  virtual Lab paper() const { return Lab(100.f, 0.f, 0.f); }
 };
 
 /// A canvas stored as square tiles allocated on first touch: memory and work per stroke are
@@ -57,6 +64,8 @@ class TiledCanvas final : public Canvas {
                  const cv::Mat& colour) override;
   void composite(cv::Point origin, const cv::Mat& q, const cv::Mat& alpha, Lab colour) override;
   bool backgroundIsPaint() const override { return !background_bgr_.empty(); }
+  void readOpacity(const cv::Rect& rect, cv::Mat& opacity) const override;
+  Lab paper() const override { return paper_lab_; }
 
   /// Tiles allocated so far (each kTileSize^2 pixels).
   std::size_t allocatedTiles() const;
