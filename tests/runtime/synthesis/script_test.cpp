@@ -84,7 +84,8 @@ TEST(Script, EveryBadStrokeIsNamedByIndexWithItsCause) {
   expectStrokeError(withStroke({{"medium", "oil"}, {"points", json::array({json::array({5, 5, 1.5}), json::array({50, 5, 1})})}}),
                     2, "0..1");
   expectStrokeError(withStroke({{"medium", "oil"}, {"color", "red"}, {"points", p2}}), 2, "colour 'red'");
-  expectStrokeError(withStroke({{"medium", "oil"}, {"tool", "smudge"}, {"points", p2}}), 2, "smudge");
+  expectStrokeError(withStroke({{"medium", "oil"}, {"tool", "airbrush"}, {"points", p2}}), 2, "airbrush");
+  expectStrokeError(withStroke({{"medium", "oil"}, {"smear", "yes"}, {"points", p2}}), 2, "smear");
   expectStrokeError(withStroke({{"medium", "oil"}, {"seed", -3}, {"points", p2}}), 2, "seed");
   expectStrokeError(withStroke({{"medium", "oil"}, {"width", 0}, {"points", p2}}), 2, "width");
   expectStrokeError(withStroke({{"medium", "oil"}, {"points", p2}, {"svg", "M0 0 L 5 5"}}), 2, "exactly one");
@@ -156,3 +157,18 @@ TEST(Script, MalformedJsonFileNamesTheFile) {
   }
   EXPECT_THROW(loadScript(dir / "missing.json"), ScriptError);
 }
+
+namespace {
+
+TEST(Script, SmudgeToolAndSmearSwitchAreRead) {
+  json j = validScript();
+  j["strokes"].push_back({{"medium", "oil"}, {"tool", "smudge"}, {"points", {{0, 0}, {50, 0}}}});
+  j["strokes"].push_back({{"medium", "oil"}, {"smear", false}, {"points", {{0, 0}, {50, 0}}}});
+  const Script s = parseScript(j);
+  EXPECT_EQ(s.strokes[0].tool, "paint");
+  EXPECT_TRUE(s.strokes[0].smear);
+  EXPECT_EQ(s.strokes[2].tool, "smudge");
+  EXPECT_FALSE(s.strokes[3].smear);
+}
+
+}  // namespace
