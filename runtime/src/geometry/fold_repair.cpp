@@ -54,10 +54,19 @@ cv::Mat foldedPixels(const cv::Mat& uv, FoldReport* report) {
   return folded;
 }
 
-int repairFolds(cv::Mat& raw_uv, const cv::Mat& domain, const cv::Mat& region) {
+int repairFolds(cv::Mat& raw_uv, const cv::Mat& domain, const cv::Mat& region_in, const std::vector<UVPin>& pins) {
+  // Pinned pixels keep their exact values and bound the patch from inside.
+  cv::Mat region = region_in.clone();
+  for (const UVPin& p : pins) {
+    const int x = static_cast<int>(std::lround(p.p.x)), y = static_cast<int>(std::lround(p.p.y));
+    if (x < 0 || y < 0 || x >= region.cols || y >= region.rows || !region.at<uchar>(y, x)) continue;
+    if (!domain.at<uchar>(y, x)) continue;
+    raw_uv.at<cv::Vec2f>(y, x) = cv::Vec2f(p.u, p.v);
+    region.at<uchar>(y, x) = 0;
+  }
   const int w = raw_uv.cols, h = raw_uv.rows;
   auto valid = [&](int x, int y) {
-    if (x < 0 || y < 0 || x >= w || y >= h || !domain.at<uchar>(y, x)) return false;
+    if (x < 0 || y < 0 || x >= w || y >= h) return false;
     const cv::Vec2f q = raw_uv.at<cv::Vec2f>(y, x);
     return std::isfinite(q[0]) && std::isfinite(q[1]);
   };
@@ -81,7 +90,7 @@ int repairFolds(cv::Mat& raw_uv, const cv::Mat& domain, const cv::Mat& region) {
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x) {
       const int l = labels.at<int>(y, x);
-      if (l != 0 && anchored[static_cast<size_t>(l)] && valid(x, y)) {
+      if (l != 0 && anchored[static_cast<size_t>(l)] && valid(x, y) && domain.at<uchar>(y, x)) {
         index.at<int>(y, x) = static_cast<int>(unknown.size());
         unknown.emplace_back(x, y);
       }

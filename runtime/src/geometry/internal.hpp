@@ -1,6 +1,8 @@
 // Helpers shared by the geometry sources; not part of the public API.
 #pragma once
 
+#include <vector>
+
 #include <opencv2/core/mat.hpp>
 #include <opencv2/core/types.hpp>
 
@@ -18,6 +20,11 @@ cv::Mat foldedPixels(const cv::Mat& uv, FoldReport* report = nullptr);
 /// Replaces the unclamped u,v (CV_32FC2) in `region` (CV_8UC1, within the domain) by the
 /// harmonic interpolation of the values around it (Laplace equation, Eigen sparse
 /// Cholesky). Returns the number of pixels re-solved.
-int repairFolds(cv::Mat& raw_uv, const cv::Mat& domain, const cv::Mat& region);
+/// `pins` (the samples' spine and rib ends) keep their exact u,v inside the region.
+struct UVPin {
+  cv::Point2f p;
+  float u, v;
+};
+int repairFolds(cv::Mat& raw_uv, const cv::Mat& domain, const cv::Mat& region, const std::vector<UVPin>& pins);
 
 }  // namespace realbrush::runtime

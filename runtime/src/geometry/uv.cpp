@@ -186,19 +186,27 @@ cv::Mat computeUV(const Vectorization& vec, const cv::Mat& domain, const UVParam
   const mba::Surface sv = mba::approximate(pv, dom, mp);
 
   const float nan = std::numeric_limits<float>::quiet_NaN();
+  // The fit is also read on a ring just outside the domain: a repair patch reaching the
+  // domain's edge is then bounded by known values all round.
+  cv::Mat support;
+  cv::dilate(domain, support, cv::getStructuringElement(cv::MORPH_ELLIPSE, {5, 5}));
+  const cv::Rect sbox = cv::Rect(bbox.x - 2, bbox.y - 2, bbox.width + 4, bbox.height + 4) &
+                        cv::Rect(0, 0, domain.cols, domain.rows);
   cv::Mat raw(domain.size(), CV_32FC2, cv::Scalar(nan, nan));
-  for (int y = bbox.y; y < bbox.y + bbox.height; ++y) {
-    const uchar* d = domain.ptr<uchar>(y);
+  for (int y = sbox.y; y < sbox.y + sbox.height; ++y) {
+    const uchar* d = support.ptr<uchar>(y);
     cv::Vec2f* o = raw.ptr<cv::Vec2f>(y);
-    for (int x = bbox.x; x < bbox.x + bbox.width; ++x)
+    for (int x = sbox.x; x < sbox.x + sbox.width; ++x)
       if (d[x]) o[x] = cv::Vec2f(su(float(x), float(y)), sv(float(x), float(y)));
   }
   auto clamped = [&] {
-    cv::Mat uv = raw.clone();
+    cv::Mat uv(domain.size(), CV_32FC2, cv::Scalar(nan, nan));
     for (int y = bbox.y; y < bbox.y + bbox.height; ++y) {
+      const uchar* d = domain.ptr<uchar>(y);
+      const cv::Vec2f* r = raw.ptr<cv::Vec2f>(y);
       cv::Vec2f* o = uv.ptr<cv::Vec2f>(y);
       for (int x = bbox.x; x < bbox.x + bbox.width; ++x)
-        if (std::isfinite(o[x][0])) o[x] = cv::Vec2f(std::clamp(o[x][0], 0.0f, 1.0f), std::clamp(o[x][1], -1.0f, 1.0f));
+        if (d[x]) o[x] = cv::Vec2f(std::clamp(r[x][0], 0.0f, 1.0f), std::clamp(r[x][1], -1.0f, 1.0f));
     }
     return uv;
   };
@@ -206,13 +214,42 @@ cv::Mat computeUV(const Vectorization& vec, const cv::Mat& domain, const UVParam
   // Where the smooth fit still folds (ribs of very different lengths side by side, a spine
   // along the outline), re-solve it there as a harmonic map of what surrounds the fold,
   // widening the patch until it is gone.
-  for (int pass = 0; pass < params.fold_repair_passes; ++pass) {
+  // The spine keeps its u (and v = 0) through a repair, so that u,v stays exact at the
+  // samples.
+  std::vector<UVPin> pins;
+  for (size_t i = 0; i < n; ++i) {
+    const Sample& s = vec.samples[i];
+    pins.push_back({s.x, vec.u[i], 0.0f});
+    if (i + 1 == n) break;
+    const cv::Point2f d = vec.samples[i + 1].x - s.x;
+    const int k = static_cast<int>(std::floor(cv::norm(d)));
+    for (int j = 1; j < k; ++j) {
+      const float t = float(j) / k;
+      pins.push_back({s.x + t * d, (1 - t) * vec.u[i] + t * vec.u[i + 1], 0.0f});
+    }
+  }
+  // First with the spine pinned (exact at the samples); where the samples themselves ask
+  // for a fold (a spine squeezed against the outline, a hook at its end), a last few small
+  // patches let go of the spine pixels the fold sits on.
+  const int passes = std::max(0, params.fold_repair_passes);
+  for (int pass = 0; pass < passes + std::max(0, params.fold_release_passes); ++pass) {
     const cv::Mat folded = foldedPixels(uv);
     if (cv::countNonZero(folded) == 0) break;
-    const int radius = std::max(1, params.fold_repair_radius) * (pass + 1);
+    const bool pinned = pass < passes;
+    if (!pinned && passes == 0) break;
+    const int radius = std::max(1, params.fold_repair_radius) * (pinned ? pass + 1 : 1);
     cv::Mat patch;
     cv::dilate(folded, patch, cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * radius + 1, 2 * radius + 1}));
-    if (repairFolds(raw, domain, patch & domain) == 0) break;
+    if (!pinned) {
+      // Only the spine pixels the fold sits on let go.
+      cv::Mat near_fold;
+      cv::dilate(folded, near_fold, cv::getStructuringElement(cv::MORPH_RECT, {3, 3}));
+      pins.erase(std::remove_if(pins.begin(), pins.end(), [&](const UVPin& q) {
+                   const int x = static_cast<int>(std::lround(q.p.x)), y = static_cast<int>(std::lround(q.p.y));
+                   return x >= 0 && y >= 0 && x < near_fold.cols && y < near_fold.rows && near_fold.at<uchar>(y, x);
+                 }), pins.end());
+    }
+    if (repairFolds(raw, domain, patch & domain, pins) == 0) break;
     uv = clamped();
   }
   return uv;

@@ -84,10 +84,13 @@ struct UVParams {
   int levels = 7;          ///< MBA levels; the finest lattice is 2^(levels-1)+3 per side
   float rib_step = 1.0f;   ///< px between constraint points along each rib
   float max_fine_cell = 2.0f;  ///< px; levels are added until the finest cell is this small
-  /// Where the fit folds it is re-solved as a harmonic map of the values around, within
-  /// fold_repair_radius px of the fold, wider by as much each pass (0 passes = off; 0..20).
+  /// Where the fit folds it is re-solved as a harmonic map of the values around (the spine
+  /// kept), within fold_repair_radius px of the fold, wider by as much each pass (0 = off; 0..20).
   int fold_repair_passes = 8;
   int fold_repair_radius = 3;  ///< px (1..50)
+  /// Then passes of fold_repair_radius that also re-solve the spine pixels a fold sits on
+  /// (trading exactness there for no fold; 0..20).
+  int fold_release_passes = 6;
 };
 
 /// u,v for every pixel of `domain` (CV_8UC1, nonzero = where u,v are wanted), as CV_32FC2
