@@ -87,6 +87,14 @@ struct Match {
   bool mirrored = false;
 };
 
+/// Mean squared difference of two features: both channels when the exemplar has its
+/// "before" channel, else channel 2 only.
+double featureDistance(const cv::Mat& query, const cv::Mat& ex, bool both) {
+  const int size = ex.cols;
+  const cv::Rect part = both ? cv::Rect(0, 0, size, 2 * size) : cv::Rect(0, size, size, size);
+  return cv::norm(query(part), ex(part), cv::NORM_L2SQR) / double(part.area());
+}
+
 /// L2 nearest neighbour over the exemplars of one kind, each also mirrored.
 Match match(const Canvas& canvas, const SynthesizedStroke& s, const cv::Mat& omega, const detail::InteractionData& d,
             bool smudge, bool mirror) {
@@ -97,10 +105,10 @@ Match match(const Canvas& canvas, const SynthesizedStroke& s, const cv::Mat& ome
     const int size = x.feature.cols;
     auto it = features.find(size);
     if (it == features.end()) it = features.emplace(size, queryFeature(canvas, s, omega, size)).first;
-    const double dist = cv::norm(it->second, x.feature, cv::NORM_L2SQR);
+    const double dist = featureDistance(it->second, x.feature, x.has_before);
     if (dist < best.distance) best = {&x, dist, false};
     if (mirror) {
-      const double dm = cv::norm(it->second, x.feature_mirror, cv::NORM_L2SQR);
+      const double dm = featureDistance(it->second, x.feature_mirror, x.has_before);
       if (dm < best.distance) best = {&x, dm, true};
     }
   }

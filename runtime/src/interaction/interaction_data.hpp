@@ -86,6 +86,9 @@ struct InteractionExemplar {
   bool smudge = false;     ///< else smear
   cv::Mat feature;         ///< CV_32FC1 2*size x size (channel 1 over channel 2)
   cv::Mat feature_mirror;  ///< the same mirrored across the spine
+  /// Channel 1 holds the "before" photo's intensities; without one only channel 2 (the
+  /// strokes around) is compared (§6.2: the feature reduces to one channel).
+  bool has_before = false;
   cv::Mat op;              ///< canonical smearing or smudging operator
   cv::Mat attenuation;     ///< canonical attenuation (smudge; empty for smear)
   float trailing_ratio = 0;  ///< L(Ψ) / L(Ω) of the exemplar
@@ -104,6 +107,6 @@ struct InteractionData {
 InteractionExemplar prepareInteraction(std::int64_t id, const std::string& name, bool smudge,
                                        const Vectorization& fg, const cv::Mat& fg_uv, const cv::Mat& omega,
                                        const cv::Mat& op, const cv::Mat& attenuation, const cv::Mat& feature,
-                                       const derived::InteractionGeometry& geometry);
+                                       const derived::InteractionGeometry& geometry, bool has_before = true);
 
 }  // namespace realbrush::runtime::detail

@@ -18,7 +18,7 @@ namespace detail {
 InteractionExemplar prepareInteraction(std::int64_t id, const std::string& name, bool smudge, const Vectorization& fg,
                                        const cv::Mat& fg_uv, const cv::Mat& omega, const cv::Mat& op,
                                        const cv::Mat& attenuation, const cv::Mat& feature,
-                                       const derived::InteractionGeometry& geometry) {
+                                       const derived::InteractionGeometry& geometry, bool has_before) {
   if (fg.samples.size() < 2 || fg.u.size() != fg.samples.size())
     throw GeometryError("foreground vectorization needs at least two samples with u");
   if (fg_uv.type() != CV_32FC2 || omega.type() != CV_8UC1 || op.type() != CV_32FC1 || fg_uv.size() != omega.size() ||
@@ -41,6 +41,7 @@ InteractionExemplar prepareInteraction(std::int64_t id, const std::string& name,
   x.id = id;
   x.name = name;
   x.smudge = smudge;
+  x.has_before = has_before;
   RegionFrame f = frameOf(omega, fg_uv);
   const float l_omega = f.overlapLength();
   if (!(l_omega > 1e-4f)) throw GeometryError("overlap region has no extent along the foreground spine");
@@ -97,7 +98,8 @@ InteractionExemplar loadOne(const db::Library& lib, const db::Exemplar& e) {
   if (smudge && lib.derived(e.id, derived::kAttenuation))
     att = derived::decodeUnit(image(lib, e.id, derived::kAttenuation, CV_16UC1));
   const cv::Mat feature = derived::decodeUnit(image(lib, e.id, derived::kFeature, CV_16UC1));
-  return prepareInteraction(e.id, e.name, smudge, fg, uv, omega > 0, op, att, feature, g);
+  const bool before = lib.derived(e.id, derived::kBeforeAligned).has_value();
+  return prepareInteraction(e.id, e.name, smudge, fg, uv, omega > 0, op, att, feature, g, before);
 }
 
 }  // namespace

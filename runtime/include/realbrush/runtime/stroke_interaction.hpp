@@ -82,7 +82,7 @@ struct InteractionRegion {
   float u_first = 0, u_last = 0;          ///< Ω's extent along the query's u
   int area = 0;                           ///< |Ω| px
   std::string exemplar;                   ///< matched exemplar (empty before matching)
-  double distance = 0;                    ///< its feature distance
+  double distance = 0;                    ///< RMS difference of the two §6.2 squares
   bool mirrored = false;
 };
 
