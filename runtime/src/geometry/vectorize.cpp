@@ -246,10 +246,12 @@ Vectorization vectorize(const Polyline& rough_spine, const cv::Mat& mask, const 
     limitRibSlope(spine, left, params.max_rib_slope);
     limitRibSlope(spine, right, params.max_rib_slope);
     if (pass >= params.recenter_iterations) break;
-    // A hand-drawn spine runs off-centre: move it to the middle of its ribs (the ends stay,
-    // they were placed on the tangent), smooth, and cast the ribs again.
+    // A hand-drawn spine runs off-centre: move it to the middle of its ribs, smooth, and
+    // cast the ribs again. The ends move too, across their end ribs (they keep their place
+    // along the stroke): ends left where they were bend the spine into hooks when it moves
+    // far (a footprint much wider on one side), and hooks fold the u,v.
     Polyline centred = spine;
-    for (size_t i = 1; i + 1 < spine.size(); ++i) {
+    for (size_t i = 0; i < spine.size(); ++i) {
       const cv::Point2f mid = 0.5f * (left[i] + right[i]);
       if (inside(domain, mid)) centred[i] = mid;
     }

@@ -55,6 +55,22 @@ inline SyntheticStroke tightCurveStroke() {
   }, [](double) { return 14.0f; });
 }
 
+/// A smudge-like footprint: a band with a seeded ragged upper edge (spikes up to 40 px on a
+/// 25 px band) and a blob past its right end; `spine` runs 6 px above the band's lower edge.
+inline SyntheticStroke raggedFootprint(unsigned seed = 5) {
+  SyntheticStroke s;
+  s.mask = cv::Mat::zeros(160, 330, CV_8UC1);
+  cv::rectangle(s.mask, cv::Point(30, 95), cv::Point(270, 120), cv::Scalar(255), cv::FILLED);
+  cv::RNG rng(seed);
+  for (int x = 34; x < 266; x += 7) {
+    const int h = rng.uniform(0, 4) == 0 ? rng.uniform(25, 40) : rng.uniform(0, 10);
+    cv::rectangle(s.mask, cv::Point(x, 95 - h), cv::Point(x + rng.uniform(3, 7), 95), cv::Scalar(255), cv::FILLED);
+  }
+  cv::circle(s.mask, cv::Point(292, 100), 22, cv::Scalar(255), cv::FILLED);
+  for (int x = 40; x <= 262; x += 2) s.spine.emplace_back(float(x), 114.0f);
+  return s;
+}
+
 /// A rough user spine: every k-th true point with a seeded zig-zag of amplitude a.
 inline Polyline roughen(const Polyline& p, int k, float a) {
   Polyline r;

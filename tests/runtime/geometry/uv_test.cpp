@@ -1,4 +1,5 @@
 #include <cstdio>
+#include <string>
 
 #include <gtest/gtest.h>
 
@@ -21,8 +22,9 @@ cv::Mat domainOf(const cv::Mat& mask, double margin) {
 // Errors at the constraint points, in image pixels: a u error is converted by the local
 // px-per-u along that line (spine, left or right outline: the inner side of a bend packs
 // more u into a pixel), a v error by the half width of that side.
-void expectExactAtSamples(const Vectorization& v, const cv::Mat& uv, const char* name) {
+void expectExactAtSamples(const Vectorization& v, const cv::Mat& uv, const char* name, double limit = 1.0) {
   double worst = 0;
+  std::string where;
   const size_t n = v.samples.size();
   for (size_t i = 0; i < n; ++i) {
     const auto& s = v.samples[i];
@@ -48,11 +50,12 @@ void expectExactAtSamples(const Vectorization& v, const cv::Mat& uv, const char*
           best = std::min(best, e);
         }
       ASSERT_LT(best, 1e9) << name << " sample " << i << ": no u,v around it";
+      if (best > worst) where = "sample " + std::to_string(i) + " of " + std::to_string(n) + (c.v < 0 ? " left" : c.v > 0 ? " right" : " spine");
       worst = std::max(worst, best);
     }
   }
-  std::printf("%s: worst constraint error %.3f px\n", name, worst);
-  EXPECT_LE(worst, 1.0) << name << ": worst constraint error " << worst << " px";
+  std::printf("%s: worst constraint error %.3f px (%s)\n", name, worst, where.c_str());
+  EXPECT_LE(worst, limit) << name << ": worst constraint error " << worst << " px at " << where;
 }
 
 // Second differences of u and v stay small: no ripples.
@@ -99,6 +102,58 @@ TEST(ComputeUV, ExactSmoothAndFoldFreeOnSyntheticStrokes) {
           ASSERT_TRUE(std::isnan(q[0])) << c.name;
         }
       }
+  }
+}
+
+TEST(ComputeUV, RaggedFootprintWithTheSpineAlongItsEdgeIsFoldFreeAndExact) {
+  // What smudge footprints look like: ribs of very different lengths side by side, pixels
+  // beyond the sample quads, a spine a few px from the outline.
+  const SyntheticStroke st = raggedFootprint();
+  VectorizeParams vp;
+  const cv::Mat dom = domainOf(st.mask, vp.outline_margin);
+  const Vectorization v = vectorize(st.spine, st.mask, vp);
+  const cv::Mat uv = computeUV(v, dom);
+  const FoldReport f = checkFolds(uv);
+  EXPECT_GT(f.checked_pixels, 3000);
+  EXPECT_EQ(f.folded_pixels, 0) << "min det " << f.min_jacobian;
+  // Rib ends cut short inside the spikes sit a little off the fitted outline.
+  expectExactAtSamples(v, uv, "ragged", 1.5);
+
+  // The same without the rib slope limit and the fold repair folds: the case is a hard one.
+  VectorizeParams raw_vp = vp;
+  raw_vp.max_rib_slope = 0;
+  UVParams raw_uvp;
+  raw_uvp.fold_repair_passes = 0;
+  raw_uvp.fold_release_passes = 0;
+  const FoldReport raw = checkFolds(computeUV(vectorize(st.spine, st.mask, raw_vp), dom, raw_uvp));
+  EXPECT_GT(raw.folded_pixels, 0);
+}
+
+TEST(ComputeUV, FoldRepairRemovesNearlyAllOfTheFoldsOfBadRibs) {
+  // Ribs cast with no slope limit on a ragged footprint: the smooth fit folds along the
+  // spikes. The harmonic repair takes out nearly all of it and keeps the spine's u.
+  const SyntheticStroke st = raggedFootprint(7);
+  VectorizeParams vp;
+  vp.max_rib_slope = 0;
+  const Vectorization v = vectorize(st.spine, st.mask, vp);
+  const cv::Mat dom = domainOf(st.mask, vp.outline_margin);
+  UVParams off;
+  off.fold_repair_passes = 0;
+  off.fold_release_passes = 0;
+  const int before = checkFolds(computeUV(v, dom, off)).folded_pixels;
+  UVParams pinned_only;
+  pinned_only.fold_release_passes = 0;
+  const cv::Mat uv = computeUV(v, dom, pinned_only);
+  const int after = checkFolds(uv).folded_pixels;
+  std::printf("folded pixels: %d without repair, %d with\n", before, after);
+  EXPECT_GT(before, 100);
+  EXPECT_LE(after, before / 20);
+  // The spine keeps its u and v = 0 within a pixel (pinned through the repair).
+  for (size_t i = 0; i < v.samples.size(); ++i) {
+    const Sample& t = v.samples[i];
+    const cv::Vec2f q = uv.at<cv::Vec2f>(cvRound(t.x.y), cvRound(t.x.x));
+    EXPECT_LE(std::abs(q[0] - v.u[i]) * v.length(), 1.0) << "sample " << i;
+    EXPECT_LE(std::abs(q[1]) * 0.5 * cv::norm(t.r - t.l), 1.0) << "sample " << i;
   }
 }
 

@@ -49,6 +49,27 @@ TEST(Vectorize, CurvedAndTightStrokesHaveNonCrossingRibs) {
   }
 }
 
+TEST(Vectorize, RibLengthsOnARaggedOutlineChangeNoFasterThanTheSlopeLimit) {
+  const SyntheticStroke st = raggedFootprint();
+  auto steepest = [&](const VectorizeParams& p) {
+    const Vectorization v = vectorize(st.spine, st.mask, p);
+    expectNoCrossingRibs(v);
+    double worst = 0;
+    for (size_t i = 1; i < v.samples.size(); ++i) {
+      const auto& a = v.samples[i - 1];
+      const auto& b = v.samples[i];
+      const double ds = cv::norm(b.x - a.x);
+      worst = std::max({worst, std::abs(cv::norm(b.l - b.x) - cv::norm(a.l - a.x)) / ds,
+                        std::abs(cv::norm(b.r - b.x) - cv::norm(a.r - a.x)) / ds});
+    }
+    return worst;
+  };
+  VectorizeParams p;
+  EXPECT_LE(steepest(p), p.max_rib_slope + 0.05);
+  p.max_rib_slope = 0;  // off: the spikes cast ribs far out
+  EXPECT_GT(steepest(p), 3.0);
+}
+
 TEST(Vectorize, SpineOutsideMaskIsRefused) {
   auto st = straightStroke();
   Polyline off = {{40, 10}, {200, 10}};  // 30 px above a 12 px half-width stroke
