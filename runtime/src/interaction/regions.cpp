@@ -190,20 +190,21 @@ void setTrailing(RegionWork& w, const SynthesizedStroke& stroke, float ratio) {
   const bool at_end = r.kind == OverlapCase::AtEnd || r.kind == OverlapCase::Whole;
   f.trail = at_end || !(ratio > 0.f) ? 0.f : std::min(1.f, ratio * std::max(0.f, f.overlapLength()));
   r.trailing = cv::Mat::zeros(stroke.Q.size(), CV_8UC1);
-  if (f.trail > 0.f) {
-    const float span = f.v_hi - f.v_lo;
-    for (int y = 0; y < stroke.Q.rows; ++y) {
-      const uchar* q = stroke.Q.ptr<uchar>(y);
-      const uchar* om = r.omega.ptr<uchar>(y);
-      const cv::Vec2f* uv = stroke.uv.ptr<cv::Vec2f>(y);
-      uchar* o = r.trailing.ptr<uchar>(y);
-      for (int x = 0; x < stroke.Q.cols; ++x) {
-        if (!q[x] || om[x] || !std::isfinite(uv[x][0])) continue;
-        const float t = (uv[x][1] - f.v_lo) / span;
-        if (t < 0.f || t > 1.f) continue;
-        const float u = uv[x][0];
-        if (u > f.downAt(t) && u <= trailingEnd(f, t)) o[x] = 255;
-      }
+  // Ω's notches and holes inside its frame (paper gaps between strokes, a ragged edge) are
+  // part of the region: the brush passing them carries the paint on, it does not drop it.
+  const float span = f.v_hi - f.v_lo;
+  for (int y = 0; y < stroke.Q.rows; ++y) {
+    const uchar* q = stroke.Q.ptr<uchar>(y);
+    uchar* om = r.omega.ptr<uchar>(y);
+    const cv::Vec2f* uv = stroke.uv.ptr<cv::Vec2f>(y);
+    uchar* o = r.trailing.ptr<uchar>(y);
+    for (int x = 0; x < stroke.Q.cols; ++x) {
+      if (!q[x] || om[x] || !std::isfinite(uv[x][0])) continue;
+      const float t = (uv[x][1] - f.v_lo) / span;
+      if (t < 0.f || t > 1.f) continue;
+      const float u = uv[x][0];
+      if (u >= f.upAt(t) && u <= f.downAt(t)) om[x] = 255;
+      else if (f.trail > 0.f && u > f.downAt(t) && u <= trailingEnd(f, t)) o[x] = 255;
     }
   }
   r.geometry = geometryOf(f, stroke.shape);

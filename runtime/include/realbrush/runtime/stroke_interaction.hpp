@@ -76,11 +76,11 @@ class InteractionIndex {
 struct InteractionRegion {
   OverlapCase kind = OverlapCase::Across;
   cv::Rect rect;         ///< the stroke's rect (the frame of the masks below)
-  cv::Mat omega;         ///< Ω_t^i, CV_8UC1 0/255
+  cv::Mat omega;         ///< Ω_t^i, CV_8UC1 0/255, with the notches inside its frame filled
   cv::Mat trailing;      ///< Ψ_t^i, CV_8UC1 0/255 (may be all zero)
   derived::InteractionGeometry geometry;  ///< p1..p7 and the eight polylines, canvas px
   float u_first = 0, u_last = 0;          ///< Ω's extent along the query's u
-  int area = 0;                           ///< |Ω| px
+  int area = 0;                           ///< painted px of Ω
   std::string exemplar;                   ///< matched exemplar (empty before matching)
   double distance = 0;                    ///< RMS difference of the two §6.2 squares
   bool mirrored = false;
