@@ -87,6 +87,7 @@ cv::Mat toRegionF(const cv::Mat& m, const cv::Rect& crop, const cv::Rect& region
 // floor (a regression guard); the bar itself must hold for `required` of them. The misses
 // are printed, so the note on the issue can name them: these bars are not all met yet.
 struct Bar {
+  Bar(const char* w, double r) : what(w), required(r) {}
   const char* what;
   double required;
   int met = 0, total = 0;
@@ -99,7 +100,9 @@ struct Bar {
   }
   void report() const {
     std::printf("bar %-34s met by %d/%d;%s%s\n", what, met, total, misses.empty() ? "" : " misses:", misses.c_str());
-    if (total > 0) EXPECT_GE(double(met) / total, required) << what << ": met by " << met << "/" << total;
+    if (total > 0) {
+      EXPECT_GE(double(met) / total, required) << what << ": met by " << met << "/" << total;
+    }
   }
 };
 
@@ -122,10 +125,10 @@ TEST_F(SampleExtraction, EveryExemplarExtractsAndMatchesTheGroundTruth) {
   // Bars from issue 3; `required` and floors are where extraction stands now (see the note).
   Bar mask_bar{"shape mask IoU >= 0.95", 0.85};
   Bar spine_bar{"suggested spine H/L <= 0.03", 0.85};
-  Bar shape_fold_bar{"shape u,v fold-free", 0.85};
+  Bar shape_fold_bar{"shape u,v fold-free", 1.0};
   Bar b_bar{"background mask IoU >= 0.95", 0.75};
   Bar smear_f_bar{"smear foreground IoU >= 0.95", 0.85};
-  Bar pair_fold_bar{"pair u,v (F and B) fold-free", 0.3};
+  Bar pair_fold_bar{"pair u,v (F and B) fold-free", 1.0};
   Bar smudge_f_bar{"smudge footprint IoU >= 0.6", 0.85};
   double worst_shape_iou = 1, worst_b_iou = 1, worst_smear_f_iou = 1, worst_smudge_f_iou = 1, worst_haus = 0,
          worst_smear = 1, worst_smudge = 1;
@@ -157,7 +160,7 @@ TEST_F(SampleExtraction, EveryExemplarExtractsAndMatchesTheGroundTruth) {
           << "suggested spine runs the wrong way";
       const runtime::FoldReport f = runtime::checkFolds(r.stroke.uv);
       const double folded = double(f.folded_pixels) / std::max(1, f.checked_pixels);
-      shape_fold_bar.add(se.name, folded, f.folded_pixels == 0, folded <= 0.005);
+      shape_fold_bar.add(se.name, folded, f.folded_pixels == 0, f.folded_pixels == 0);
       EXPECT_GT(f.checked_pixels, 100);
       std::printf("%-22s IoU %.3f  spine H/L %.3f  folds %d/%d\n", se.name.c_str(), m_iou, h, f.folded_pixels,
                   f.checked_pixels);
@@ -177,7 +180,7 @@ TEST_F(SampleExtraction, EveryExemplarExtractsAndMatchesTheGroundTruth) {
         checked += f.checked_pixels;
       }
       const double folded_frac = double(folded) / std::max(1, checked);
-      pair_fold_bar.add(se.name, folded_frac, folded == 0, folded_frac <= 0.15);
+      pair_fold_bar.add(se.name, folded_frac, folded == 0, folded == 0);
       const std::string bad = runtime::validateInteraction(r.interaction);
       EXPECT_EQ(bad, "") << "interaction geometry";
       EXPECT_GT(cv::countNonZero(r.overlap), 0);
