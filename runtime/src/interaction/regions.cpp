@@ -193,13 +193,20 @@ void setTrailing(RegionWork& w, const SynthesizedStroke& stroke, float ratio) {
   // Ω's notches and holes inside its frame (paper gaps between strokes, a ragged edge) are
   // part of the region: the brush passing them carries the paint on, it does not drop it.
   const float span = f.v_hi - f.v_lo;
+  // u bounds of Π first: most of the stroke lies outside them.
+  float u_lo = 2.f, u_hi = -1.f;
+  for (int i = 0; i <= 64; ++i) {
+    const float t = float(i) / 64;
+    u_lo = std::min(u_lo, f.upAt(t));
+    u_hi = std::max(u_hi, f.trail > 0.f ? trailingEnd(f, t) : f.downAt(t));
+  }
   for (int y = 0; y < stroke.Q.rows; ++y) {
     const uchar* q = stroke.Q.ptr<uchar>(y);
     uchar* om = r.omega.ptr<uchar>(y);
     const cv::Vec2f* uv = stroke.uv.ptr<cv::Vec2f>(y);
     uchar* o = r.trailing.ptr<uchar>(y);
     for (int x = 0; x < stroke.Q.cols; ++x) {
-      if (!q[x] || om[x] || !std::isfinite(uv[x][0])) continue;
+      if (!q[x] || om[x] || !(uv[x][0] >= u_lo && uv[x][0] <= u_hi)) continue;
       const float t = (uv[x][1] - f.v_lo) / span;
       if (t < 0.f || t > 1.f) continue;
       const float u = uv[x][0];
