@@ -141,7 +141,9 @@ cv::Mat renderOverlay(const db::Library& lib, std::int64_t id, int s) {
       const int fs = std::max(1, big.height / f.rows);
       cv::Mat fb = gray3(f, f.size() * fs);
       cv::Mat panel(big, CV_8UC3, cv::Scalar(40, 40, 40));
-      fb.copyTo(panel(cv::Rect(0, 0, std::min(fb.cols, panel.cols), std::min(fb.rows, panel.rows))));
+      // A wide, short crop gives a panel smaller than the scaled square: show what fits.
+      const cv::Rect fit(0, 0, std::min(fb.cols, panel.cols), std::min(fb.rows, panel.rows));
+      fb(fit).copyTo(panel(fit));
       label(panel, "feature (ch1 over ch2)");
       panels.push_back(panel);
     }
