@@ -2,9 +2,10 @@
 # builds the `bench` target and runs every executable added to REALBRUSH_BENCHES.
 add_custom_target(bench)
 set(REALBRUSH_BENCHES "" CACHE INTERNAL "")
+set(REALBRUSH_BENCH_MAIN ${CMAKE_CURRENT_SOURCE_DIR}/bench_main.cpp)
 macro(realbrush_add_bench name)
-  add_executable(${name} ${ARGN})
-  target_link_libraries(${name} PRIVATE benchmark::benchmark)
+  add_executable(${name} ${ARGN} ${REALBRUSH_BENCH_MAIN})
+  target_link_libraries(${name} PRIVATE benchmark::benchmark opencv_core)
   target_compile_definitions(${name} PRIVATE REALBRUSH_SAMPLES_DIR="${REALBRUSH_SAMPLES_DIR}"
                              REALBRUSH_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
   set_target_properties(${name} PROPERTIES EXCLUDE_FROM_ALL ON)

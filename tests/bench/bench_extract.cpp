@@ -60,4 +60,3 @@ BENCHMARK(BM_ExtractSmearPair)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
-BENCHMARK_MAIN();

@@ -365,12 +365,3 @@ void BM_ReplayPainting2000(benchmark::State& state) {
 BENCHMARK(BM_ReplayPainting2000)->Unit(benchmark::kSecond)->Iterations(1)->Repetitions(1);
 
 }  // namespace
-
-int main(int argc, char** argv) {
-  cv::setNumThreads(0);  // one core: the runtime itself is single-threaded
-  benchmark::Initialize(&argc, argv);
-  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
-}

@@ -171,12 +171,3 @@ void BM_ReplayPainting30sec(benchmark::State& state) {
 BENCHMARK(BM_ReplayPainting30sec)->Unit(benchmark::kMillisecond)->Repetitions(3)->ReportAggregatesOnly(true);
 
 }  // namespace
-
-int main(int argc, char** argv) {
-  cv::setNumThreads(0);  // one core: the runtime itself is single-threaded
-  benchmark::Initialize(&argc, argv);
-  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
-}
