@@ -99,6 +99,30 @@ cv::Mat bridgeUnder(const cv::Mat& visible, const cv::Mat& F) {
   return out;
 }
 
+/// The band the stroke's spine sweeps at the stroke's width (from its visible part), with a
+/// margin for a hand-drawn spine: the hull that bridgeUnder spans under F bulges past a
+/// curved or shallow-crossing stroke, the band does not.
+cv::Mat bandAlong(const cv::Mat& visible, const runtime::Polyline& spine) {
+  cv::Mat dist;
+  cv::distanceTransform(visible, dist, cv::DIST_L2, 3);
+  std::vector<float> half;
+  const runtime::Polyline dense = runtime::resampleBySpacing(spine, 2.0);
+  for (const auto& q : dense) {
+    const int x = cvRound(q.x), y = cvRound(q.y);
+    if (x >= 0 && y >= 0 && x < dist.cols && y < dist.rows && dist.at<float>(y, x) > 0) half.push_back(dist.at<float>(y, x));
+  }
+  cv::Mat band = cv::Mat::zeros(visible.size(), CV_8UC1);
+  if (half.size() < 5) return ~band;
+  // A spine off the centre reads less than the half width: take a high quantile.
+  std::sort(half.begin(), half.end());
+  const float hw = half[half.size() * 9 / 10];
+  const runtime::Polyline smooth = runtime::smoothPolyline(dense, 8);
+  std::vector<cv::Point> pts;
+  for (const auto& q : smooth) pts.emplace_back(cvRound(q.x), cvRound(q.y));
+  cv::polylines(band, pts, false, cv::Scalar(255), std::max(3, static_cast<int>(std::lround(2 * hw * 1.1f))), cv::LINE_8);
+  return band;
+}
+
 /// Components of `raw` that the spine runs through (no split check: F hides part of B).
 cv::Mat componentsOnSpine(const cv::Mat& raw, const runtime::Polyline& spine, const char* what) {
   cv::Mat m = raw != 0;
@@ -256,7 +280,9 @@ PairResult extractPair(const cv::Mat& photo_in, const cv::Mat& before_in, const 
       cv::Mat Fgrow;
       cv::dilate(F, Fgrow, cv::getStructuringElement(cv::MORPH_ELLIPSE, {5, 5}));
       const cv::Mat vis = componentsOnSpine((dbg > p.smear_density_threshold) & ~Fgrow, bsp, "background stroke");
-      B = bridgeUnder(vis, Fgrow);
+      // Under F: the hull of what shows either side, kept to the band the spine sweeps.
+      B = bridgeUnder(vis, Fgrow) & bandAlong(vis, bsp);
+      B |= vis;
       cv::morphologyEx(B, B, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_ELLIPSE, {5, 5}));
     }
     // Fraction of background pigment in the paint (the paper's "1 - blue", normalized).

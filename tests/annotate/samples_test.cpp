@@ -126,7 +126,7 @@ TEST_F(SampleExtraction, EveryExemplarExtractsAndMatchesTheGroundTruth) {
   Bar mask_bar{"shape mask IoU >= 0.95", 0.85};
   Bar spine_bar{"suggested spine H/L <= 0.03", 0.85};
   Bar shape_fold_bar{"shape u,v fold-free", 1.0};
-  Bar b_bar{"background mask IoU >= 0.95", 0.75};
+  Bar b_bar{"background mask IoU >= 0.95", 1.0};
   Bar smear_f_bar{"smear foreground IoU >= 0.95", 0.85};
   Bar pair_fold_bar{"pair u,v (F and B) fold-free", 1.0};
   Bar smudge_f_bar{"smudge footprint IoU >= 0.6", 0.85};
@@ -172,7 +172,7 @@ TEST_F(SampleExtraction, EveryExemplarExtractsAndMatchesTheGroundTruth) {
       const double f_iou = iou(toRegion(r.foreground.mask, r.crop, region), gtF);
       const double b_iou = iou(toRegion(r.background.mask, r.crop, region), gtB);
       worst_b_iou = std::min(worst_b_iou, b_iou);
-      b_bar.add(se.name, b_iou, b_iou >= 0.95, b_iou >= 0.90);
+      b_bar.add(se.name, b_iou, b_iou >= 0.95, b_iou >= 0.95);
       int folded = 0, checked = 0;
       for (const auto* g : {&r.foreground, &r.background}) {
         const runtime::FoldReport f = runtime::checkFolds(g->uv);
