@@ -181,6 +181,17 @@ void checkAllDataInFile(TIFF* t, std::size_t file_size, const std::string& name,
   }
 }
 
+// Opens an in-memory TIFF with our error/warning handlers; nullptr when libtiff refuses it.
+TIFF* openMemTiff(MemTiff& m, const std::string& name) {
+  std::unique_ptr<TIFFOpenOptions, void (*)(TIFFOpenOptions*)> opts(TIFFOpenOptionsAlloc(), TIFFOpenOptionsFree);
+  TIFFOpenOptionsSetErrorHandlerExtR(opts.get(), tiffError, &m);
+  TIFFOpenOptionsSetWarningHandlerExtR(opts.get(), tiffWarning, &m);
+  // Sanity check: absurd tag counts must not make libtiff allocate gigabytes.
+  TIFFOpenOptionsSetMaxSingleMemAlloc(opts.get(), 64 << 20);
+  return TIFFClientOpenExt(name.c_str(), "rm", &m, tiffRead, tiffWrite, tiffSeek, tiffClose, tiffSize, tiffMap,
+                           tiffUnmap, opts.get());
+}
+
 // A TIFF-structured RAW named as such (.dng, .nef...): only the data-extent check; libtiff
 // not understanding a maker's layout is not an error (libraw decides).
 void checkTiffRawExtents(const std::vector<std::uint8_t>& b, const std::string& name);
@@ -189,13 +200,7 @@ void checkTiffRawExtents(const std::vector<std::uint8_t>& b, const std::string& 
 bool tiffHeader(const std::vector<std::uint8_t>& b, const std::string& name, const DecodeLimits& lim,
                 PhotoHeader& h, json& meta) {
   MemTiff m{&b, 0, {}};
-  std::unique_ptr<TIFFOpenOptions, void (*)(TIFFOpenOptions*)> opts(TIFFOpenOptionsAlloc(), TIFFOpenOptionsFree);
-  TIFFOpenOptionsSetErrorHandlerExtR(opts.get(), tiffError, &m);
-  TIFFOpenOptionsSetWarningHandlerExtR(opts.get(), tiffWarning, &m);
-  // Sanity check: absurd tag counts must not make libtiff allocate gigabytes.
-  TIFFOpenOptionsSetMaxSingleMemAlloc(opts.get(), 64 << 20);
-  TIFF* t = TIFFClientOpenExt(name.c_str(), "rm", &m, tiffRead, tiffWrite, tiffSeek, tiffClose, tiffSize, tiffMap,
-                              tiffUnmap, opts.get());
+  TIFF* t = openMemTiff(m, name);
   if (!t) bad(name, "not a readable TIFF" + (m.errors.empty() ? std::string() : " (" + m.errors + ")"));
   std::unique_ptr<TIFF, void (*)(TIFF*)> guard(t, TIFFClose);
   void* dng_version = nullptr;
@@ -283,12 +288,7 @@ void rawHeader(const std::vector<std::uint8_t>& b, const std::string& name, cons
 
 void checkTiffRawExtents(const std::vector<std::uint8_t>& b, const std::string& name) {
   MemTiff m{&b, 0, {}};
-  std::unique_ptr<TIFFOpenOptions, void (*)(TIFFOpenOptions*)> opts(TIFFOpenOptionsAlloc(), TIFFOpenOptionsFree);
-  TIFFOpenOptionsSetErrorHandlerExtR(opts.get(), tiffError, &m);
-  TIFFOpenOptionsSetWarningHandlerExtR(opts.get(), tiffWarning, &m);
-  TIFFOpenOptionsSetMaxSingleMemAlloc(opts.get(), 64 << 20);
-  TIFF* t = TIFFClientOpenExt(name.c_str(), "rm", &m, tiffRead, tiffWrite, tiffSeek, tiffClose, tiffSize, tiffMap,
-                              tiffUnmap, opts.get());
+  TIFF* t = openMemTiff(m, name);
   if (!t) return;
   std::unique_ptr<TIFF, void (*)(TIFF*)> guard(t, TIFFClose);
   checkAllDataInFile(t, b.size(), name, "RAW");
