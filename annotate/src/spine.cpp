@@ -99,6 +99,7 @@ runtime::Polyline suggestSpine(const cv::Mat& mask_in, std::optional<cv::Point2f
     return dist.at<float>(y, x);
   };
   runtime::Polyline dense = runtime::resampleBySpacing(path, 1.0);
+  const cv::Point2f skel_front = dense.front(), skel_back = dense.back();
   auto cutFront = [&](runtime::Polyline& p) {
     // Half width a little inside the end, where the fork has not started.
     const size_t probe = std::min(p.size() - 1, static_cast<size_t>(p.size() / 10));
@@ -130,6 +131,28 @@ runtime::Polyline suggestSpine(const cv::Mat& mask_in, std::optional<cv::Point2f
   };
   extend(dense, true);
   extend(dense, false);
+  // A pointed tip that bends away from the end tangent: the tangent leaves the mask early,
+  // while the skeleton ran on into the point. Go on to the skeleton's end when it lies well
+  // beyond (the corners of a blunt tip lie beside the end, not beyond it).
+  auto reach = [&](runtime::Polyline& p, bool at_front, cv::Point2f skel_end) {
+    if (p.size() < 3) return;
+    const cv::Point2f e = at_front ? p.front() : p.back();
+    const cv::Point2f f = at_front ? p[std::min<size_t>(3, p.size() - 1)] : p[p.size() - 1 - std::min<size_t>(3, p.size() - 1)];
+    cv::Point2f d = e - f;
+    const double dn = cv::norm(d);
+    if (dn < 1e-6) return;
+    d *= static_cast<float>(1.0 / dn);
+    const cv::Point2f off = skel_end - e;
+    const float along = off.dot(d), across = std::abs(off.x * d.y - off.y * d.x);
+    if (along > std::max(4.0f, 0.5f * halfWidthAt(f)) && across < along) {
+      if (at_front) p.insert(p.begin(), skel_end);
+      else p.push_back(skel_end);
+    }
+  };
+  const size_t before = dense.size();
+  reach(dense, true, skel_front);
+  reach(dense, false, skel_back);
+  if (dense.size() != before) dense = runtime::smoothPolyline(runtime::resampleBySpacing(dense, 3.0), 3);
 
   // Direction: from the end nearer the hint, else from the end nearer the top-left.
   const cv::Point2f s = dense.front(), e = dense.back();

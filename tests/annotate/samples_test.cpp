@@ -124,7 +124,7 @@ TEST_F(SampleExtraction, EveryExemplarExtractsAndMatchesTheGroundTruth) {
 
   // Bars from issue 3; `required` and floors are where extraction stands now (see the note).
   Bar mask_bar{"shape mask IoU >= 0.95", 0.85};
-  Bar spine_bar{"suggested spine H/L <= 0.03", 0.85};
+  Bar spine_bar{"suggested spine H/L <= 0.03", 1.0};
   Bar shape_fold_bar{"shape u,v fold-free", 1.0};
   Bar b_bar{"background mask IoU >= 0.95", 1.0};
   Bar smear_f_bar{"smear foreground IoU >= 0.95", 0.85};
@@ -155,7 +155,7 @@ TEST_F(SampleExtraction, EveryExemplarExtractsAndMatchesTheGroundTruth) {
       const double L = runtime::polylineLength(se.foreground.spine);
       const double h = hausdorff(sug, se.foreground.spine) / L;
       worst_haus = std::max(worst_haus, h);
-      spine_bar.add(se.name, h, h <= 0.03, h <= 0.10);
+      spine_bar.add(se.name, h, h <= 0.03, h <= 0.03);
       EXPECT_LT(cv::norm(sug.front() - se.foreground.spine.front()), cv::norm(sug.front() - se.foreground.spine.back()))
           << "suggested spine runs the wrong way";
       const runtime::FoldReport f = runtime::checkFolds(r.stroke.uv);
