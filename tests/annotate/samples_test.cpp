@@ -129,7 +129,7 @@ TEST_F(SampleExtraction, EveryExemplarExtractsAndMatchesTheGroundTruth) {
   Bar b_bar{"background mask IoU >= 0.95", 1.0};
   Bar smear_f_bar{"smear foreground IoU >= 0.95", 0.85};
   Bar pair_fold_bar{"pair u,v (F and B) fold-free", 1.0};
-  Bar smudge_f_bar{"smudge footprint IoU >= 0.6", 0.85};
+  Bar smudge_f_bar{"smudge footprint IoU >= 0.6", 0.9};
   double worst_shape_iou = 1, worst_b_iou = 1, worst_smear_f_iou = 1, worst_smudge_f_iou = 1, worst_haus = 0,
          worst_smear = 1, worst_smudge = 1;
   for (const auto& se : man.exemplars) {
@@ -196,7 +196,7 @@ TEST_F(SampleExtraction, EveryExemplarExtractsAndMatchesTheGroundTruth) {
       } else {
         worst_smudge_f_iou = std::min(worst_smudge_f_iou, f_iou);
         // The finger's footprint past its last visible trace cannot be seen in the photos.
-        smudge_f_bar.add(se.name, f_iou, f_iou >= 0.6, f_iou >= 0.2);
+        smudge_f_bar.add(se.name, f_iou, f_iou >= 0.6, f_iou >= 0.5);
         corr = pearson(toRegionF(r.smudge_operator, r.crop, region), samples::readOperator(man, se, se.smudge_operator_file), both);
         worst_smudge = std::min(worst_smudge, corr);
       }
