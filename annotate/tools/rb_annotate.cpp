@@ -1,6 +1,7 @@
 // rb-annotate: exemplar processing from the command line.
 //   rb-annotate extract LIBRARY [--medium NAME] [--exemplar NAME]
 //   rb-annotate show LIBRARY EXEMPLAR -o overlay.png [--medium NAME]
+//   rb-annotate show LIBRARY --all -o FOLDER [--medium NAME]   (FOLDER/<medium>/<exemplar>.png)
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -46,6 +47,7 @@ int main(int argc, char** argv) {
   CLI::App app{"rb-annotate: turn annotated photos into exemplars (RealBrush §4)"};
   app.require_subcommand(1);
   std::string library, medium, exemplar, output;
+  bool all = false;
 
   auto* ex = app.add_subcommand("extract", "Extract every annotated exemplar (re-runnable)");
   ex->add_option("library", library, "Library file (.rblib)")->required()->check(CLI::ExistingFile);
@@ -54,8 +56,10 @@ int main(int argc, char** argv) {
 
   auto* show = app.add_subcommand("show", "Draw an extracted exemplar's geometry and operators");
   show->add_option("library", library, "Library file (.rblib)")->required()->check(CLI::ExistingFile);
-  show->add_option("exemplar", exemplar, "Exemplar name")->required();
-  show->add_option("-o,--output", output, "PNG to write")->required();
+  show->add_option("exemplar", exemplar, "Exemplar name (or --all)");
+  show->add_flag("--all", all, "An overlay for every extracted exemplar (of --medium, if given): -o is a folder");
+  show->add_option("-o,--output", output, "PNG to write (with --all: folder, one <medium>/<exemplar>.png each)")
+      ->required();
   show->add_option("--medium", medium, "Medium of the exemplar (when the name is not unique)");
 
   CLI11_PARSE(app, argc, argv);
@@ -72,7 +76,41 @@ int main(int argc, char** argv) {
                   report.failed, total, report.outcomes.empty() ? 0.0 : 1000 * total / report.outcomes.size());
       return report.failed > 0 ? 2 : 0;
     }
+    if (show->parsed() && all) {
+      if (!exemplar.empty()) throw std::runtime_error("give an exemplar name or --all, not both");
+      db::Library lib = db::Library::open(library, db::OpenMode::ReadOnly);
+      std::vector<std::pair<std::string, db::Exemplar>> todo;
+      for (const auto& m : lib.media()) {
+        if (!medium.empty() && m.name != medium) continue;
+        for (const auto& e : lib.exemplars(m.id))
+          if (e.state == db::ExemplarState::Extracted) todo.emplace_back(m.name, e);
+      }
+      if (todo.empty()) throw std::runtime_error(library + ": no extracted exemplar" + (medium.empty() ? "" : " of '" + medium + "'"));
+      int written = 0;
+      std::vector<std::string> failed;
+      for (std::size_t i = 0; i < todo.size(); ++i) {
+        const auto& [mname, e] = todo[i];
+        annotate::ExemplarOutcome o;
+        o.name = e.name;
+        try {
+          const fs::path dir = fs::path(output) / mname;
+          fs::create_directories(dir);
+          std::vector<uchar> png;
+          if (!cv::imencode(".png", annotate::renderOverlay(lib, e.id), png)) throw std::runtime_error("PNG encoding failed");
+          writeAtomically(dir / (e.name + ".png"), png);
+          o.extracted = true;
+          ++written;
+        } catch (const std::exception& ex) {
+          o.reason = ex.what();
+          failed.push_back(e.name);
+        }
+        progressBar(static_cast<int>(i + 1), static_cast<int>(todo.size()), o);
+      }
+      std::printf("%s: wrote %d overlays, %zu failed\n", output.c_str(), written, failed.size());
+      return failed.empty() ? 0 : 1;
+    }
     if (show->parsed()) {
+      if (exemplar.empty()) throw std::runtime_error("show needs an exemplar name (or --all)");
       db::Library lib = db::Library::open(library, db::OpenMode::ReadOnly);
       std::optional<std::int64_t> id;
       for (const auto& m : lib.media()) {

@@ -17,3 +17,10 @@ add_test(NAME annotate.extract_samples
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/extract_samples.cmake)
 set_tests_properties(annotate.extract_samples PROPERTIES FIXTURES_REQUIRED sample_library
                      FIXTURES_SETUP sample_extracted TIMEOUT 600)
+
+# An overlay for every extracted sample exemplar (rb-annotate show --all): none may fail
+# (five wide smudge crops once aborted on the feature panel). Look at them in this folder.
+add_test(NAME annotate.show_every_sample_exemplar
+         COMMAND rb-annotate show ${REALBRUSH_SAMPLES_DIR}/extracted.rblib --all -o ${CMAKE_CURRENT_BINARY_DIR}/overlays)
+set_tests_properties(annotate.show_every_sample_exemplar PROPERTIES FIXTURES_REQUIRED sample_extracted TIMEOUT 300
+                     PASS_REGULAR_EXPRESSION "wrote [1-9][0-9]* overlays, 0 failed")
