@@ -1,5 +1,6 @@
 // Spine suggested from a mask alone (batch work, the studio's first guess).
 #include <algorithm>
+#include <optional>
 #include <cmath>
 #include <deque>
 
@@ -114,15 +115,26 @@ runtime::Polyline suggestSpine(const cv::Mat& mask_in, std::optional<cv::Point2f
   cutFront(dense);
   std::reverse(dense.begin(), dense.end());
   dense = runtime::smoothPolyline(runtime::resampleBySpacing(dense, 3.0), 6);
+  // An end of the polyline: its point e, the point f three samples in, the unit tangent d
+  // out of the end; none for a polyline too short or degenerate there.
+  struct End {
+    cv::Point2f e, f, d;
+  };
+  auto endOf = [](const runtime::Polyline& p, bool at_front) -> std::optional<End> {
+    if (p.size() < 3) return std::nullopt;
+    const size_t k = std::min<size_t>(3, p.size() - 1);
+    End x{at_front ? p.front() : p.back(), at_front ? p[k] : p[p.size() - 1 - k], {}};
+    const cv::Point2f d = x.e - x.f;
+    const double dn = cv::norm(d);
+    if (dn < 1e-6) return std::nullopt;
+    x.d = d * static_cast<float>(1.0 / dn);
+    return x;
+  };
   // Extend along the end tangents, stopping half a half-width short of the tip (as vectorize).
   auto extend = [&](runtime::Polyline& p, bool at_front) {
-    if (p.size() < 3) return;
-    const cv::Point2f e = at_front ? p.front() : p.back();
-    const cv::Point2f f = at_front ? p[std::min<size_t>(3, p.size() - 1)] : p[p.size() - 1 - std::min<size_t>(3, p.size() - 1)];
-    cv::Point2f d = e - f;
-    const double dn = cv::norm(d);
-    if (dn < 1e-6) return;
-    d *= static_cast<float>(1.0 / dn);
+    const auto end = endOf(p, at_front);
+    if (!end) return;
+    const cv::Point2f e = end->e, d = end->d;
     const float t = marchInside(soft, e, d) - 0.5f * halfWidthAt(e);
     if (t > 1.0f) {
       if (at_front) p.insert(p.begin(), e + t * d);
@@ -135,13 +147,9 @@ runtime::Polyline suggestSpine(const cv::Mat& mask_in, std::optional<cv::Point2f
   // while the skeleton ran on into the point. Go on to the skeleton's end when it lies well
   // beyond (the corners of a blunt tip lie beside the end, not beyond it).
   auto reach = [&](runtime::Polyline& p, bool at_front, cv::Point2f skel_end) {
-    if (p.size() < 3) return;
-    const cv::Point2f e = at_front ? p.front() : p.back();
-    const cv::Point2f f = at_front ? p[std::min<size_t>(3, p.size() - 1)] : p[p.size() - 1 - std::min<size_t>(3, p.size() - 1)];
-    cv::Point2f d = e - f;
-    const double dn = cv::norm(d);
-    if (dn < 1e-6) return;
-    d *= static_cast<float>(1.0 / dn);
+    const auto end = endOf(p, at_front);
+    if (!end) return;
+    const cv::Point2f e = end->e, f = end->f, d = end->d;
     const cv::Point2f off = skel_end - e;
     const float along = off.dot(d), across = std::abs(off.x * d.y - off.y * d.x);
     if (along > std::max(4.0f, 0.5f * halfWidthAt(f)) && across < along) {
