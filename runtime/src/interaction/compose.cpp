@@ -66,15 +66,13 @@ cv::Mat queryFeature(const Canvas& canvas, const SynthesizedStroke& s, const cv:
   const cv::Point c(bb.x + bb.width / 2, bb.y + bb.height / 2);
   const int h = static_cast<int>(std::ceil(half));
   const cv::Rect R = cv::Rect(c.x - h, c.y - h, 2 * h + 1, 2 * h + 1) & cv::Rect(0, 0, canvas.size().width, canvas.size().height);
-  cv::Mat lab, cov, ch1;
-  canvas.read(R, lab, cov);
-  canvas.readOpacity(R, ch1);
-  if (canvas.backgroundIsPaint()) cov.setTo(255);
+  const Patch under = readUnder(canvas, R);
   cv::Mat q = cv::Mat::zeros(R.size(), CV_8UC1), om = cv::Mat::zeros(R.size(), CV_8UC1);
   place(s.Q, s.rect.tl(), q, R.tl());
   place(omega, s.rect.tl(), om, R.tl());
   cv::Mat ch2;
-  cv::Mat(cov | q).convertTo(ch2, CV_32F, 1.0 / 255);
+  cv::Mat(under.coverage | q).convertTo(ch2, CV_32F, 1.0 / 255);
+  const cv::Mat& ch1 = under.opacity;
   Vectorization vec = s.shape;
   const cv::Point2f off(static_cast<float>(R.x), static_cast<float>(R.y));
   for (Sample& t : vec.samples) { t.x -= off; t.l -= off; t.r -= off; }
@@ -126,10 +124,7 @@ class ColourIntegral {
   ColourIntegral(const SynthesizedStroke& s, const Patch& patch, const cv::Mat& omega, double eps)
       : eps_(static_cast<float>(eps)) {
     const double length = std::max(1.0, s.shape.length());
-    const std::vector<float> w = s.shape.widths();
-    double mw = 0;
-    for (float x : w) mw += x;
-    mw = w.empty() ? 8 : mw / double(w.size());
+    const double mw = detail::meanWidth(s.shape);
     nu_ = std::max(16, static_cast<int>(std::lround(length / 1.5)));
     nv_ = std::clamp(static_cast<int>(std::lround(mw / 1.5)), 8, 96);
     rows_.resize(static_cast<std::size_t>(nv_));

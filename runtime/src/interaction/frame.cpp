@@ -114,6 +114,13 @@ RegionFrame frameOf(const cv::Mat& omega, const cv::Mat& uv) {
   return f;
 }
 
+double meanWidth(const Vectorization& vec) {
+  const std::vector<float> w = vec.widths();
+  double sum = 0;
+  for (float x : w) sum += x;
+  return w.empty() ? 0.0 : sum / double(w.size());
+}
+
 float trailingEnd(const RegionFrame& f, float t) {
   const float ts = f.spineT();
   const float span = t <= ts ? std::max(ts, 1e-3f) : std::max(1.f - ts, 1e-3f);

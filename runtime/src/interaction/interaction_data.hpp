@@ -43,6 +43,9 @@ struct RegionFrame {
 /// both over one frame. Throws GeometryError when Ω has no pixel with u,v.
 RegionFrame frameOf(const cv::Mat& omega, const cv::Mat& uv);
 
+/// Mean rib width (left plus right) of a vectorization, px; 0 without samples.
+double meanWidth(const Vectorization& vec);
+
 /// Trailing end u at t: down(t) + trail * taper(t), the taper curving the region's end in
 /// towards p7 on the spine (§6.3).
 float trailingEnd(const RegionFrame& f, float t);
@@ -92,7 +95,6 @@ struct InteractionExemplar {
   cv::Mat op;              ///< canonical smearing or smudging operator
   cv::Mat attenuation;     ///< canonical attenuation (smudge; empty for smear)
   float trailing_ratio = 0;  ///< L(Ψ) / L(Ω) of the exemplar
-  OverlapCase kind = OverlapCase::Across;
 };
 
 struct InteractionData {

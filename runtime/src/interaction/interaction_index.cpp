@@ -56,14 +56,6 @@ InteractionExemplar prepareInteraction(std::int64_t id, const std::string& name,
   x.feature = feature.clone();
   // Columns run across the spine (left to right): mirroring flips them in both channels.
   cv::flip(feature, x.feature_mirror, 1);
-  float u0 = 2, u1 = -1;
-  for (int y = 0; y < omega.rows; ++y)
-    for (int xx = 0; xx < omega.cols; ++xx)
-      if (omega.at<uchar>(y, xx)) {
-        const cv::Vec2f q = fg_uv.at<cv::Vec2f>(y, xx);
-        if (std::isfinite(q[0])) { u0 = std::min(u0, q[0]); u1 = std::max(u1, q[0]); }
-      }
-  x.kind = classify(f.v_lo <= -0.7f, f.v_hi >= 0.7f, u0 <= 0.05f, u1 >= 0.95f, 0.0);
   return x;
 }
 
@@ -144,11 +136,6 @@ int InteractionIndex::smearCount() const {
 }
 int InteractionIndex::smudgeCount() const {
   return static_cast<int>(data_->exemplars.size()) - smearCount();
-}
-std::vector<std::string> InteractionIndex::exemplarNames() const {
-  std::vector<std::string> out;
-  for (const auto& x : data_->exemplars) out.push_back(x.name);
-  return out;
 }
 const std::vector<std::string>& InteractionIndex::skipped() const { return data_->skipped; }
 

@@ -81,10 +81,7 @@ std::vector<RegionWork> findRegions(const SynthesizedStroke& stroke, const cv::M
   omega_all &= stroke.Q;
 
   const double length = std::max(1.0, stroke.shape.length());
-  const std::vector<float> w = stroke.shape.widths();
-  double mean_width = 0;
-  for (float x : w) mean_width += x;
-  mean_width = w.empty() ? 1.0 : mean_width / double(w.size());
+  const double mean_width = stroke.shape.samples.empty() ? 1.0 : meanWidth(stroke.shape);
   const double min_area = std::max<double>(p.min_region_pixels, std::pow(p.min_region_width * mean_width, 2));
   const int q_area = cv::countNonZero(stroke.Q);
   const float end_tol = static_cast<float>(std::clamp(0.5 * mean_width / length, 0.01, 0.25));

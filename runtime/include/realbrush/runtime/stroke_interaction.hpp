@@ -63,7 +63,6 @@ class InteractionIndex {
   const std::string& medium() const;
   int smearCount() const;
   int smudgeCount() const;
-  std::vector<std::string> exemplarNames() const;
   const std::vector<std::string>& skipped() const;
   const detail::InteractionData& data() const { return *data_; }
 
