@@ -52,10 +52,9 @@ PaintReport paintScript(const Script& script, LibraryIndex& library, Canvas& can
   for (const ScriptStroke& s : script.strokes) {
     try {
       library.medium(s.medium);
-      const bool interacts = s.tool == "smudge" || (options.smear && s.smear);
-      if (interacts && s.tool == "smudge" && library.interactions(s.medium).smudgeCount() == 0)
+      if (s.tool == "smudge" && library.interactions(s.medium).smudgeCount() == 0)
         throw IndexError("medium '" + s.medium + "' has no smudge exemplars to smudge with");
-      if (interacts) library.interactions(s.medium);
+      if (options.smear && s.smear) library.interactions(s.medium);
     } catch (const std::exception& e) {
       throw ScriptError("stroke " + std::to_string(s.index) + ": " + e.what());
     }
