@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <optional>
 #include <random>
 
 #include <opencv2/core.hpp>
@@ -39,6 +40,14 @@ SynthesizedStroke strokeAlong(cv::Point2f a, cv::Point2f b, float width, Rgb8 co
   q.width = width;
   q.seed = seed;
   return synthesizeStroke(media(), q, colour, {}, cv::Rect({0, 0}, canvas));
+}
+
+/// A finger's footprint along a line (no paint, §6.6).
+SynthesizedStroke fingerAlong(cv::Point2f a, cv::Point2f b, std::optional<float> width, cv::Size canvas) {
+  StrokeQuery q;
+  q.points = test::line(a, b);
+  q.width = width;
+  return strokeFootprint(media(), q, {}, cv::Rect({0, 0}, canvas));
 }
 
 /// Coverage over the stroke's rect from a canvas-sized mask.
@@ -202,10 +211,7 @@ TEST(Smudging, ChangesNothingOutsideItsFootprintAndDragsPaintAlong) {
   TiledCanvas canvas(kCanvas, kPaper);
   paintStroke(canvas, strokeAlong({260, 20}, {260, 380}, 40, {40, 40, 40}, kCanvas, 3));
   const cv::Mat before = labOf(canvas);
-  StrokeQuery q;
-  q.points = test::line({150, 200}, {450, 200});
-  q.width = 30;
-  const SynthesizedStroke f = strokeFootprint(media(), q, {}, cv::Rect({0, 0}, kCanvas));
+  const SynthesizedStroke f = fingerAlong({150, 200}, {450, 200}, 30.f, kCanvas);
   const InteractionReport r = smudge(canvas, f, interactions());
   ASSERT_EQ(r.regions.size(), 1u);
   const cv::Mat after = labOf(canvas);
@@ -227,9 +233,7 @@ TEST(Smudging, ChangesNothingOutsideItsFootprintAndDragsPaintAlong) {
 
 TEST(Smudging, WithoutSmudgeExemplarsIsAnError) {
   TiledCanvas canvas(kCanvas, kPaper);
-  StrokeQuery q;
-  q.points = test::line({150, 200}, {450, 200});
-  const SynthesizedStroke f = strokeFootprint(media(), q, {}, cv::Rect({0, 0}, kCanvas));
+  const SynthesizedStroke f = fingerAlong({150, 200}, {450, 200}, std::nullopt, kCanvas);
   EXPECT_THROW(smudge(canvas, f, InteractionIndex::empty("synthetic")), IndexError);
 }
 
@@ -238,10 +242,7 @@ TEST(Smudging, APhotographCountsAsPaint) {
   for (int y = 0; y < photo.rows; ++y)
     for (int x = 0; x < photo.cols; ++x) photo.at<cv::Vec3b>(y, x) = x < 300 ? cv::Vec3b(200, 60, 20) : cv::Vec3b(40, 200, 230);
   TiledCanvas canvas(kCanvas, photo);
-  StrokeQuery q;
-  q.points = test::line({200, 200}, {450, 200});
-  q.width = 30;
-  const SynthesizedStroke f = strokeFootprint(media(), q, {}, cv::Rect({0, 0}, kCanvas));
+  const SynthesizedStroke f = fingerAlong({200, 200}, {450, 200}, 30.f, kCanvas);
   const InteractionReport r = smudge(canvas, f, interactions());
   ASSERT_EQ(r.regions.size(), 1u);
   EXPECT_EQ(r.regions[0].kind, OverlapCase::Whole);
