@@ -21,3 +21,4 @@ if(RUNTIME_GEOMETRY_SOURCES OR RUNTIME_SYNTHESIS_SOURCES)
                         PRIVATE opencv_flann Eigen3::Eigen realbrush::db)
 endif()
 include(${CMAKE_CURRENT_SOURCE_DIR}/tools.cmake OPTIONAL)
+add_subdirectory(app)  # rb-paint-app (Qt6), runtime/app/README.md

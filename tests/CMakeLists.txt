@@ -5,3 +5,4 @@ foreach(dir samples db runtime/geometry runtime/synthesis runtime/interaction an
     add_subdirectory(${dir})
   endif()
 endforeach()
+add_subdirectory(runtime/app)  # rb-paint-app widget tests (offscreen Qt)

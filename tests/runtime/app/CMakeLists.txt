@@ -1,0 +1,33 @@
+# tests/runtime/app: rb-paint-app driven through its widgets (Qt offscreen). ctest prefix "app."
+if(TARGET realbrush_app)
+  find_package(Qt6 6.2 COMPONENTS Test)
+endif()
+if(TARGET realbrush_app AND Qt6Test_FOUND)
+  add_library(app_test_support STATIC app_test_support.cpp app_test_main.cpp)
+  target_compile_definitions(app_test_support PUBLIC REALBRUSH_APP_SHOTS_DIR="${CMAKE_CURRENT_BINARY_DIR}/shots")
+  target_link_libraries(app_test_support PUBLIC realbrush::app Qt6::Test GTest::gtest opencv_imgproc)
+
+  # On the synthetic test media, in memory: needs no fixture.
+  add_executable(app_tests app_synthetic_test.cpp ${PROJECT_SOURCE_DIR}/tests/runtime/synthesis/synthetic_media.cpp)
+  target_include_directories(app_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/runtime/synthesis
+                             ${PROJECT_SOURCE_DIR}/runtime/src/synthesis)
+  target_link_libraries(app_tests PRIVATE app_test_support opencv_imgcodecs)
+  gtest_discover_tests(app_tests TEST_PREFIX "app." DISCOVERY_MODE PRE_TEST
+                       PROPERTIES ENVIRONMENT QT_QPA_PLATFORM=offscreen TIMEOUT 300)
+
+  # On the extracted sample media: needs the sample_extracted fixture; compares with rb-paint.
+  add_executable(app_sample_tests app_sample_test.cpp)
+  target_compile_definitions(app_sample_tests PRIVATE RB_PAINT="$<TARGET_FILE:rb-paint>")
+  target_link_libraries(app_sample_tests PRIVATE app_test_support opencv_imgcodecs)
+  add_dependencies(app_sample_tests rb-paint)
+  add_test(NAME app.OnSampleMedia COMMAND app_sample_tests)
+  set_tests_properties(app.OnSampleMedia PROPERTIES FIXTURES_REQUIRED sample_extracted TIMEOUT 600
+                       ENVIRONMENT "QT_QPA_PLATFORM=offscreen;REALBRUSH_SAMPLES_DIR=${REALBRUSH_SAMPLES_DIR}")
+
+  add_test(NAME app.HelpDescribesTheCommandLine COMMAND rb-paint-app --help)
+  set_tests_properties(app.HelpDescribesTheCommandLine PROPERTIES ENVIRONMENT QT_QPA_PLATFORM=offscreen
+                       PASS_REGULAR_EXPRESSION "--size <WxH>.*--background <PHOTO>.*--session <SCRIPT>.*LIBRARY")
+  add_test(NAME app.BadSizeIsRefused COMMAND rb-paint-app --size 0x5)
+  set_tests_properties(app.BadSizeIsRefused PROPERTIES ENVIRONMENT QT_QPA_PLATFORM=offscreen
+                       PASS_REGULAR_EXPRESSION "--size 0x5: expected WxH")
+endif()

@@ -1,0 +1,173 @@
+// rb-paint-app on the extracted sample media (fixture sample_extracted): the library loads off
+// the GUI thread, mouse and tablet strokes paint, smear and smudge, and rb-paint re-renders
+// the saved session to the same pixels as the app's canvas.
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <string>
+
+#include <QApplication>
+#include <QElapsedTimer>
+#include <QSignalSpy>
+#include <QTest>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "app_test_support.hpp"
+#include "realbrush/app/canvas_view.hpp"
+#include "realbrush/app/main_window.hpp"
+
+namespace fs = std::filesystem;
+using namespace realbrush;
+using app::MainWindow;
+using test::mouseDrag;
+using test::segment;
+
+namespace {
+
+fs::path libraryFile() {
+  const char* dir = std::getenv("REALBRUSH_SAMPLES_DIR");
+  return fs::path(dir ? dir : "samples-out") / "extracted.rblib";
+}
+
+// Lab distance of a BGR pixel to a colour, for "moved towards the paint's colour".
+double labDistance(const cv::Vec3b& bgr, const cv::Vec3b& ref_bgr) {
+  cv::Mat a(1, 2, CV_8UC3);
+  a.at<cv::Vec3b>(0, 0) = bgr;
+  a.at<cv::Vec3b>(0, 1) = ref_bgr;
+  cv::Mat f, lab;
+  a.convertTo(f, CV_32FC3, 1.0 / 255);
+  cv::cvtColor(f, lab, cv::COLOR_BGR2Lab);
+  return cv::norm(lab.at<cv::Vec3f>(0, 0) - lab.at<cv::Vec3f>(0, 1));
+}
+
+}  // namespace
+
+TEST(AppOnSampleMedia, PaintsSmearsSmudgesAndRbPaintReRendersTheSession) {
+  ASSERT_TRUE(fs::exists(libraryFile())) << libraryFile();
+  MainWindow win(cv::Size(640, 440));
+  win.resize(720, 560);
+  win.show();
+  ASSERT_TRUE(QTest::qWaitForWindowExposed(&win));
+
+  // Loading happens on a worker: the call returns at once and the window keeps running.
+  QSignalSpy loaded(&win, &MainWindow::libraryLoaded);
+  QElapsedTimer load_timer;
+  load_timer.start();
+  win.openLibrary(QString::fromStdString(libraryFile().string()));
+  EXPECT_TRUE(win.loading());
+  test::saveShot(&win, "sample-loading");
+  ASSERT_TRUE(loaded.wait(300000));
+  const double load_ms = static_cast<double>(load_timer.elapsed());
+  ASSERT_TRUE(loaded.front().front().toBool()) << win.lastMessage().toStdString();
+  std::vector<std::string> names;
+  for (const auto& m : win.media()) {
+    EXPECT_TRUE(m.usable) << m.name << ": " << m.error;
+    names.push_back(m.name);
+    std::cout << "[app] medium " << m.name << ": " << m.exemplars << " shape, " << m.smear_exemplars << " smear, "
+              << m.smudge_exemplars << " smudge exemplars, loaded in " << m.load_ms << " ms\n";
+  }
+  std::cout << "[app] library loaded in " << load_ms << " ms (worker thread)\n";
+  for (const char* n : {"oil", "watercolor", "charcoal"})
+    EXPECT_NE(std::find(names.begin(), names.end(), n), names.end()) << n;
+
+  QWidget* view = win.canvasView();
+  std::vector<double> latency;
+  const auto stroke = [&](const std::vector<QPoint>& path) {
+    mouseDrag(view, path);
+    EXPECT_TRUE(win.lastOutcome().ok) << win.lastMessage().toStdString();
+    latency.push_back(win.lastStrokeLatencyMs());
+  };
+
+  // Watercolour washes, then oil across them (smears), charcoal, a tablet stroke.
+  ASSERT_TRUE(win.setMedium("watercolor"));
+  win.setColour(QColor(0x3a, 0x6f, 0xb0));
+  win.setBrushWidth(40);
+  stroke(segment({30, 90}, {610, 80}));
+  stroke(segment({30, 140}, {610, 135}));
+  ASSERT_TRUE(win.setMedium("oil"));
+  win.setColour(QColor(0xb0, 0x30, 0x20));
+  win.setBrushWidth(28);
+  stroke(segment({200, 40}, {230, 300}));
+  EXPECT_FALSE(win.lastOutcome().report.interactions.regions.empty()) << "the oil stroke smears into the washes";
+  win.setColour(QColor(0xe0, 0xb0, 0x30));
+  stroke(segment({360, 30}, {420, 280}));
+  ASSERT_TRUE(win.setMedium("charcoal"));
+  win.setColour(QColor(0x20, 0x20, 0x20));
+  win.setBrushWidth(16);
+  stroke(segment({40, 380}, {600, 330}));
+  ASSERT_TRUE(win.setMedium("oil"));
+  win.setColour(QColor(0x2a, 0x80, 0x40));
+  win.setBrushWidth(30);
+  {
+    const auto path = segment({60, 250}, {300, 410});
+    std::vector<double> p(path.size());
+    for (std::size_t i = 0; i < p.size(); ++i) p[i] = 0.3 + 0.7 * std::sin(3.14159 * double(i) / double(p.size() - 1));
+    test::tabletDrag(view, path, p);
+    ASSERT_TRUE(win.lastOutcome().ok) << win.lastMessage().toStdString();
+    latency.push_back(win.lastStrokeLatencyMs());
+  }
+
+  // A red oil bar on bare paper, then a finger dragged from inside it out over the paper.
+  win.setColour(QColor(0xc0, 0x20, 0x20));
+  win.setBrushWidth(30);
+  stroke(segment({500, 180}, {500, 300}));
+  const cv::Mat before_smudge = win.session().canvas().toBgr();
+  win.selectTool(app::Tool::Smudge);
+  win.setBrushWidth(26);
+  const auto finger = segment({485, 240}, {600, 240});
+  stroke(finger);
+  const cv::Mat after_smudge = win.session().canvas().toBgr();
+  const cv::Mat moved = test::changedMask(before_smudge, after_smudge);
+  EXPECT_GT(cv::countNonZero(moved), 100);
+  double far = 0;
+  cv::minMaxLoc(test::distanceToPath(moved.size(), finger), nullptr, &far, nullptr, nullptr, moved);
+  EXPECT_LT(far, 30.0) << "the finger changes nothing outside its footprint";
+  // Colour moved downstream: pixels right of the bar, along the finger, got nearer the red.
+  const cv::Vec3b red(0x20, 0x20, 0xc0);
+  int redder = 0, checked = 0;
+  for (int x = 525; x < 600; ++x) {
+    for (int y = 234; y <= 246; ++y) {
+      ++checked;
+      if (labDistance(after_smudge.at<cv::Vec3b>(y, x), red) + 2.0 < labDistance(before_smudge.at<cv::Vec3b>(y, x), red))
+        ++redder;
+    }
+  }
+  std::cout << "[app] smudge: " << cv::countNonZero(moved) << " px changed; " << redder << " of " << checked
+            << " px right of the bar moved towards its red\n";
+  EXPECT_GT(redder, checked / 10);
+  win.selectTool(app::Tool::Paint);
+
+  std::sort(latency.begin(), latency.end());
+  std::cout << "[app] pen-up to displayed stroke: median " << latency[latency.size() / 2] << " ms, max "
+            << latency.back() << " ms over " << latency.size() << " strokes (640x440 canvas)\n";
+  const std::string shot = test::saveShot(&win, "sample-painting");
+  std::cout << "[app] screenshot " << shot << "\n";
+
+  // The session through rb-paint gives the app's pixels exactly.
+  const fs::path dir = fs::path(test::shotsDir()) / "roundtrip";
+  fs::create_directories(dir);
+  const fs::path script = dir / "session.json", app_png = dir / "app.png", cli_png = dir / "rb-paint.png";
+  fs::remove(cli_png);
+  ASSERT_TRUE(win.saveSession(QString::fromStdString(script.string())));
+  ASSERT_TRUE(win.savePng(QString::fromStdString(app_png.string())));
+  const std::string cmd = std::string(RB_PAINT) + " '" + script.string() + "' --library '" + libraryFile().string() +
+                          "' -o '" + cli_png.string() + "'";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  const cv::Mat a = cv::imread(app_png.string(), cv::IMREAD_COLOR), b = cv::imread(cli_png.string(), cv::IMREAD_COLOR);
+  ASSERT_FALSE(a.empty());
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_EQ(test::maxAbsDiff(a, b), 0) << "rb-paint on the saved script differs from the app's canvas";
+  EXPECT_EQ(test::maxAbsDiff(a, win.session().canvas().toBgr()), 0);
+  EXPECT_LE(test::maxAbsDiff(a, test::displayedBgr(win)), 1) << "the view shows the canvas";
+
+  // Undo of the smudge gives back the exact canvas before it.
+  win.undo();
+  EXPECT_EQ(test::maxAbsDiff(win.session().canvas().toBgr(), before_smudge), 0);
+}

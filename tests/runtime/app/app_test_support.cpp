@@ -1,0 +1,98 @@
+#include "app_test_support.hpp"
+
+#include <cmath>
+#include <filesystem>
+
+#include <QApplication>
+#include <QImage>
+#include <QPixmap>
+#include <QPointingDevice>
+#include <QTabletEvent>
+#include <QTest>
+#include <QWidget>
+
+#include <opencv2/imgproc.hpp>
+
+#include "realbrush/app/canvas_view.hpp"
+#include "realbrush/app/main_window.hpp"
+
+namespace realbrush::test {
+
+void mouseDrag(QWidget* w, const std::vector<QPoint>& points) {
+  QTest::mousePress(w, Qt::LeftButton, Qt::NoModifier, points.front());
+  for (std::size_t i = 1; i < points.size(); ++i) QTest::mouseMove(w, points[i]);
+  QTest::mouseRelease(w, Qt::LeftButton, Qt::NoModifier, points.back());
+}
+
+void tabletDrag(QWidget* w, const std::vector<QPoint>& points, const std::vector<double>& pressure) {
+  // A pen that reports pressure, as a Wacom tablet's stylus does.
+  static const QPointingDevice pen(QStringLiteral("test pen"), 4242, QInputDevice::DeviceType::Stylus,
+                                   QPointingDevice::PointerType::Pen,
+                                   QInputDevice::Capability::Position | QInputDevice::Capability::Pressure, 1, 2);
+  const auto send = [&](QEvent::Type type, std::size_t i, Qt::MouseButton button, Qt::MouseButtons buttons) {
+    const QPointF pos(points[i]);
+    QTabletEvent ev(type, &pen, pos, w->mapToGlobal(pos), pressure[i], 0.f, 0.f, 0.f, 0.0, 0.f, Qt::NoModifier,
+                    button, buttons);
+    QApplication::sendEvent(w, &ev);
+  };
+  send(QEvent::TabletPress, 0, Qt::LeftButton, Qt::LeftButton);
+  for (std::size_t i = 1; i < points.size(); ++i) send(QEvent::TabletMove, i, Qt::NoButton, Qt::LeftButton);
+  send(QEvent::TabletRelease, points.size() - 1, Qt::LeftButton, Qt::NoButton);
+}
+
+std::vector<QPoint> segment(QPoint a, QPoint b, int step) {
+  std::vector<QPoint> out;
+  const double len = std::hypot(b.x() - a.x(), b.y() - a.y());
+  const int n = std::max(1, static_cast<int>(len / step));
+  for (int i = 0; i <= n; ++i) {
+    const double t = double(i) / n;
+    out.emplace_back(static_cast<int>(std::lround(a.x() + t * (b.x() - a.x()))),
+                     static_cast<int>(std::lround(a.y() + t * (b.y() - a.y()))));
+  }
+  return out;
+}
+
+cv::Mat changedMask(const cv::Mat& a, const cv::Mat& b) {
+  cv::Mat d;
+  cv::absdiff(a, b, d);
+  cv::Mat ch[3];
+  cv::split(d, ch);
+  return (ch[0] > 0) | (ch[1] > 0) | (ch[2] > 0);
+}
+
+int maxAbsDiff(const cv::Mat& a, const cv::Mat& b) {
+  cv::Mat d;
+  cv::absdiff(a, b, d);
+  double mx = 0;
+  cv::minMaxLoc(d.reshape(1), nullptr, &mx);
+  return static_cast<int>(mx);
+}
+
+cv::Mat distanceToPath(cv::Size size, const std::vector<QPoint>& points) {
+  cv::Mat path(size, CV_8UC1, cv::Scalar(255));
+  for (std::size_t i = 1; i < points.size(); ++i)
+    cv::line(path, {points[i - 1].x(), points[i - 1].y()}, {points[i].x(), points[i].y()}, cv::Scalar(0), 1);
+  cv::Mat dist;
+  cv::distanceTransform(path, dist, cv::DIST_L2, cv::DIST_MASK_PRECISE);
+  return dist;
+}
+
+std::string shotsDir() {
+  const std::string dir = REALBRUSH_APP_SHOTS_DIR;
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+std::string saveShot(QWidget* w, const std::string& name) {
+  const std::string path = shotsDir() + "/" + name + ".png";
+  w->grab().save(QString::fromStdString(path));
+  return path;
+}
+
+cv::Mat displayedBgr(app::MainWindow& win) {
+  QImage img = win.canvasView()->image().convertToFormat(QImage::Format_BGR888);
+  cv::Mat view(img.height(), img.width(), CV_8UC3, img.bits(), static_cast<std::size_t>(img.bytesPerLine()));
+  return view.clone();
+}
+
+}  // namespace realbrush::test
