@@ -26,7 +26,7 @@ if(TARGET realbrush_app AND Qt6Test_FOUND)
 
   add_test(NAME app.HelpDescribesTheCommandLine COMMAND rb-paint-app --help)
   set_tests_properties(app.HelpDescribesTheCommandLine PROPERTIES ENVIRONMENT QT_QPA_PLATFORM=offscreen
-                       PASS_REGULAR_EXPRESSION "--size <WxH>.*--background <PHOTO>.*--session <SCRIPT>.*LIBRARY")
+                       PASS_REGULAR_EXPRESSION "\\[LIBRARY\\](.|\n)*--size <WxH>(.|\n)*--background <PHOTO>(.|\n)*--session <SCRIPT>")
   add_test(NAME app.BadSizeIsRefused COMMAND rb-paint-app --size 0x5)
   set_tests_properties(app.BadSizeIsRefused PROPERTIES ENVIRONMENT QT_QPA_PLATFORM=offscreen
                        PASS_REGULAR_EXPRESSION "--size 0x5: expected WxH")

@@ -52,7 +52,7 @@ double labDistance(const cv::Vec3b& bgr, const cv::Vec3b& ref_bgr) {
 TEST(AppOnSampleMedia, PaintsSmearsSmudgesAndRbPaintReRendersTheSession) {
   ASSERT_TRUE(fs::exists(libraryFile())) << libraryFile();
   MainWindow win(cv::Size(640, 440));
-  win.resize(720, 560);
+  win.resize(880, 580);
   win.show();
   ASSERT_TRUE(QTest::qWaitForWindowExposed(&win));
 
@@ -78,11 +78,12 @@ TEST(AppOnSampleMedia, PaintsSmearsSmudgesAndRbPaintReRendersTheSession) {
     EXPECT_NE(std::find(names.begin(), names.end(), n), names.end()) << n;
 
   QWidget* view = win.canvasView();
-  std::vector<double> latency;
+  std::vector<double> latency, paint_ms;
   const auto stroke = [&](const std::vector<QPoint>& path) {
     mouseDrag(view, path);
     EXPECT_TRUE(win.lastOutcome().ok) << win.lastMessage().toStdString();
     latency.push_back(win.lastStrokeLatencyMs());
+    paint_ms.push_back(win.lastOutcome().milliseconds);
   };
 
   // Watercolour washes, then oil across them (smears), charcoal, a tablet stroke.
@@ -112,6 +113,7 @@ TEST(AppOnSampleMedia, PaintsSmearsSmudgesAndRbPaintReRendersTheSession) {
     test::tabletDrag(view, path, p);
     ASSERT_TRUE(win.lastOutcome().ok) << win.lastMessage().toStdString();
     latency.push_back(win.lastStrokeLatencyMs());
+    paint_ms.push_back(win.lastOutcome().milliseconds);
   }
 
   // A red oil bar on bare paper, then a finger dragged from inside it out over the paper.
@@ -145,8 +147,11 @@ TEST(AppOnSampleMedia, PaintsSmearsSmudgesAndRbPaintReRendersTheSession) {
   win.selectTool(app::Tool::Paint);
 
   std::sort(latency.begin(), latency.end());
+  std::sort(paint_ms.begin(), paint_ms.end());
   std::cout << "[app] pen-up to displayed stroke: median " << latency[latency.size() / 2] << " ms, max "
-            << latency.back() << " ms over " << latency.size() << " strokes (640x440 canvas)\n";
+            << latency.back() << " ms over " << latency.size() << " strokes (640x440 canvas); of which paintScript "
+            << "median " << paint_ms[paint_ms.size() / 2] << " ms, max " << paint_ms.back() << " ms\n";
+  QTest::qWait(50);  // let the status bar lay out before the screenshot
   const std::string shot = test::saveShot(&win, "sample-painting");
   std::cout << "[app] screenshot " << shot << "\n";
 

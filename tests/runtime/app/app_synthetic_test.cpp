@@ -277,3 +277,39 @@ TEST(AppStart, NoLibraryMeansNoStrokeAndSaysSo) {
   EXPECT_EQ(win.session().strokeCount(), 0u);
   EXPECT_NE(win.lastMessage().indexOf("library"), -1);
 }
+
+TEST(AppFiles, PhotoBackgroundIsSavedInTheSessionAndReopensToTheSamePixels) {
+  const fs::path dir = tempDir("photo");
+  cv::Mat photo(150, 240, CV_8UC3);
+  for (int y = 0; y < photo.rows; ++y)
+    for (int x = 0; x < photo.cols; ++x) photo.at<cv::Vec3b>(y, x) = cv::Vec3b(uchar(x), uchar(120), uchar(2 * y));
+  const fs::path photo_file = dir / "photo.png";
+  ASSERT_TRUE(cv::imwrite(photo_file.string(), photo));
+
+  Window w;
+  app::Background bg;
+  bg.photo = photo_file;
+  ASSERT_TRUE(w.win.newCanvas(cv::Size(480, 300), bg)) << w.win.lastMessage().toStdString();
+  EXPECT_TRUE(w.win.session().canvas().backgroundIsPaint());
+  const cv::Mat bare = w.bgr();
+  cv::Mat resized;
+  cv::resize(photo, resized, cv::Size(480, 300), 0, 0, cv::INTER_AREA);
+  EXPECT_EQ(test::maxAbsDiff(bare, resized), 0) << "the photo, resized as rb-paint resizes it";
+  mouseDrag(w.view(), segment({60, 100}, {400, 200}));
+  ASSERT_TRUE(w.win.lastOutcome().ok) << w.win.lastMessage().toStdString();
+  const cv::Mat painted = w.bgr();
+
+  const fs::path file = dir / "session.json";
+  ASSERT_TRUE(w.win.saveSession(QString::fromStdString(file.string())));
+  const nlohmann::json j = nlohmann::json::parse(std::ifstream(file));
+  EXPECT_EQ(fs::path(j["canvas"]["background"].get<std::string>()), fs::absolute(photo_file));
+  ASSERT_TRUE(w.win.newCanvas(cv::Size(100, 100), {}));
+  ASSERT_TRUE(w.win.openSession(QString::fromStdString(file.string()))) << w.win.lastMessage().toStdString();
+  EXPECT_EQ(test::maxAbsDiff(painted, w.bgr()), 0);
+
+  // A photo that is not there: refused by name, the canvas stays.
+  bg.photo = dir / "gone.jpg";
+  EXPECT_FALSE(w.win.newCanvas(cv::Size(200, 200), bg));
+  EXPECT_NE(w.win.lastMessage().indexOf("gone.jpg"), -1);
+  EXPECT_EQ(w.win.session().strokeCount(), 1u);
+}
