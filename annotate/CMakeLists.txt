@@ -4,6 +4,7 @@ add_library(realbrush_annotate STATIC
   src/spine.cpp
   src/shape.cpp
   src/pair.cpp
+  src/footprint.cpp
   src/library.cpp
   src/overlay.cpp)
 add_library(realbrush::annotate ALIAS realbrush_annotate)

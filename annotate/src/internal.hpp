@@ -43,4 +43,24 @@ runtime::Polyline clipToSize(const runtime::Polyline& p, cv::Size size);
 std::string rectJson(const cv::Rect& r);
 cv::Mat toMask8(const cv::Mat& m);  ///< 0/255
 
+/// How a medium's pigment mixes with the paper, judged on light tints (footprint.cpp).
+struct PigmentLaw {
+  bool subtractive = false;  ///< transparent (densities add) rather than opaque (covers paper)
+  cv::Vec3f full{0, 0, 0};   ///< B's median optical density (subtractive) or drop 1 - colour
+  int tint_pixels = 0;       ///< pixels the law was judged on
+  double cover_residual = 0, filter_residual = 0;  ///< mean 1 - cos of each law's direction
+};
+PigmentLaw pigmentLaw(const cv::Mat& before, const cv::Mat& after, const cv::Mat& B, const cv::Mat& tints);
+
+/// The smudge footprint from the aligned before/after colour (flat-fielded CV_32FC3), B and
+/// the finger's rough spine (crop frame). Throws ExtractError when the spine misses B.
+struct Footprint {
+  cv::Mat mask;              ///< CV_8UC1 0/255, before component selection
+  PigmentLaw law;
+  float left = 0, right = 0; ///< band edges, px along the spine's normal (left < 0 < right); 0 if unmeasured
+  int exit_sample = -1, trail_samples = 0;
+};
+Footprint smudgeFootprint(const cv::Mat& after, const cv::Mat& before, const cv::Mat& B,
+                          const runtime::Polyline& spine, const ExtractParams& p);
+
 }  // namespace realbrush::annotate::detail

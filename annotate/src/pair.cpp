@@ -210,7 +210,7 @@ PairResult extractPair(const cv::Mat& photo_in, const cv::Mat& before_in, const 
   const cv::Mat paint = Ls < thr;
 
   // "Before" photo of the background stroke, aligned to this one.
-  cv::Mat Lb;
+  cv::Mat Lb, Cb;  // lightness and flat-fielded colour of the aligned "before" photo
   if (!before_in.empty()) {
     const cv::Mat before = detail::toBgr8(before_in);
     const int pad = 48;
@@ -237,6 +237,7 @@ PairResult extractPair(const cv::Mat& photo_in, const cv::Mat& before_in, const 
     cv::Mat warped;
     cv::warpPerspective(bcol, warped, H, region.size(), cv::INTER_LINEAR, cv::BORDER_REPLICATE);
     Lb = lightnessOf(warped);
+    Cb = warped;
     r.before_aligned = Lb;
   }
 
@@ -313,41 +314,8 @@ PairResult extractPair(const cv::Mat& photo_in, const cv::Mat& before_in, const 
     } else {
       if (Lb.empty())
         throw ExtractError("smudge exemplar without a 'before' photo needs a foreground mask");
-      cv::Mat diff;
-      cv::absdiff(r.lightness, Lb, diff);
-      cv::GaussianBlur(diff, diff, cv::Size(0, 0), 3.0);  // streaks of a smudge are thin: pool them
-      const double contrast = std::max(5.0, lv.paper - lv.stroke);
-      cv::Mat Fraw = diff > p.smudge_difference * contrast;
-      // The smudge shows as separate pieces (lightened streaks inside B, the trail below
-      // it): every piece the finger's spine runs through, closed into one footprint.
-      cv::morphologyEx(Fraw, Fraw, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_ELLIPSE, {7, 7}));
-      cv::Mat pieces = componentsOnSpine(Fraw, fsp, "foreground (smudge) stroke");
-      const cv::Mat visible = pieces.clone();
-      for (int k : {21, 41, 61}) {
-        cv::Mat closed, lab;
-        cv::morphologyEx(pieces, closed, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_ELLIPSE, {k, k}));
-        const bool one = cv::connectedComponents(closed, lab, 8) <= 2;
-        if (one || k == 61) { pieces = closed; break; }
-      }
-      // Inside the background stroke a smudge barely changes lightness, so the difference
-      // misses the finger's path through it: add the band the spine sweeps at the visible
-      // trail's width, where the after photo holds pigment.
-      cv::Mat dist;
-      cv::distanceTransform(visible, dist, cv::DIST_L2, 3);
-      std::vector<float> hw;
-      for (const auto& q : runtime::resampleBySpacing(fsp, 2.0)) {
-        const int x = cvRound(q.x), y = cvRound(q.y);
-        if (x >= 0 && y >= 0 && x < dist.cols && y < dist.rows && dist.at<float>(y, x) > 0) hw.push_back(dist.at<float>(y, x));
-      }
-      if (hw.size() >= 5) {
-        std::sort(hw.begin(), hw.end());
-        const float half = hw[hw.size() / 2];
-        cv::Mat band = cv::Mat::zeros(pieces.size(), CV_8UC1);
-        std::vector<cv::Point> pts;
-        for (const auto& q : fsp) pts.emplace_back(cvRound(q.x), cvRound(q.y));
-        cv::polylines(band, pts, false, cv::Scalar(255), std::max(3, static_cast<int>(std::lround(2 * half))), cv::LINE_8);
-        pieces |= band & paint;
-      }
+      const detail::Footprint fp = detail::smudgeFootprint(colour, Cb, B, fsp, p);
+      const cv::Mat pieces = componentsOnSpine(fp.mask, fsp, "foreground (smudge) stroke");
       F = detail::selectStroke(pieces, fsp, p, "foreground (smudge) stroke");
     }
   }

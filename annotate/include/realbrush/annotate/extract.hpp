@@ -38,7 +38,9 @@ struct ExtractParams {
   int join_distance = 3;             ///< px: mask components this close to the main one join it
   double min_stroke_pixels = 150;    ///< a smaller mask is "too small" (px)
   double smear_density_threshold = 0.25;  ///< relative pigment density for F and B (smear)
-  double smudge_difference = 0.06;   ///< fraction of the stroke contrast a smudge must change
+  /// Smudge footprint: where the pigment left is at least this fraction of the background
+  /// stroke's full density (the same definition as the sample media's masks; 0.01..0.5).
+  double footprint_density = 0.08;
   /// A smudge's finger runs on past its last visible trace: this fraction of its spine may
   /// lie beyond the foreground mask's ends (0..0.9).
   double smudge_overshoot = 0.6;

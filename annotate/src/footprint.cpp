@@ -1,0 +1,233 @@
+// The smudge footprint F (§4.2): where the finger passed and pigment is left, from the
+// "before" and "after" photos and the finger's rough spine.
+//
+// Two parts. Downstream of the background stroke B the finger lays the pigment it picked up:
+// the trail is where the after photo holds more pigment than the before photo. Inside B a
+// smudge hardly changes the photo (dense paint stays dense), so the footprint there is the
+// band the finger sweeps, its width measured on the trail where it leaves B.
+#include <algorithm>
+#include <cmath>
+
+#include <opencv2/imgproc.hpp>
+
+#include "internal.hpp"
+
+namespace realbrush::annotate::detail {
+
+namespace {
+
+cv::Vec3f opticalDensity(const cv::Vec3f& c) {
+  cv::Vec3f od;
+  for (int k = 0; k < 3; ++k) od[k] = -std::log(std::clamp(c[k], 0.02f, 1.5f));
+  return od;
+}
+
+cv::Vec3f drop(const cv::Vec3f& c) { return cv::Vec3f(1, 1, 1) - c; }
+
+float cosine(const cv::Vec3f& a, const cv::Vec3f& b) {
+  const float n = std::sqrt(a.dot(a) * b.dot(b));
+  return n > 1e-9f ? a.dot(b) / n : 1.0f;
+}
+
+float median(std::vector<float> v) {
+  if (v.empty()) return 0;
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
+
+/// Pigment density relative to B's full density under the medium's mixing law, blurred a
+/// little (grain and JPEG noise).
+cv::Mat densityMap(const cv::Mat& colour, const PigmentLaw& law, double blur = 1.5) {
+  cv::Mat d(colour.size(), CV_32FC1);
+  const float norm = law.full.dot(law.full);
+  for (int y = 0; y < colour.rows; ++y) {
+    const cv::Vec3f* c = colour.ptr<cv::Vec3f>(y);
+    float* o = d.ptr<float>(y);
+    for (int x = 0; x < colour.cols; ++x) {
+      const cv::Vec3f v = law.subtractive ? opticalDensity(c[x]) : drop(c[x]);
+      o[x] = norm > 1e-9f ? v.dot(law.full) / norm : 0;
+    }
+  }
+  if (blur > 0) cv::GaussianBlur(d, d, cv::Size(0, 0), blur);
+  return d;
+}
+
+float bilinear(const cv::Mat& m, cv::Point2f q) {
+  const int x0 = static_cast<int>(std::floor(q.x)), y0 = static_cast<int>(std::floor(q.y));
+  if (x0 < 0 || y0 < 0 || x0 + 1 >= m.cols || y0 + 1 >= m.rows) return std::nanf("");
+  const float fx = q.x - x0, fy = q.y - y0;
+  const float* r0 = m.ptr<float>(y0);
+  const float* r1 = m.ptr<float>(y0 + 1);
+  return (1 - fy) * ((1 - fx) * r0[x0] + fx * r0[x0 + 1]) + fy * ((1 - fx) * r1[x0] + fx * r1[x0 + 1]);
+}
+
+/// Where the averaged cross profile of the trail reaches zero on one side. The finger's
+/// contact falls off towards its edge and so does the pigment it carries there, so the
+/// deposit falls off about as the square of the contact: √profile is extrapolated linearly
+/// from where it is 60% of its peak to where it is 25%.
+float edgeOf(const std::vector<float>& prof, int centre, int step, float peak) {
+  const float sp = std::sqrt(std::max(peak, 1e-6f));
+  int hi = -1, lo = -1;
+  for (int i = centre; i >= 0 && i < static_cast<int>(prof.size()); i += step) {
+    const float s = std::sqrt(std::max(prof[i], 0.0f));
+    if (hi < 0 && s < 0.5f * sp) hi = i;
+    if (s < 0.15f * sp) { lo = i; break; }
+  }
+  if (hi < 0 || lo < 0 || lo == hi) return lo >= 0 ? static_cast<float>(lo - centre) : std::nanf("");
+  const float shi = std::sqrt(std::max(prof[hi], 0.0f)), slo = std::sqrt(std::max(prof[lo], 0.0f));
+  if (shi - slo < 1e-6f) return static_cast<float>(lo - centre);
+  // Line through (hi, shi) and (lo, slo); where it reaches 0.
+  const float zero = static_cast<float>(lo) + (static_cast<float>(lo - hi)) * slo / (shi - slo);
+  return zero - static_cast<float>(centre);
+}
+
+}  // namespace
+
+PigmentLaw pigmentLaw(const cv::Mat& before, const cv::Mat& after, const cv::Mat& B, const cv::Mat& trail) {
+  PigmentLaw law;
+  std::vector<float> dr[3], od[3];
+  for (int y = 0; y < before.rows; ++y) {
+    const cv::Vec3f* c = before.ptr<cv::Vec3f>(y);
+    const uchar* m = B.ptr<uchar>(y);
+    for (int x = 0; x < before.cols; ++x)
+      if (m[x]) {
+        const cv::Vec3f d = drop(c[x]), o = opticalDensity(c[x]);
+        for (int k = 0; k < 3; ++k) { dr[k].push_back(d[k]); od[k].push_back(o[k]); }
+      }
+  }
+  cv::Vec3f full_drop, full_od;
+  for (int k = 0; k < 3; ++k) { full_drop[k] = median(dr[k]); full_od[k] = median(od[k]); }
+  // Light tints tell the mixing laws apart: an opaque medium covers the paper (the colour
+  // moves on a straight line from paper to pigment), a transparent one filters it (optical
+  // densities scale). Whichever keeps the tints' direction closer to the full stroke's.
+  double wc = 0, ws = 0, w = 0;
+  for (int y = 0; y < after.rows; ++y) {
+    const cv::Vec3f* c = after.ptr<cv::Vec3f>(y);
+    const uchar* m = trail.ptr<uchar>(y);
+    for (int x = 0; x < after.cols; ++x)
+      if (m[x]) {
+        const cv::Vec3f d = drop(c[x]);
+        const float weight = std::max(0.0f, d.dot(full_drop)) / std::max(1e-6f, full_drop.dot(full_drop));
+        wc += weight * (1 - cosine(d, full_drop));
+        ws += weight * (1 - cosine(opticalDensity(c[x]), full_od));
+        w += weight;
+      }
+  }
+  law.tint_pixels = cv::countNonZero(trail);
+  law.cover_residual = w > 0 ? wc / w : 0;
+  law.filter_residual = w > 0 ? ws / w : 0;
+  law.subtractive = w > 0 && law.filter_residual < law.cover_residual;
+  law.full = law.subtractive ? full_od : full_drop;
+  return law;
+}
+
+Footprint smudgeFootprint(const cv::Mat& after, const cv::Mat& before, const cv::Mat& B,
+                          const runtime::Polyline& spine, const ExtractParams& p) {
+  Footprint fp;
+  cv::Mat Bgrow;  // the before photo is aligned to a px or two
+  cv::dilate(B, Bgrow, cv::getStructuringElement(cv::MORPH_ELLIPSE, {7, 7}));
+
+  // Tints for the mixing law: what the smudge added outside B, first judged as cover.
+  PigmentLaw cover;
+  {
+    std::vector<float> dr[3];
+    for (int y = 0; y < before.rows; ++y) {
+      const cv::Vec3f* c = before.ptr<cv::Vec3f>(y);
+      const uchar* m = B.ptr<uchar>(y);
+      for (int x = 0; x < before.cols; ++x)
+        if (m[x])
+          for (int k = 0; k < 3; ++k) dr[k].push_back(1 - c[x][k]);
+    }
+    for (int k = 0; k < 3; ++k) cover.full[k] = median(dr[k]);
+  }
+  const cv::Mat added0 = densityMap(after, cover) - densityMap(before, cover);
+  const cv::Mat tints = (added0 > 2 * p.footprint_density) & ~Bgrow;
+  fp.law = pigmentLaw(before, after, B, tints);
+
+  const cv::Mat Da = densityMap(after, fp.law), Db = densityMap(before, fp.law);
+  const cv::Mat added = Da - Db;
+  // The cross profile is averaged along the trail, so it needs no blur (blur would widen it).
+  const cv::Mat added_sharp = densityMap(after, fp.law, 0) - densityMap(before, fp.law, 0);
+  const float thr = static_cast<float>(p.footprint_density);
+
+  // The finger's path: the rough spine smoothed hard (a person's line wobbles by a few px).
+  runtime::Polyline sp = runtime::resampleBySpacing(spine, 8.0);
+  sp = runtime::resampleBySpacing(runtime::smoothPolyline(sp, 30), 2.0);
+  const int n = static_cast<int>(sp.size());
+  std::vector<cv::Point2f> nrm(n);
+  for (int k = 0; k < n; ++k) {
+    const cv::Point2f t = sp[std::min(n - 1, k + 2)] - sp[std::max(0, k - 2)];
+    const float len = std::max(1e-6f, static_cast<float>(cv::norm(t)));
+    nrm[k] = cv::Point2f(-t.y / len, t.x / len);
+  }
+  auto inside = [](const cv::Mat& m, cv::Point2f q) {
+    const int x = cvRound(q.x), y = cvRound(q.y);
+    return x >= 0 && y >= 0 && x < m.cols && y < m.rows && m.at<uchar>(y, x) != 0;
+  };
+  int last_in_b = -1;
+  for (int k = 0; k < n; ++k)
+    if (inside(Bgrow, sp[k])) last_in_b = k;
+  if (last_in_b < 0) throw ExtractError("smudge footprint: the finger's spine does not cross the background stroke");
+  fp.exit_sample = last_in_b;
+
+  // Trail cross profile, averaged over the trail's first stretch (up to 120 px) while it holds pigment.
+  const int R = static_cast<int>(std::ceil(std::hypot(after.cols, after.rows) / 4));
+  std::vector<float> prof(2 * R + 1, 0.0f);
+  std::vector<int> cnt(2 * R + 1, 0);
+  int used = 0;
+  for (int k = last_in_b + 1; k < n && used < 60; ++k) {
+    const float c = bilinear(added, sp[k]);
+    if (!(c > thr)) {
+      if (used > 0) break;
+      continue;
+    }
+    ++used;
+    for (int j = -R; j <= R; ++j) {
+      const float v = bilinear(added_sharp, sp[k] + static_cast<float>(j) * nrm[k]);
+      if (!std::isfinite(v) || inside(Bgrow, sp[k] + static_cast<float>(j) * nrm[k])) continue;
+      prof[j + R] += v;
+      ++cnt[j + R];
+    }
+  }
+  for (int i = 0; i <= 2 * R; ++i) prof[i] = cnt[i] > 0 ? prof[i] / cnt[i] : 0.0f;
+  fp.trail_samples = used;
+
+  // Downstream of B: the trail, where the smudge added pigment.
+  cv::Mat F = (added > thr) & ~Bgrow;
+  if (used < 3)
+    throw ExtractError("smudge footprint: no trail past the background stroke to measure the finger's width "
+                       "(the finger's spine must run on into the trail; or give a foreground mask)");
+  float peak = 0;
+  int centre = R;
+  for (int j = -R / 4; j <= R / 4; ++j)
+    if (prof[j + R] > peak) { peak = prof[j + R]; centre = j + R; }
+  const float left = edgeOf(prof, centre, -1, peak), right = edgeOf(prof, centre, +1, peak);
+  if (!std::isfinite(left) || !std::isfinite(right))
+    throw ExtractError("smudge footprint: the trail's edges could not be found across the finger's path "
+                       "(give a foreground mask)");
+  fp.left = left + static_cast<float>(centre - R);
+  fp.right = right + static_cast<float>(centre - R);
+  // The band the finger swept inside B, on until both its edges are past B (B's far edge
+  // crosses the band at a slant).
+  std::vector<cv::Point> poly;
+  int end = last_in_b;
+  while (end + 1 < n && (inside(Bgrow, sp[end] + fp.left * nrm[end]) || inside(Bgrow, sp[end] + fp.right * nrm[end])))
+    ++end;
+  end = std::min(n - 1, end + 1);
+  for (int k = 0; k <= end; ++k) {
+    const cv::Point2f q = sp[k] + fp.left * nrm[k];
+    poly.emplace_back(cvRound(q.x), cvRound(q.y));
+  }
+  for (int k = end; k >= 0; --k) {
+    const cv::Point2f q = sp[k] + fp.right * nrm[k];
+    poly.emplace_back(cvRound(q.x), cvRound(q.y));
+  }
+  cv::Mat band = cv::Mat::zeros(after.size(), CV_8UC1);
+  cv::fillPoly(band, std::vector<std::vector<cv::Point>>{poly}, cv::Scalar(255), cv::LINE_8);
+  F |= band & (Da > thr);
+  cv::morphologyEx(F, F, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_ELLIPSE, {5, 5}));
+  fp.mask = F;
+  return fp;
+}
+
+}  // namespace realbrush::annotate::detail
