@@ -80,7 +80,11 @@ int main(int argc, char** argv) {
     return 1;
   }
   window->show();
-  if (parser.isSet(session_opt)) window->openSessionAfterLoad(parser.value(session_opt));
-  if (!parser.positionalArguments().isEmpty()) window->openLibrary(parser.positionalArguments().front());
+  if (!parser.positionalArguments().isEmpty()) {
+    if (parser.isSet(session_opt)) window->openSessionAfterLoad(parser.value(session_opt));
+    window->openLibrary(parser.positionalArguments().front());
+  } else if (parser.isSet(session_opt)) {
+    window->openSession(parser.value(session_opt));  // says that a library is needed first
+  }
   return app.exec();
 }

@@ -430,6 +430,7 @@ void MainWindow::setLibrary(LoadedLibrary lib) {
   const QString name = QFileInfo(q(lib.file.string())).fileName();
   library_label_->setText(tr("%1: %2").arg(name, summary.join(", ")));
   library_label_->setToolTip(q(lib.file.string()));
+  setWindowTitle(tr("RealBrush - %1").arg(name));
   updateControls();
   say(tr("Loaded %1 (%2 media) in %3 s").arg(name).arg(media_.size()).arg(lib.milliseconds / 1000.0, 0, 'f', 1));
 }
@@ -443,7 +444,7 @@ bool MainWindow::savePng(const QString& file) {
     showError(tr("Export PNG"), q(e.what()));
     return false;
   }
-  say(tr("Wrote %1").arg(file));
+  say(tr("Wrote %1").arg(QFileInfo(file).fileName()));
   return true;
 }
 
@@ -454,10 +455,7 @@ bool MainWindow::saveSession(const QString& file) {
     showError(tr("Save session"), q(e.what()));
     return false;
   }
-  say(tr("Wrote %1 (%2 strokes; rb-paint %1 --library %3 renders it)")
-          .arg(file)
-          .arg(session_->strokeCount())
-          .arg(q(session_->libraryFile().string())));
+  say(tr("Saved %1 (%2 strokes)").arg(QFileInfo(file).fileName()).arg(session_->strokeCount()));
   return true;
 }
 

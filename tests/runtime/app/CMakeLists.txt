@@ -31,3 +31,17 @@ if(TARGET realbrush_app AND Qt6Test_FOUND)
   set_tests_properties(app.BadSizeIsRefused PROPERTIES ENVIRONMENT QT_QPA_PLATFORM=offscreen
                        PASS_REGULAR_EXPRESSION "--size 0x5: expected WxH")
 endif()
+
+# End to end through a real X server: xdotool drags, Ctrl+S through the file dialog, rb-paint
+# renders the saved script. Registered only where xvfb-run, xauth and xdotool are installed.
+find_program(XVFB_RUN xvfb-run)
+find_program(XAUTH xauth)
+find_program(XDOTOOL xdotool)
+if(TARGET rb-paint-app AND XVFB_RUN AND XAUTH AND XDOTOOL)
+  add_test(NAME app.EndToEndUnderXvfb
+           COMMAND ${XVFB_RUN} -a -s "-screen 0 1024x768x24" ${CMAKE_CURRENT_SOURCE_DIR}/e2e_xvfb.sh
+                   $<TARGET_FILE:rb-paint-app> $<TARGET_FILE:rb-paint> ${REALBRUSH_SAMPLES_DIR}/extracted.rblib
+                   ${CMAKE_CURRENT_BINARY_DIR}/e2e)
+  set_tests_properties(app.EndToEndUnderXvfb PROPERTIES FIXTURES_REQUIRED sample_extracted TIMEOUT 180
+                       PASS_REGULAR_EXPRESSION "e2e: 1 stroke painted through X")
+endif()

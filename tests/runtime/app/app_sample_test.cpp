@@ -12,6 +12,7 @@
 #include <QElapsedTimer>
 #include <QSignalSpy>
 #include <QTest>
+#include <QTimer>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -63,8 +64,15 @@ TEST(AppOnSampleMedia, PaintsSmearsSmudgesAndRbPaintReRendersTheSession) {
   win.openLibrary(QString::fromStdString(libraryFile().string()));
   EXPECT_TRUE(win.loading());
   test::saveShot(&win, "sample-loading");
+  // The GUI thread keeps serving events meanwhile: a 20 ms timer keeps ticking.
+  int ticks = 0;
+  QTimer ticker;
+  QObject::connect(&ticker, &QTimer::timeout, [&] { ++ticks; });
+  ticker.start(20);
   ASSERT_TRUE(loaded.wait(300000));
+  ticker.stop();
   const double load_ms = static_cast<double>(load_timer.elapsed());
+  EXPECT_GT(ticks, static_cast<int>(load_ms / 20 / 4)) << "the event loop stalled while loading";
   ASSERT_TRUE(loaded.front().front().toBool()) << win.lastMessage().toStdString();
   std::vector<std::string> names;
   for (const auto& m : win.media()) {
