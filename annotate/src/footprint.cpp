@@ -29,15 +29,16 @@ float cosine(const cv::Vec3f& a, const cv::Vec3f& b) {
   return n > 1e-9f ? a.dot(b) / n : 1.0f;
 }
 
-float median(std::vector<float> v) {
+float percentile(std::vector<float> v, double q) {
   if (v.empty()) return 0;
-  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-  return v[v.size() / 2];
+  const size_t k = std::min(v.size() - 1, static_cast<size_t>(q * v.size()));
+  std::nth_element(v.begin(), v.begin() + k, v.end());
+  return v[k];
 }
 
 /// Pigment density relative to B's full density under the medium's mixing law, blurred a
 /// little (grain and JPEG noise).
-cv::Mat densityMap(const cv::Mat& colour, const PigmentLaw& law, double blur = 1.5) {
+cv::Mat densityMap(const cv::Mat& colour, const PigmentLaw& law, double blur = 1.0) {
   cv::Mat d(colour.size(), CV_32FC1);
   const float norm = law.full.dot(law.full);
   for (int y = 0; y < colour.rows; ++y) {
@@ -96,7 +97,9 @@ PigmentLaw pigmentLaw(const cv::Mat& before, const cv::Mat& after, const cv::Mat
       }
   }
   cv::Vec3f full_drop, full_od;
-  for (int k = 0; k < 3; ++k) { full_drop[k] = median(dr[k]); full_od[k] = median(od[k]); }
+  // Full density: what the stroke holds over most of its area. Not the median: granulation,
+  // streaks and paper showing through pull that below the stroke's body.
+  for (int k = 0; k < 3; ++k) { full_drop[k] = percentile(dr[k], 0.85); full_od[k] = percentile(od[k], 0.85); }
   // Light tints tell the mixing laws apart: an opaque medium covers the paper (the colour
   // moves on a straight line from paper to pigment), a transparent one filters it (optical
   // densities scale). Whichever keeps the tints' direction closer to the full stroke's.
@@ -138,7 +141,7 @@ Footprint smudgeFootprint(const cv::Mat& after, const cv::Mat& before, const cv:
         if (m[x])
           for (int k = 0; k < 3; ++k) dr[k].push_back(1 - c[x][k]);
     }
-    for (int k = 0; k < 3; ++k) cover.full[k] = median(dr[k]);
+    for (int k = 0; k < 3; ++k) cover.full[k] = percentile(dr[k], 0.5);
   }
   const cv::Mat added0 = densityMap(after, cover) - densityMap(before, cover);
   const cv::Mat tints = (added0 > 2 * p.footprint_density) & ~Bgrow;
@@ -207,19 +210,63 @@ Footprint smudgeFootprint(const cv::Mat& after, const cv::Mat& before, const cv:
                        "(give a foreground mask)");
   fp.left = left + static_cast<float>(centre - R);
   fp.right = right + static_cast<float>(centre - R);
+  // Where the finger lifted pigment inside B (media whose dense paint shows it), slide the
+  // band sideways onto it: a person's spine is off by a few px. (One shift for the whole way
+  // through B: separate shifts for its two halves were noisier on the sample media.)
+  std::vector<float> shift(n, 0.0f);
+  {
+    cv::Mat Bcore;
+    cv::erode(B, Bcore, cv::getStructuringElement(cv::MORPH_ELLIPSE, {7, 7}));
+    const cv::Mat lifted = Db - Da;
+    int first_in_b = -1;
+    for (int k = 0; k <= last_in_b; ++k)
+      if (inside(Bcore, sp[k])) { first_in_b = k; break; }
+    const int max_shift = std::max(2, static_cast<int>(0.15f * (fp.right - fp.left)));
+    const int l0 = static_cast<int>(std::lround(fp.left)), r0 = static_cast<int>(std::lround(fp.right));
+    auto bestShift = [&](int k0, int k1) {
+      std::vector<double> lp(2 * R + 1, 0.0);
+      std::vector<int> lc(2 * R + 1, 0);
+      for (int k = k0; k <= k1; ++k) {
+        if (!inside(Bcore, sp[k])) continue;
+        for (int j = -R; j <= R; ++j) {
+          const cv::Point2f q = sp[k] + static_cast<float>(j) * nrm[k];
+          const float v = inside(Bcore, q) ? bilinear(lifted, q) : std::nanf("");
+          if (!std::isfinite(v)) continue;
+          lp[j + R] += v;
+          ++lc[j + R];
+        }
+      }
+      auto score = [&](int sh) {
+        double in = 0;
+        for (int j = l0 + sh; j <= r0 + sh; ++j)
+          if (j >= -R && j <= R && lc[j + R] > 0) in += lp[j + R] / lc[j + R];
+        return in;
+      };
+      int best = 0;
+      double best_score = score(0);
+      for (int sh = -max_shift; sh <= max_shift; ++sh)
+        if (const double sc = score(sh); sc > best_score) { best_score = sc; best = sh; }
+      return static_cast<float>(best);
+    };
+    if (first_in_b >= 0 && last_in_b > first_in_b) {
+      fp.shift = bestShift(first_in_b, last_in_b);
+      std::fill(shift.begin(), shift.end(), fp.shift);
+    }
+  }
   // The band the finger swept inside B, on until both its edges are past B (B's far edge
   // crosses the band at a slant).
   std::vector<cv::Point> poly;
   int end = last_in_b;
-  while (end + 1 < n && (inside(Bgrow, sp[end] + fp.left * nrm[end]) || inside(Bgrow, sp[end] + fp.right * nrm[end])))
+  while (end + 1 < n && (inside(Bgrow, sp[end] + (fp.left + shift[end]) * nrm[end]) ||
+                          inside(Bgrow, sp[end] + (fp.right + shift[end]) * nrm[end])))
     ++end;
   end = std::min(n - 1, end + 1);
   for (int k = 0; k <= end; ++k) {
-    const cv::Point2f q = sp[k] + fp.left * nrm[k];
+    const cv::Point2f q = sp[k] + (fp.left + shift[k]) * nrm[k];
     poly.emplace_back(cvRound(q.x), cvRound(q.y));
   }
   for (int k = end; k >= 0; --k) {
-    const cv::Point2f q = sp[k] + fp.right * nrm[k];
+    const cv::Point2f q = sp[k] + (fp.right + shift[k]) * nrm[k];
     poly.emplace_back(cvRound(q.x), cvRound(q.y));
   }
   cv::Mat band = cv::Mat::zeros(after.size(), CV_8UC1);

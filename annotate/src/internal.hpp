@@ -46,7 +46,7 @@ cv::Mat toMask8(const cv::Mat& m);  ///< 0/255
 /// How a medium's pigment mixes with the paper, judged on light tints (footprint.cpp).
 struct PigmentLaw {
   bool subtractive = false;  ///< transparent (densities add) rather than opaque (covers paper)
-  cv::Vec3f full{0, 0, 0};   ///< B's median optical density (subtractive) or drop 1 - colour
+  cv::Vec3f full{0, 0, 0};   ///< B's full density (85th percentile): optical density (subtractive) or drop 1 - colour
   int tint_pixels = 0;       ///< pixels the law was judged on
   double cover_residual = 0, filter_residual = 0;  ///< mean 1 - cos of each law's direction
 };
@@ -57,7 +57,8 @@ PigmentLaw pigmentLaw(const cv::Mat& before, const cv::Mat& after, const cv::Mat
 struct Footprint {
   cv::Mat mask;              ///< CV_8UC1 0/255, before component selection
   PigmentLaw law;
-  float left = 0, right = 0; ///< band edges, px along the spine's normal (left < 0 < right); 0 if unmeasured
+  float left = 0, right = 0; ///< band edges on the trail, px along the spine's normal (left < 0 < right)
+  float shift = 0;           ///< sideways shift of the band inside B onto the lifted pigment (px)
   int exit_sample = -1, trail_samples = 0;
 };
 Footprint smudgeFootprint(const cv::Mat& after, const cv::Mat& before, const cv::Mat& B,
