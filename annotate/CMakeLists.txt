@@ -16,3 +16,4 @@ target_link_libraries(realbrush_annotate
 
 add_executable(rb-annotate tools/rb_annotate.cpp)
 target_link_libraries(rb-annotate PRIVATE realbrush::annotate CLI11::CLI11 opencv_imgcodecs)
+add_subdirectory(studio)  # rb-annotate-studio (Qt6)

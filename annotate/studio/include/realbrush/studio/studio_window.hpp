@@ -1,0 +1,160 @@
+// rb-annotate-studio's window: a library's media and exemplars on the left, the chosen
+// exemplar's photo with its marks in the centre (overlay of what extraction derived below
+// it), marks, threshold, Extract and Save on the right. Marks edits are undoable; nothing
+// is written to the library until Save or Extract. Every public slot is what a control or
+// menu does, so the tests drive the real paths.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+
+#include <QFutureWatcher>
+#include <QImage>
+#include <QMainWindow>
+#include <QString>
+#include <QThreadPool>
+
+#include "realbrush/db/library.hpp"
+#include "realbrush/studio/mark_view.hpp"
+#include "realbrush/studio/marks.hpp"
+
+class QAction;
+class QCheckBox;
+class QLabel;
+class QProgressBar;
+class QPushButton;
+class QRadioButton;
+class QSlider;
+class QTreeWidget;
+class QTreeWidgetItem;
+class QUndoStack;
+
+namespace realbrush::studio {
+
+class OverlayView;
+struct Prepared;
+struct Extracted;
+
+class StudioWindow : public QMainWindow {
+  Q_OBJECT
+
+ public:
+  explicit StudioWindow(QWidget* parent = nullptr);
+  ~StudioWindow() override;
+
+  /// Opens a library file (asking first about unsaved marks). False with a message box
+  /// and the status bar saying why when it cannot be opened.
+  bool openLibrary(const QString& file);
+  QString libraryFile() const;
+  /// Shows an exemplar (asking first about unsaved marks). False when the user cancelled
+  /// or there is no such exemplar. Its photo and overlay load on a worker: exemplarReady().
+  bool selectExemplar(std::int64_t id);
+  std::optional<std::int64_t> findExemplar(const QString& medium, const QString& name) const;
+  /// The exemplar shown, as last read from the library (state, failure reason).
+  const std::optional<db::Exemplar>& current() const { return current_; }
+
+  const Marks& marks() const { return marks_; }
+  /// Replaces the marks as one undo step named `what`.
+  void editMarks(const Marks& m, const QString& what);
+  bool dirty() const;
+  bool loading() const { return loading_; }
+  bool extracting() const { return extracting_; }
+  /// Lightness threshold in use (the override or the automatic one).
+  double threshold() const;
+  double autoThreshold() const { return auto_threshold_; }
+  /// Time the last extraction took in the worker (save + extract + overlay), s.
+  double lastExtractSeconds() const { return last_extract_s_; }
+  const QImage& overlay() const;
+  const QString& lastMessage() const { return last_message_; }
+  /// The message under the Extract button: the failure reason after a failed extraction.
+  QString resultText() const;
+
+  MarkView* markView() const { return view_; }
+  QSlider* thresholdSlider() const { return threshold_slider_; }
+  QTreeWidget* exemplarTree() const { return tree_; }
+  QUndoStack* undoStack() const { return undo_; }
+
+ public slots:
+  bool save();
+  /// Saves the marks and extracts this exemplar on a worker (extractionFinished()).
+  void extract();
+  void suggestSpine();
+  void reverseSpine();
+  void setTarget(realbrush::studio::SpineTarget t);
+  /// nullopt: automatic.
+  void setThreshold(std::optional<double> l_star);
+  void setTool(realbrush::studio::MarkTool t);
+
+ signals:
+  /// The exemplar's photo, threshold mask and (when extracted) overlay are shown.
+  void exemplarReady();
+  void extractionFinished(bool ok);
+
+ protected:
+  void closeEvent(QCloseEvent* e) override;
+
+ private:
+  friend class MarksCommand;
+  void buildUi();
+  void openLibraryDialog();
+  void fillTree();
+  void updateTreeItem(const db::Exemplar& e);
+  QTreeWidgetItem* itemFor(std::int64_t id) const;
+  void onTreeSelection(QTreeWidgetItem* now, QTreeWidgetItem* before);
+  /// true when it is fine to drop the current marks (saved, discarded, or none changed).
+  bool confirmLeave(const QString& doing);
+  void applyMarks(const Marks& m);  // from undo/redo: shows them, recomputes what depends
+  void startPrepare(bool with_overlay);
+  void onPrepared();
+  void onExtracted();
+  void refreshMask();
+  void updateControls();
+  void updateTitle();
+  void say(const QString& text, bool error = false);
+
+  std::optional<db::Library> lib_;
+  std::optional<db::Exemplar> current_;
+  Marks marks_;
+  QUndoStack* undo_ = nullptr;
+
+  // What the worker prepared for the current exemplar.
+  std::int64_t photo_capture_ = -1;
+  cv::Mat photo_;           // whole decoded capture, BGR (shared with workers, read-only)
+  cv::Rect lightness_region_;
+  cv::Mat lightness_;       // smoothed L* of lightness_region_
+  double auto_threshold_ = 50;
+  std::uint64_t generation_ = 0;
+  bool loading_ = false, extracting_ = false;
+  double last_extract_s_ = 0;
+  QString last_message_;
+
+  QThreadPool pool_;
+  QFutureWatcher<std::shared_ptr<Prepared>>* prepare_watch_ = nullptr;
+  QFutureWatcher<std::shared_ptr<Extracted>>* extract_watch_ = nullptr;
+
+  QTreeWidget* tree_ = nullptr;
+  MarkView* view_ = nullptr;
+  OverlayView* overlay_ = nullptr;
+  QLabel* info_ = nullptr;
+  QRadioButton* fg_button_ = nullptr;
+  QRadioButton* bg_button_ = nullptr;
+  QPushButton* reverse_button_ = nullptr;
+  QPushButton* suggest_button_ = nullptr;
+  QCheckBox* auto_box_ = nullptr;
+  QSlider* threshold_slider_ = nullptr;
+  QLabel* threshold_label_ = nullptr;
+  QCheckBox* mask_box_ = nullptr;
+  QPushButton* extract_button_ = nullptr;
+  QPushButton* save_button_ = nullptr;
+  QProgressBar* busy_ = nullptr;
+  QLabel* result_ = nullptr;
+  QAction* save_action_ = nullptr;
+  QAction* extract_action_ = nullptr;
+  QAction* draw_action_ = nullptr;
+  QAction* move_action_ = nullptr;
+  QAction* region_action_ = nullptr;
+  bool reverting_selection_ = false;
+};
+
+}  // namespace realbrush::studio
