@@ -6,3 +6,4 @@ foreach(dir samples db runtime/geometry runtime/synthesis runtime/interaction an
   endif()
 endforeach()
 add_subdirectory(runtime/app)  # rb-paint-app widget tests (offscreen Qt)
+add_subdirectory(annotate/studio)  # rb-annotate-studio widget tests (offscreen Qt)

@@ -1,0 +1,149 @@
+#include "studio_test_support.hpp"
+
+#include <cmath>
+#include <memory>
+
+#include <QAbstractButton>
+#include <QApplication>
+#include <QPixmap>
+#include <QTest>
+#include <QTimer>
+#include <QWidget>
+
+#include <opencv2/imgproc.hpp>
+
+#include "realbrush/db/library.hpp"
+#include "realbrush/studio/studio_window.hpp"
+
+namespace fs = std::filesystem;
+
+namespace realbrush::test {
+
+void mouseDrag(QWidget* w, const std::vector<QPoint>& points, Qt::MouseButton button) {
+  QTest::mousePress(w, button, Qt::NoModifier, points.front());
+  for (std::size_t i = 1; i < points.size(); ++i) {
+    // QTest::mouseMove sends no buttons; a drag needs them held in the event.
+    QMouseEvent ev(QEvent::MouseMove, QPointF(points[i]), w->mapToGlobal(QPointF(points[i])), Qt::NoButton, button,
+                   Qt::NoModifier);
+    QApplication::sendEvent(w, &ev);
+  }
+  QTest::mouseRelease(w, button, Qt::NoModifier, points.back());
+}
+
+std::vector<QPoint> toWidget(const studio::StudioWindow& win, const runtime::Polyline& capture_px) {
+  std::vector<QPoint> out;
+  for (const auto& p : capture_px) out.push_back(win.markView()->toWidget(p).toPoint());
+  return out;
+}
+
+bool waitIdle(studio::StudioWindow& win, int timeout_ms) {
+  return QTest::qWaitFor([&] { return !win.loading() && !win.extracting(); }, timeout_ms);
+}
+
+std::shared_ptr<bool> answerUnsavedBox(QMessageBox::StandardButton button) {
+  auto answered = std::make_shared<bool>(false);
+  auto* timer = new QTimer;
+  timer->setInterval(20);
+  QObject::connect(timer, &QTimer::timeout, [timer, answered, button] {
+    for (QWidget* w : QApplication::topLevelWidgets()) {
+      auto* box = qobject_cast<QMessageBox*>(w);
+      if (box && box->isVisible() && box->objectName() == QLatin1String("unsavedChanges")) {
+        *answered = true;
+        timer->stop();
+        timer->deleteLater();
+        box->button(button)->click();
+        return;
+      }
+    }
+  });
+  timer->start();
+  // Not answered within 10 s: the box never came; stop looking.
+  QTimer::singleShot(10000, timer, [timer] { timer->stop(); timer->deleteLater(); });
+  return answered;
+}
+
+fs::path tempLibraryPath(const std::string& name) {
+  const fs::path dir = REALBRUSH_STUDIO_TMP_DIR;
+  fs::create_directories(dir);
+  const fs::path f = dir / (name + ".rblib");
+  for (const char* suffix : {"", "-wal", "-shm"}) fs::remove(f.string() + suffix);
+  return f;
+}
+
+fs::path copyLibrary(const fs::path& src, const std::string& name) {
+  const fs::path f = tempLibraryPath(name);
+  fs::copy_file(src, f);
+  return f;
+}
+
+SyntheticLibrary makeSyntheticLibrary(const std::string& name) {
+  SyntheticLibrary s;
+  s.file = tempLibraryPath(name);
+  const cv::Size size(400, 220);
+  cv::Mat img(size, CV_8UC3, cv::Scalar(225, 235, 240));
+  for (int y = 0; y < img.rows; ++y)
+    for (int x = 0; x < img.cols; ++x) img.at<cv::Vec3b>(y, x) *= 0.85 + 0.15 * x / img.cols;  // uneven light
+  cv::Mat mask = cv::Mat::zeros(size, CV_8UC1);
+  for (int i = 0; i <= 100; ++i) {
+    const float t = i / 100.0f;
+    s.true_spine.emplace_back(90 + 240 * t, 125 - 50 * std::sin(3.14159f * t));
+  }
+  for (const auto& p : s.true_spine) cv::circle(mask, cv::Point(cvRound(p.x), cvRound(p.y)), 14, cv::Scalar(255), cv::FILLED);
+  img.setTo(cv::Scalar(120, 60, 30), mask);
+
+  db::Library lib = db::Library::create(s.file);
+  db::Medium m;
+  m.name = "synthetic";
+  m.description = "a test stroke";
+  const std::int64_t mid = lib.addMedium(m);
+  db::Capture c;
+  c.medium_id = mid;
+  c.bytes = db::encodePng(img);
+  c.format = "png";
+  c.width = size.width;
+  c.height = size.height;
+  c.source = "fake";
+  c.original_name = "synthetic.png";
+  const std::int64_t cid = lib.addCapture(c);
+  for (const char* n : {"stroke-1", "stroke-2"}) {
+    db::Exemplar e;
+    e.medium_id = mid;
+    e.capture_id = cid;
+    e.role = db::Role::Shape;
+    e.name = n;
+    e.annotation.region = cv::Rect(20, 20, 360, 180);
+    (n[7] == '1' ? s.first : s.second) = lib.addExemplar(e);
+  }
+  return s;
+}
+
+double maxDistanceTo(const runtime::Polyline& a, const runtime::Polyline& b) {
+  double worst = 0;
+  for (const auto& p : a) {
+    double best = 1e18;
+    for (std::size_t i = 0; i + 1 < b.size() || (b.size() == 1 && i == 0); ++i) {
+      const cv::Point2f u = b[i], v = b.size() == 1 ? b[i] : b[i + 1];
+      const cv::Point2f d = v - u;
+      const float len2 = d.dot(d);
+      const float t = len2 > 0 ? std::clamp((p - u).dot(d) / len2, 0.0f, 1.0f) : 0.0f;
+      const cv::Point2f q = u + t * d;
+      best = std::min(best, double(std::hypot(p.x - q.x, p.y - q.y)));
+    }
+    worst = std::max(worst, best);
+  }
+  return worst;
+}
+
+std::string shotsDir() {
+  const std::string dir = REALBRUSH_STUDIO_SHOTS_DIR;
+  fs::create_directories(dir);
+  return dir;
+}
+
+std::string saveShot(QWidget* w, const std::string& name) {
+  const std::string path = shotsDir() + "/" + name + ".png";
+  w->grab().save(QString::fromStdString(path));
+  return path;
+}
+
+}  // namespace realbrush::test

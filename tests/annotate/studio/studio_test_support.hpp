@@ -1,0 +1,56 @@
+// Helpers for driving rb-annotate-studio's widgets in tests: mouse drags through the real
+// event path, waiting for the workers, answering message boxes, a synthetic library.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <QMessageBox>
+#include <QPoint>
+
+#include "realbrush/runtime/geometry.hpp"
+
+class QWidget;
+
+namespace realbrush::studio {
+class StudioWindow;
+}
+
+namespace realbrush::test {
+
+/// Press at points[0], move through the rest, release at the last (QTest mouse events).
+void mouseDrag(QWidget* w, const std::vector<QPoint>& points, Qt::MouseButton button = Qt::LeftButton);
+/// Capture-px points as widget points under the view's current zoom (rounded to whole px).
+std::vector<QPoint> toWidget(const studio::StudioWindow& win, const runtime::Polyline& capture_px);
+/// Waits (processing events) until the window has no photo loading / extraction running.
+bool waitIdle(studio::StudioWindow& win, int timeout_ms = 60000);
+/// Answers the next "unsaved changes" box with `button` once it shows; returns a flag set
+/// when it was answered.
+std::shared_ptr<bool> answerUnsavedBox(QMessageBox::StandardButton button);
+
+/// A fresh path for a library file in the build tree (removed if it exists).
+std::filesystem::path tempLibraryPath(const std::string& name);
+/// Copies `src` to tempLibraryPath(name): tests never write the fixture itself.
+std::filesystem::path copyLibrary(const std::filesystem::path& src, const std::string& name);
+
+/// A library with one medium "synthetic" and one photo (a dark stroke along a curve on a
+/// lit paper sheet, 400x220), and two shape exemplars "stroke-1", "stroke-2" over the
+/// same region without spines. true_spine: the stroke's centre line in capture px.
+struct SyntheticLibrary {
+  std::filesystem::path file;
+  std::int64_t first = 0, second = 0;
+  runtime::Polyline true_spine;
+};
+SyntheticLibrary makeSyntheticLibrary(const std::string& name);
+
+/// Largest distance from each point of a to the polyline b, px.
+double maxDistanceTo(const runtime::Polyline& a, const runtime::Polyline& b);
+
+std::string shotsDir();
+/// Grabs `w` into shotsDir()/name.png; returns the path.
+std::string saveShot(QWidget* w, const std::string& name);
+
+}  // namespace realbrush::test
