@@ -67,7 +67,7 @@ void MarkView::rebuildMaskImage() {
     return;
   }
   mask_image_ = QImage(mask_.cols, mask_.rows, QImage::Format_ARGB32_Premultiplied);
-  const QRgb on = qPremultiply(qRgba(0, 200, 255, 110));
+  const QRgb on = qPremultiply(qRgba(0, 200, 255, 90));
   for (int y = 0; y < mask_.rows; ++y) {
     const uchar* m = mask_.ptr<uchar>(y);
     auto* o = reinterpret_cast<QRgb*>(mask_image_.scanLine(y));

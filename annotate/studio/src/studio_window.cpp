@@ -174,8 +174,10 @@ void StudioWindow::buildUi() {
   tree_ = new QTreeWidget;
   tree_->setColumnCount(3);
   tree_->setHeaderLabels({tr("Exemplar"), tr("Role"), tr("State")});
-  tree_->header()->setSectionResizeMode(0, QHeaderView::Stretch);
-  tree_->setMinimumWidth(260);
+  tree_->header()->setSectionResizeMode(0, QHeaderView::ResizeToContents);
+  tree_->header()->setSectionResizeMode(1, QHeaderView::ResizeToContents);
+  tree_->header()->setStretchLastSection(true);
+  tree_->setMinimumWidth(300);
   connect(tree_, &QTreeWidget::currentItemChanged, this, &StudioWindow::onTreeSelection);
 
   view_ = new MarkView;
@@ -274,6 +276,9 @@ void StudioWindow::buildUi() {
   result_->setWordWrap(true);
   result_->setTextFormat(Qt::PlainText);
   result_->setTextInteractionFlags(Qt::TextSelectableByMouse);
+  result_->setAlignment(Qt::AlignLeft | Qt::AlignTop);
+  // Room for a long reason: a wrapped label in a splitter does not always grow by itself.
+  result_->setMinimumHeight(6 * result_->fontMetrics().lineSpacing());
   pl->addWidget(extract_button_);
   pl->addWidget(save_button_);
   pl->addWidget(busy_);
@@ -287,7 +292,7 @@ void StudioWindow::buildUi() {
   split->setStretchFactor(0, 0);
   split->setStretchFactor(1, 1);
   split->setStretchFactor(2, 0);
-  split->setSizes({300, 860, 260});
+  split->setSizes({330, 840, 260});
   setCentralWidget(split);
 
   // Menus and tool bar.
