@@ -308,3 +308,17 @@ TEST_F(StudioOnSyntheticLibrary, DraggedRegionBecomesTheAnnotationsRegionWithIts
   ASSERT_TRUE(win_->save());
   EXPECT_EQ(stored(lib_.first).annotation.region, r);
 }
+
+TEST_F(StudioOnSyntheticLibrary, ClosingWithUnsavedMarksAsksAndCancelKeepsTheWindow) {
+  open("close");
+  dragAlongStroke();
+  auto answered = test::answerUnsavedBox(QMessageBox::Cancel);
+  EXPECT_FALSE(win_->close());
+  EXPECT_TRUE(*answered);
+  EXPECT_TRUE(win_->isVisible());
+  EXPECT_TRUE(win_->dirty());
+  answered = test::answerUnsavedBox(QMessageBox::Discard);
+  EXPECT_TRUE(win_->close());
+  EXPECT_TRUE(*answered);
+  EXPECT_TRUE(stored(lib_.first).annotation.spine.empty()) << "discarded marks are not written";
+}
