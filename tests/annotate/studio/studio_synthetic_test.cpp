@@ -65,6 +65,7 @@ class StudioOnSyntheticLibrary : public ::testing::Test {
     for (const auto& p : w) out.push_back(win_->markView()->toCapture(QPointF(p)));
     return out;
   }
+  void TearDown() override { test::stopAnswering(); }
   db::Exemplar stored(std::int64_t id) const {
     return db::Library::open(lib_.file, db::OpenMode::ReadOnly).exemplar(id);
   }

@@ -6,6 +6,7 @@
 #include <QAbstractButton>
 #include <QApplication>
 #include <QPixmap>
+#include <QPointer>
 #include <QTest>
 #include <QTimer>
 #include <QWidget>
@@ -40,9 +41,24 @@ bool waitIdle(studio::StudioWindow& win, int timeout_ms) {
   return QTest::qWaitFor([&] { return !win.loading() && !win.extracting(); }, timeout_ms);
 }
 
+namespace {
+QPointer<QTimer> g_answerer;  // at most one answerer looks for a box at a time
+}
+
+void stopAnswering() {
+  if (g_answerer) {
+    g_answerer->stop();
+    g_answerer->deleteLater();
+  }
+  g_answerer = nullptr;
+}
+
 std::shared_ptr<bool> answerUnsavedBox(QMessageBox::StandardButton button) {
+  // An earlier answerer whose box never came (the test expected none) must not answer this one.
+  stopAnswering();
   auto answered = std::make_shared<bool>(false);
   auto* timer = new QTimer;
+  g_answerer = timer;
   timer->setInterval(20);
   QObject::connect(timer, &QTimer::timeout, [timer, answered, button] {
     for (QWidget* w : QApplication::topLevelWidgets()) {
@@ -57,8 +73,6 @@ std::shared_ptr<bool> answerUnsavedBox(QMessageBox::StandardButton button) {
     }
   });
   timer->start();
-  // Not answered within 10 s: the box never came; stop looking.
-  QTimer::singleShot(10000, timer, [timer] { timer->stop(); timer->deleteLater(); });
   return answered;
 }
 

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -28,8 +29,10 @@ std::vector<QPoint> toWidget(const studio::StudioWindow& win, const runtime::Pol
 /// Waits (processing events) until the window has no photo loading / extraction running.
 bool waitIdle(studio::StudioWindow& win, int timeout_ms = 60000);
 /// Answers the next "unsaved changes" box with `button` once it shows; returns a flag set
-/// when it was answered.
+/// when it was answered. Replaces any earlier answerer still waiting.
 std::shared_ptr<bool> answerUnsavedBox(QMessageBox::StandardButton button);
+/// Stops the waiting answerer, if any (tests' TearDown).
+void stopAnswering();
 
 /// A fresh path for a library file in the build tree (removed if it exists).
 std::filesystem::path tempLibraryPath(const std::string& name);
