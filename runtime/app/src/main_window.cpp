@@ -100,6 +100,11 @@ void MainWindow::buildUi() {
   connect(redo_action_, &QAction::triggered, this, &MainWindow::redo);
   clear_action_ = new QAction(tr("&Clear"), this);
   connect(clear_action_, &QAction::triggered, this, &MainWindow::clearCanvas);
+  dry_action_ = new QAction(tr("Let &dry"), this);
+  dry_action_->setShortcut(QKeySequence(tr("Ctrl+D")));
+  dry_action_->setToolTip(tr("The paint so far dries: later strokes paint over it without smearing it, "
+                             "and the finger no longer moves it (Ctrl+D)"));
+  connect(dry_action_, &QAction::triggered, this, &MainWindow::dryCanvas);
 
   auto* tools = new QActionGroup(this);
   paint_action_ = new QAction(tr("&Paint"), tools);
@@ -125,6 +130,7 @@ void MainWindow::buildUi() {
   edit->addAction(undo_action_);
   edit->addAction(redo_action_);
   edit->addSeparator();
+  edit->addAction(dry_action_);
   edit->addAction(clear_action_);
   QMenu* tool_menu = menuBar()->addMenu(tr("&Tools"));
   tool_menu->addAction(paint_action_);
@@ -172,6 +178,7 @@ void MainWindow::buildUi() {
   bar->addSeparator();
   bar->addAction(undo_action_);
   bar->addAction(redo_action_);
+  bar->addAction(dry_action_);
   bar->addAction(clear_action_);
 
   library_label_ = new QLabel(tr("no library"));
@@ -229,6 +236,7 @@ void MainWindow::updateControls() {
   undo_action_->setEnabled(session_->canUndo());
   redo_action_->setEnabled(session_->canRedo());
   clear_action_->setEnabled(session_->strokeCount() > 0 || session_->canUndo());
+  dry_action_->setEnabled(session_->strokeCount() > 0 || !session_->background().photo.empty());
   colour_button_->setEnabled(tool_ == Tool::Paint);
   smear_box_->setEnabled(tool_ == Tool::Paint);
   updatePreview();
@@ -321,6 +329,12 @@ void MainWindow::redo() {
   refreshAll();
   updateControls();
   say(tr("Redone (%1 strokes)").arg(session_->strokeCount()));
+}
+
+void MainWindow::dryCanvas() {
+  session_->dry();
+  updateControls();
+  say(tr("The paint has dried: new strokes paint over it (Undo makes it wet again)"));
 }
 
 void MainWindow::clearCanvas() {

@@ -27,8 +27,8 @@ namespace {
 double round2(double v) { return std::round(v * 100.0) / 100.0; }
 double round3(double v) { return std::round(v * 1000.0) / 1000.0; }
 
-// Bytes a TiledCanvas copy holds per allocated pixel: Lab float x3, coverage, opacity float.
-constexpr std::size_t kBytesPerPixel = 12 + 1 + 4;
+// Bytes a TiledCanvas copy holds per allocated pixel: Lab float x3, coverage, opacity float, wet.
+constexpr std::size_t kBytesPerPixel = 12 + 1 + 4 + 1;
 
 std::size_t snapshotBytes(const runtime::TiledCanvas& c) {
   return c.allocatedTiles() * runtime::TiledCanvas::kTileSize * runtime::TiledCanvas::kTileSize * kBytesPerPixel;
@@ -192,6 +192,14 @@ bool PaintSession::redo() {
   return true;
 }
 
+void PaintSession::dry() {
+  State before = copyOfCurrent();
+  current_.canvas->dry();
+  current_.strokes.push_back(json{{"tool", "dry"}});
+  pushUndo(std::move(before));
+  redo_.clear();
+}
+
 void PaintSession::clear() {
   State fresh{freshCanvas(), {}};
   pushUndo(std::move(current_));
@@ -259,7 +267,7 @@ std::unique_ptr<PaintSession> PaintSession::fromScript(const fs::path& file,
   // Seeds made explicit: strokes added later keep the saved ones' pixels whatever their place.
   for (std::size_t i = 0; i < script.strokes.size(); ++i) {
     json s = j["strokes"][i];
-    s["seed"] = script.strokes[i].seed;
+    if (script.strokes[i].tool != "dry") s["seed"] = script.strokes[i].seed;
     session->current_.strokes.push_back(std::move(s));
   }
   return session;

@@ -27,8 +27,8 @@ constexpr double kFeaturePadding = 0.5;
 /// The canvas under a rect (which may reach past the canvas: unpainted there).
 struct Patch {
   cv::Mat lab;       // CV_32FC3
-  cv::Mat coverage;  // CV_8UC1
-  cv::Mat opacity;   // CV_32FC1
+  cv::Mat coverage;  // CV_8UC1, wet paint (what this stroke can move)
+  cv::Mat opacity;   // CV_32FC1, the paint's opacity where it is wet, 0 elsewhere
   Lab paper;
 };
 
@@ -40,10 +40,12 @@ Patch readUnder(const Canvas& canvas, cv::Rect rect) {
   p.paper = canvas.paper();
   const cv::Rect in = rect & cv::Rect(0, 0, canvas.size().width, canvas.size().height);
   if (in.empty()) return p;
+  // Only wet paint smears and smudges: coverage here is the wet part of the canvas.
   cv::Mat lab, cov, opa;
   canvas.read(in, lab, cov);
+  canvas.readWet(in, cov);
   canvas.readOpacity(in, opa);
-  if (canvas.backgroundIsPaint()) cov.setTo(255);
+  opa.setTo(0.f, cov == 0);
   lab.copyTo(p.lab(in - rect.tl()));
   cov.copyTo(p.coverage(in - rect.tl()));
   opa.copyTo(p.opacity(in - rect.tl()));

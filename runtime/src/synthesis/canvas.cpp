@@ -13,6 +13,7 @@ struct TiledCanvas::Tile {
   cv::Mat lab;       // CV_32FC3, kTileSize^2 (smaller at the right and bottom edges)
   cv::Mat coverage;  // CV_8UC1
   cv::Mat opacity;   // CV_32FC1, accumulated paint opacity
+  cv::Mat wet;       // CV_8UC1, 255 where paint was laid since the last dry()
 };
 
 namespace {
@@ -36,11 +37,12 @@ TiledCanvas::TiledCanvas(cv::Size size, Rgb8 paper)
 
 TiledCanvas::TiledCanvas(const TiledCanvas& o)
     : size_(o.size_), tiles_x_(o.tiles_x_), tiles_y_(o.tiles_y_), paper_lab_(o.paper_lab_),
-      paper_rgb_(o.paper_rgb_), background_bgr_(o.background_bgr_), last_touched_(o.last_touched_) {
+      paper_rgb_(o.paper_rgb_), background_bgr_(o.background_bgr_), background_wet_(o.background_wet_),
+      last_touched_(o.last_touched_) {
   tiles_.resize(o.tiles_.size());
   for (std::size_t i = 0; i < o.tiles_.size(); ++i)
     if (o.tiles_[i]) tiles_[i] = std::make_unique<Tile>(Tile{o.tiles_[i]->lab.clone(), o.tiles_[i]->coverage.clone(),
-                                                               o.tiles_[i]->opacity.clone()});
+                                                               o.tiles_[i]->opacity.clone(), o.tiles_[i]->wet.clone()});
 }
 
 TiledCanvas::TiledCanvas(cv::Size size, const cv::Mat& background_bgr)
@@ -74,6 +76,7 @@ void TiledCanvas::initTile(Tile& t, int tx, int ty) const {
   }
   t.coverage = cv::Mat::zeros(r.size(), CV_8UC1);
   t.opacity = cv::Mat::zeros(r.size(), CV_32FC1);
+  t.wet = cv::Mat::zeros(r.size(), CV_8UC1);
 }
 
 TiledCanvas::Tile& TiledCanvas::tile(int tx, int ty) {
@@ -139,6 +142,39 @@ void TiledCanvas::readOpacity(const cv::Rect& rect, cv::Mat& opacity) const {
       }
 }
 
+void Canvas::readWet(const cv::Rect& rect, cv::Mat& wet) const {
+  cv::Mat lab;
+  read(rect, lab, wet);
+  if (backgroundIsPaint()) wet.setTo(255);
+}
+
+void TiledCanvas::readWet(const cv::Rect& rect, cv::Mat& wet) const {
+  if ((rect & cv::Rect(0, 0, size_.width, size_.height)) != rect || rect.empty()) {
+    throw std::out_of_range("canvas read outside the canvas");
+  }
+  wet.create(rect.size(), CV_8UC1);
+  if (backgroundIsPaint() && background_wet_) {
+    wet.setTo(255);
+    return;
+  }
+  wet.setTo(0);
+  const int tx0 = rect.x / kTileSize, tx1 = (rect.br().x - 1) / kTileSize;
+  const int ty0 = rect.y / kTileSize, ty1 = (rect.br().y - 1) / kTileSize;
+  for (int ty = ty0; ty <= ty1; ++ty)
+    for (int tx = tx0; tx <= tx1; ++tx)
+      if (const Tile* t = findTile(tx, ty)) {
+        const cv::Rect tr = tileRect(tx, ty);
+        const cv::Rect part = tr & rect;
+        t->wet(part - tr.tl()).copyTo(wet(part - rect.tl()));
+      }
+}
+
+void TiledCanvas::dry() {
+  background_wet_ = false;
+  for (auto& t : tiles_)
+    if (t) t->wet.setTo(0);
+}
+
 void Canvas::composite(cv::Point origin, const cv::Mat& q, const cv::Mat& alpha, Lab colour) {
   composite(origin, q, alpha, cv::Mat(q.size(), CV_32FC3, cv::Scalar(colour[0], colour[1], colour[2])));
 }
@@ -182,11 +218,13 @@ void TiledCanvas::compositeImpl(cv::Point origin, const cv::Mat& q, const cv::Ma
         cv::Vec3f* lr = t.lab.ptr<cv::Vec3f>(in_tile.y + y) + in_tile.x;
         uchar* cov = t.coverage.ptr<uchar>(in_tile.y + y) + in_tile.x;
         float* opa = t.opacity.ptr<float>(in_tile.y + y) + in_tile.x;
+        uchar* wet = t.wet.ptr<uchar>(in_tile.y + y) + in_tile.x;
         for (int x = 0; x < part.width; ++x) {
           if (!qr[x]) continue;
           const float a = ar[x];
           lr[x] = lr[x] * (1.f - a) + (cr ? cr[x] : uniform) * a;
           cov[x] = 255;
+          wet[x] = 255;
           opa[x] += std::clamp(a, 0.f, 1.f) * (1.f - opa[x]);
         }
       }

@@ -50,6 +50,7 @@ PaintReport paintScript(const Script& script, LibraryIndex& library, Canvas& can
                         const SynthesisParams& params, const PaintOptions& options) {
   // Every medium first: a typo in stroke 40 fails before 39 strokes of work.
   for (const ScriptStroke& s : script.strokes) {
+    if (s.tool == "dry") continue;
     try {
       library.medium(s.medium);
       if (s.tool == "smudge" && library.interactions(s.medium).smudgeCount() == 0)
@@ -68,6 +69,12 @@ PaintReport paintScript(const Script& script, LibraryIndex& library, Canvas& can
     r.medium = s.medium;
     r.seed = s.seed;
     r.tool = s.tool;
+    if (s.tool == "dry") {
+      canvas.dry();
+      r.milliseconds = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      report.strokes.push_back(std::move(r));
+      continue;
+    }
     const bool smudging = s.tool == "smudge";
     SynthesizedStroke out;
     try {

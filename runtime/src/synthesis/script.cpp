@@ -30,6 +30,13 @@ ScriptStroke parseStroke(const json& s, int index, Polyline* svg_points) {
   ScriptStroke st;
   st.index = index;
   st.seed = static_cast<std::uint64_t>(index);
+  if (s.contains("tool") && s["tool"].is_string() && s["tool"].get<std::string>() == "dry") {
+    // Not a stroke: the paint so far dries (waiting, a hair dryer, fixative on charcoal).
+    for (const char* k : {"medium", "points", "svg"})
+      if (s.contains(k)) fail(where, std::string("a \"dry\" entry takes no \"") + k + "\" (it paints nothing)");
+    st.tool = "dry";
+    return st;
+  }
   if (!s.contains("medium") || !s["medium"].is_string() || s["medium"].get<std::string>().empty())
     fail(where, "needs \"medium\" (the name of a medium in the library)");
   st.medium = s["medium"].get<std::string>();
@@ -45,7 +52,7 @@ ScriptStroke parseStroke(const json& s, int index, Polyline* svg_points) {
     if (!s["tool"].is_string()) fail(where, "\"tool\" must be a string");
     st.tool = s["tool"].get<std::string>();
     if (st.tool != "paint" && st.tool != "smudge")
-      fail(where, "tool \"" + st.tool + "\" is not supported (\"paint\" or \"smudge\")");
+      fail(where, "tool \"" + st.tool + "\" is not supported (\"paint\", \"smudge\" or \"dry\")");
   }
   if (s.contains("smear")) {
     if (!s["smear"].is_boolean()) fail(where, "\"smear\" must be true or false");

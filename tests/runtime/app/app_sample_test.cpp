@@ -124,6 +124,14 @@ TEST(AppOnSampleMedia, PaintsSmearsSmudgesAndRbPaintReRendersTheSession) {
     paint_ms.push_back(win.lastOutcome().milliseconds);
   }
 
+  // Let the paint dry: an oil stroke across the washes now paints over them without smearing
+  // (the saved session holds the "dry" entry, so the rb-paint round trip below covers it).
+  win.dryCanvas();
+  win.setColour(QColor(0x80, 0x20, 0x90));
+  win.setBrushWidth(24);
+  stroke(segment({120, 40}, {135, 200}));
+  EXPECT_TRUE(win.lastOutcome().report.interactions.regions.empty()) << "dry paint does not smear";
+
   // A red oil bar on bare paper, then a finger dragged from inside it out over the paper.
   win.setColour(QColor(0xc0, 0x20, 0x20));
   win.setBrushWidth(30);

@@ -213,6 +213,37 @@ TEST(AppFiles, SavedPngIsTheCanvasAndAFailedSaveKeepsTheOldFile) {
   EXPECT_NE(w.win.findChild<QMessageBox*>("errorBox"), nullptr);
 }
 
+TEST(AppHistory, LetDryIsSavedInTheSessionAndUndoable) {
+  Window w;
+  mouseDrag(w.view(), segment({60, 100}, {400, 160}));
+  ASSERT_TRUE(w.win.lastOutcome().ok) << w.win.lastMessage().toStdString();
+  w.win.dryCanvas();
+  cv::Mat wet;
+  w.win.session().canvas().readWet(cv::Rect(0, 0, 480, 320), wet);
+  EXPECT_EQ(cv::countNonZero(wet), 0);
+  mouseDrag(w.view(), segment({100, 250}, {300, 60}));
+  ASSERT_TRUE(w.win.lastOutcome().ok) << w.win.lastMessage().toStdString();
+  w.win.session().canvas().readWet(cv::Rect(0, 0, 480, 320), wet);
+  EXPECT_GT(cv::countNonZero(wet), 500) << "the stroke after drying is wet";
+  const cv::Mat painted = w.bgr();
+  const fs::path file = tempDir("dry") / "session.json";
+  ASSERT_TRUE(w.win.saveSession(QString::fromStdString(file.string())));
+  const nlohmann::json j = nlohmann::json::parse(std::ifstream(file));
+  ASSERT_EQ(j["strokes"].size(), 3u);
+  EXPECT_EQ(j["strokes"][1], nlohmann::json({{"tool", "dry"}}));
+  EXPECT_EQ(j["strokes"][2]["seed"], 2);
+  ASSERT_TRUE(w.win.openSession(QString::fromStdString(file.string()))) << w.win.lastMessage().toStdString();
+  EXPECT_EQ(test::maxAbsDiff(painted, w.bgr()), 0);
+  w.win.session().canvas().readWet(cv::Rect(0, 0, 480, 320), wet);
+  const int wet_after_reopen = cv::countNonZero(wet);
+  // Undo the last stroke, then the drying: the first stroke is wet again.
+  w.win.undo();
+  w.win.undo();
+  w.win.session().canvas().readWet(cv::Rect(0, 0, 480, 320), wet);
+  EXPECT_GT(cv::countNonZero(wet), 500);
+  EXPECT_GT(wet_after_reopen, 500);
+}
+
 TEST(AppFiles, SavedSessionReopensToTheSamePixels) {
   Window w;
   w.win.setColour(QColor(30, 120, 60));

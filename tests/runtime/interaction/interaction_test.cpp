@@ -252,6 +252,46 @@ TEST(Smudging, APhotographCountsAsPaint) {
   EXPECT_EQ(cv::norm(out(cv::Rect(0, 0, 600, 150)), photo(cv::Rect(0, 0, 600, 150)), cv::NORM_INF), 0.0);
 }
 
+TEST(Drying, DryPaintNeitherSmearsNorSmudgesButWetPaintOverItDoes) {
+  TiledCanvas base(kCanvas, kPaper);
+  paintStroke(base, strokeAlong({260, 20}, {260, 380}, 40, {30, 60, 200}, kCanvas, 7));
+  base.dry();
+  cv::Mat wet;
+  base.readWet(cv::Rect({0, 0}, kCanvas), wet);
+  EXPECT_EQ(cv::countNonZero(wet), 0) << "dry() left wet paint";
+  // A stroke over dry paint paints over it, exactly as with smearing off.
+  TiledCanvas plain(base), smeared(base);
+  paintStroke(plain, query());
+  const InteractionReport r = paintSmearing(smeared, query(), interactions());
+  EXPECT_TRUE(r.regions.empty());
+  EXPECT_EQ(cv::norm(plain.toBgr(), smeared.toBgr(), cv::NORM_INF), 0.0);
+  // The new stroke is wet where it was laid, and only there.
+  smeared.readWet(cv::Rect({0, 0}, kCanvas), wet);
+  cv::Mat q = cv::Mat::zeros(kCanvas, CV_8UC1);
+  query().Q.copyTo(q(query().rect));
+  EXPECT_EQ(cv::countNonZero(wet != q), 0);
+  // A finger over the dry stroke moves nothing; over the wet one it does.
+  TiledCanvas fingered(smeared);
+  const SynthesizedStroke across_dry = fingerAlong({200, 100}, {450, 100}, 30.f, kCanvas);
+  EXPECT_TRUE(smudge(fingered, across_dry, interactions()).regions.empty());
+  EXPECT_EQ(cv::norm(fingered.toBgr(), smeared.toBgr(), cv::NORM_INF), 0.0);
+  const SynthesizedStroke along_wet = fingerAlong({300, 150}, {300, 330}, 30.f, kCanvas);
+  EXPECT_FALSE(smudge(fingered, along_wet, interactions()).regions.empty());
+  EXPECT_GT(cv::norm(fingered.toBgr(), smeared.toBgr(), cv::NORM_L1), 1000.0);
+}
+
+TEST(Drying, ADriedPhotographNoLongerSmudges) {
+  cv::Mat photo(kCanvas, CV_8UC3, cv::Scalar(200, 60, 20));
+  photo(cv::Rect(300, 0, 300, 400)).setTo(cv::Scalar(40, 200, 230));
+  TiledCanvas canvas(kCanvas, photo);
+  TiledCanvas copy(canvas);  // the copy keeps the photo wet
+  canvas.dry();
+  const SynthesizedStroke f = fingerAlong({200, 200}, {450, 200}, 30.f, kCanvas);
+  EXPECT_TRUE(smudge(canvas, f, interactions()).regions.empty());
+  EXPECT_EQ(cv::norm(canvas.toBgr(), photo, cv::NORM_INF), 0.0);
+  EXPECT_EQ(smudge(copy, f, interactions()).regions.size(), 1u);
+}
+
 // --- Property test over many random crossings ---------------------------------------------
 
 TEST(InteractionProperty, RandomCrossingsVectorizeOrAreDiscardedWithoutHolesOrNaN) {

@@ -136,6 +136,39 @@ TEST(SampleInteractions, AnEmptyCanvasPaintsTheSameWithAndWithoutSmearing) {
   EXPECT_EQ(cv::norm(a.toBgr(), b.toBgr(), cv::NORM_INF), 0.0);
 }
 
+TEST(SampleInteractions, ADryEntryInAScriptStopsTheNextStrokeSmearing) {
+  Script script;
+  script.width = kCanvas.width;
+  script.height = kCanvas.height;
+  ScriptStroke blue;
+  blue.medium = "oil";
+  blue.color = {40, 60, 200};
+  blue.points = line({350, 60}, {360, 440});
+  ScriptStroke red = blue;
+  red.index = 2;
+  red.color = {200, 40, 30};
+  red.points = line({80, 250}, {620, 260});
+  ScriptStroke dry;
+  dry.index = 1;
+  dry.tool = "dry";
+  script.strokes = {blue, red};
+  TiledCanvas wet(kCanvas, script.paper);
+  const PaintReport rw = paintScript(script, library(), wet);
+  ASSERT_EQ(rw.strokes.size(), 2u);
+  EXPECT_FALSE(rw.strokes[1].interactions.regions.empty()) << "red over wet blue should smear";
+  script.strokes = {blue, dry, red};
+  TiledCanvas dried(kCanvas, script.paper), unsmeared(kCanvas, script.paper);
+  const PaintReport rd = paintScript(script, library(), dried);
+  ASSERT_EQ(rd.strokes.size(), 3u);
+  EXPECT_EQ(rd.strokes[1].tool, "dry");
+  EXPECT_TRUE(rd.strokes[2].interactions.regions.empty());
+  PaintOptions off;
+  off.smear = false;
+  paintScript(script, library(), unsmeared, {}, off);
+  EXPECT_EQ(cv::norm(dried.toBgr(), unsmeared.toBgr(), cv::NORM_INF), 0.0) << "over dry paint = smearing off";
+  EXPECT_GT(cv::norm(dried.toBgr(), wet.toBgr(), cv::NORM_L1), 1000.0);
+}
+
 TEST(SampleInteractions, StrokesAndSmudgesChangeNothingOutsideTheirFootprint) {
   for (const char* medium : {"oil", "watercolor", "charcoal"}) {
     TiledCanvas canvas(kCanvas, kPaper);

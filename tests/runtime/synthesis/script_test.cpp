@@ -171,4 +171,16 @@ TEST(Script, SmudgeToolAndSmearSwitchAreRead) {
   EXPECT_FALSE(s.strokes[3].smear);
 }
 
+TEST(Script, DryEntryTakesNoMediumAndNoPoints) {
+  json j = validScript();
+  j["strokes"].push_back({{"tool", "dry"}});
+  const Script s = parseScript(j);
+  ASSERT_EQ(s.strokes.size(), 3u);
+  EXPECT_EQ(s.strokes[2].tool, "dry");
+  EXPECT_TRUE(s.strokes[2].points.empty());
+  expectStrokeError(withStroke({{"tool", "dry"}, {"points", {{0, 0}, {50, 0}}}}), 2, "takes no \"points\"");
+  expectStrokeError(withStroke({{"tool", "dry"}, {"medium", "oil"}}), 2, "takes no \"medium\"");
+  expectStrokeError(withStroke({{"medium", "oil"}, {"tool", "wet"}, {"points", {{0, 0}, {50, 0}}}}), 2, "\"dry\"");
+}
+
 }  // namespace

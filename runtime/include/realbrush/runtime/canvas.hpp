@@ -40,6 +40,13 @@ class Canvas {
   virtual void readOpacity(const cv::Rect& rect, cv::Mat& opacity) const;
   /// The colour under the paint where the background is paper (CIELAB).
   virtual Lab paper() const { return Lab(100.f, 0.f, 0.f); }
+  /// Where the paint is still wet (CV_8UC1, 255 = wet): what smearing and smudging move.
+  /// Paint is wet from its composite() until dry(); a photo background that counts as paint
+  /// is wet until dry(). The default: everything painted is wet.
+  virtual void readWet(const cv::Rect& rect, cv::Mat& wet) const;
+  /// The paint so far dries (charcoal and pastel: are fixed). Later strokes paint over it
+  /// and composite with it, but neither smear nor smudge it.
+  virtual void dry() = 0;
 };
 
 /// A canvas stored as square tiles allocated on first touch: memory and work per stroke are
@@ -66,6 +73,8 @@ class TiledCanvas final : public Canvas {
   bool backgroundIsPaint() const override { return !background_bgr_.empty(); }
   void readOpacity(const cv::Rect& rect, cv::Mat& opacity) const override;
   Lab paper() const override { return paper_lab_; }
+  void readWet(const cv::Rect& rect, cv::Mat& wet) const override;
+  void dry() override;
 
   /// Tiles allocated so far (each kTileSize^2 pixels).
   std::size_t allocatedTiles() const;
@@ -90,6 +99,7 @@ class TiledCanvas final : public Canvas {
   Lab paper_lab_;
   Rgb8 paper_rgb_;
   cv::Mat background_bgr_;  // empty for plain paper
+  bool background_wet_ = true;  // a photo background is paint until dry()
   std::vector<std::unique_ptr<Tile>> tiles_;
   std::size_t last_touched_ = 0;
 };

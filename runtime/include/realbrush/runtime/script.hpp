@@ -31,7 +31,9 @@ struct ScriptStroke {
   int index = 0;             ///< position in the script's "strokes" array
   std::string medium;
   Rgb8 color{0, 0, 0};
-  std::string tool = "paint";  ///< "paint" or "smudge" (a finger: no pigment, §6.6)
+  /// "paint", "smudge" (a finger: no pigment, §6.6) or "dry" (not a stroke: the paint so
+  /// far dries and no longer smears or smudges; no medium, no points)
+  std::string tool = "paint";
   bool smear = true;           ///< paint smears into wet paint it crosses (§6.5) when the medium can
   std::uint64_t seed = 0;    ///< defaults to the index
   std::optional<float> width;  ///< base width in px; default: the medium's typical width

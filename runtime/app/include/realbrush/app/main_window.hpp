@@ -78,6 +78,7 @@ class MainWindow : public QMainWindow {
   void undo();
   void redo();
   void clearCanvas();
+  void dryCanvas();
 
  signals:
   void libraryLoaded(bool ok);
@@ -121,6 +122,7 @@ class MainWindow : public QMainWindow {
   QAction* undo_action_ = nullptr;
   QAction* redo_action_ = nullptr;
   QAction* clear_action_ = nullptr;
+  QAction* dry_action_ = nullptr;
 
   Tool tool_ = Tool::Paint;
   QColor colour_{160, 48, 32};

@@ -78,6 +78,9 @@ class PaintSession {
   bool redo();
   /// Back to the empty background (undoable).
   void clear();
+  /// The paint so far dries: later strokes paint over it but neither smear nor smudge it
+  /// (undoable; saved as a {"tool": "dry"} entry, which rb-paint also reads).
+  void dry();
 
   const runtime::TiledCanvas& canvas() const { return *current_.canvas; }
   cv::Size size() const { return current_.canvas->size(); }
