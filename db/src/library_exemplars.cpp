@@ -210,6 +210,12 @@ void Library::updateAnnotation(std::int64_t exemplar_id, const Annotation& a) {
   s.bind(15, exemplar_id);
   s.run();
   if (sqlite3_changes(impl_->conn.get()) != 1) impl_->fail(what, "has no annotation row");
+  // What was derived from the old marks no longer matches them: back to "annotated", to be
+  // extracted again (the runtime paints only extracted exemplars).
+  impl_->stmt("UPDATE exemplars SET state = 'annotated', failure_reason = '' WHERE id = ?", what)
+      .bind(1, exemplar_id)
+      .run();
+  impl_->stmt("DELETE FROM derived WHERE exemplar_id = ?", what).bind(1, exemplar_id).run();
   t.commit();
 }
 

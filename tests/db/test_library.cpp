@@ -392,6 +392,18 @@ TEST(Library, DerivedRecordsReplaceWholesaleAndSetState) {
   auto st = lib.stats(s.medium);
   EXPECT_EQ(st.shape.failed, 1);
   EXPECT_EQ(st.shape.total(), 1);
+
+  // New marks make what was derived from the old ones stale: back to annotated, nothing derived.
+  lib.replaceDerived(s.exemplar, {{"lightness", rbtest::noiseImage(30, 20, CV_16UC1, 3), ""}},
+                     ExemplarState::Extracted);
+  Annotation a = lib.exemplar(s.exemplar).annotation;
+  a.spine = {{2, 2}, {20, 12}};
+  lib.updateAnnotation(s.exemplar, a);
+  Exemplar n = lib.exemplar(s.exemplar);
+  EXPECT_EQ(n.state, ExemplarState::Annotated);
+  EXPECT_TRUE(n.failure_reason.empty());
+  EXPECT_TRUE(lib.derived(s.exemplar).empty());
+  EXPECT_EQ(n.annotation.spine, a.spine);
 }
 
 TEST(Library, BadDerivedItemsAreRefusedAndLeaveThePreviousRecords) {

@@ -700,10 +700,14 @@ bool StudioWindow::save() {
     return false;
   }
   undo_->setClean();
-  say(current_->state == db::ExemplarState::Annotated
-          ? tr("Saved the marks of %1.").arg(q(current_->name))
-          : tr("Saved the marks of %1; Extract to derive from them (the stored extraction is from earlier marks).")
-                .arg(q(current_->name)));
+  // The library dropped what was derived from the old marks (db::Library::updateAnnotation).
+  const bool was_derived = current_->state != db::ExemplarState::Annotated;
+  current_->state = db::ExemplarState::Annotated;
+  current_->failure_reason.clear();
+  updateTreeItem(*current_);
+  say(was_derived ? tr("Saved the marks of %1; Extract to derive from them (the earlier extraction was dropped).")
+                        .arg(q(current_->name))
+                  : tr("Saved the marks of %1.").arg(q(current_->name)));
   return true;
 }
 

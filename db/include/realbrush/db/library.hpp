@@ -108,6 +108,8 @@ class Library {
   std::optional<Exemplar> findExemplar(std::int64_t medium_id, const std::string& name) const;
   std::vector<Exemplar> exemplars(std::int64_t medium_id,
                                   std::optional<Role> role = std::nullopt) const;
+  /// Replaces the exemplar's marks, in one transaction with: its derived data is dropped and
+  /// its state goes back to annotated (it is extracted again from the new marks).
   void updateAnnotation(std::int64_t exemplar_id, const Annotation& a);
   void deleteExemplar(std::int64_t exemplar_id);
 
