@@ -89,9 +89,7 @@ TiledCanvas::Tile& TiledCanvas::tile(int tx, int ty) {
 }
 
 void TiledCanvas::read(const cv::Rect& rect, cv::Mat& lab, cv::Mat& coverage) const {
-  if ((rect & cv::Rect(0, 0, size_.width, size_.height)) != rect || rect.empty()) {
-    throw std::out_of_range("canvas read outside the canvas");
-  }
+  checkInside(rect);
   lab.create(rect.size(), CV_32FC3);
   coverage.create(rect.size(), CV_8UC1);
   const int tx0 = rect.x / kTileSize, tx1 = (rect.br().x - 1) / kTileSize;
@@ -122,15 +120,19 @@ void Canvas::readOpacity(const cv::Rect& rect, cv::Mat& opacity) const {
 }
 
 void TiledCanvas::readOpacity(const cv::Rect& rect, cv::Mat& opacity) const {
-  if ((rect & cv::Rect(0, 0, size_.width, size_.height)) != rect || rect.empty()) {
-    throw std::out_of_range("canvas read outside the canvas");
-  }
-  opacity.create(rect.size(), CV_32FC1);
   if (backgroundIsPaint()) {
+    checkInside(rect);
+    opacity.create(rect.size(), CV_32FC1);
     opacity.setTo(1.f);
     return;
   }
-  opacity.setTo(0.f);
+  readLayer(rect, Layer::Opacity, opacity);
+}
+
+void TiledCanvas::readLayer(const cv::Rect& rect, Layer layer, cv::Mat& out) const {
+  checkInside(rect);
+  out.create(rect.size(), layer == Layer::Opacity ? CV_32FC1 : CV_8UC1);
+  out.setTo(0);
   const int tx0 = rect.x / kTileSize, tx1 = (rect.br().x - 1) / kTileSize;
   const int ty0 = rect.y / kTileSize, ty1 = (rect.br().y - 1) / kTileSize;
   for (int ty = ty0; ty <= ty1; ++ty)
@@ -138,8 +140,14 @@ void TiledCanvas::readOpacity(const cv::Rect& rect, cv::Mat& opacity) const {
       if (const Tile* t = findTile(tx, ty)) {
         const cv::Rect tr = tileRect(tx, ty);
         const cv::Rect part = tr & rect;
-        t->opacity(part - tr.tl()).copyTo(opacity(part - rect.tl()));
+        (layer == Layer::Opacity ? t->opacity : t->wet)(part - tr.tl()).copyTo(out(part - rect.tl()));
       }
+}
+
+void TiledCanvas::checkInside(const cv::Rect& rect) const {
+  if ((rect & cv::Rect(0, 0, size_.width, size_.height)) != rect || rect.empty()) {
+    throw std::out_of_range("canvas read outside the canvas");
+  }
 }
 
 void Canvas::readWet(const cv::Rect& rect, cv::Mat& wet) const {
@@ -149,24 +157,13 @@ void Canvas::readWet(const cv::Rect& rect, cv::Mat& wet) const {
 }
 
 void TiledCanvas::readWet(const cv::Rect& rect, cv::Mat& wet) const {
-  if ((rect & cv::Rect(0, 0, size_.width, size_.height)) != rect || rect.empty()) {
-    throw std::out_of_range("canvas read outside the canvas");
-  }
-  wet.create(rect.size(), CV_8UC1);
   if (backgroundIsPaint() && background_wet_) {
+    checkInside(rect);
+    wet.create(rect.size(), CV_8UC1);
     wet.setTo(255);
     return;
   }
-  wet.setTo(0);
-  const int tx0 = rect.x / kTileSize, tx1 = (rect.br().x - 1) / kTileSize;
-  const int ty0 = rect.y / kTileSize, ty1 = (rect.br().y - 1) / kTileSize;
-  for (int ty = ty0; ty <= ty1; ++ty)
-    for (int tx = tx0; tx <= tx1; ++tx)
-      if (const Tile* t = findTile(tx, ty)) {
-        const cv::Rect tr = tileRect(tx, ty);
-        const cv::Rect part = tr & rect;
-        t->wet(part - tr.tl()).copyTo(wet(part - rect.tl()));
-      }
+  readLayer(rect, Layer::Wet, wet);
 }
 
 void TiledCanvas::dry() {

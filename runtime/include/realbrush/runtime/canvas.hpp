@@ -93,6 +93,10 @@ class TiledCanvas final : public Canvas {
   cv::Rect tileRect(int tx, int ty) const;
   void compositeImpl(cv::Point origin, const cv::Mat& q, const cv::Mat& alpha, const cv::Mat* colour,
                      Lab uniform);
+  enum class Layer { Opacity, Wet };
+  /// One per-pixel layer of the tiles over `rect` (0 where no tile is allocated).
+  void readLayer(const cv::Rect& rect, Layer layer, cv::Mat& out) const;
+  void checkInside(const cv::Rect& rect) const;  ///< throws std::out_of_range
 
   cv::Size size_;
   int tiles_x_ = 0, tiles_y_ = 0;
