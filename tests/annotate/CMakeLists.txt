@@ -1,6 +1,10 @@
 # tests/annotate
+add_library(realbrush_test_smudge STATIC synthetic_smudge.cpp)  # also used by tests/bench
+target_link_libraries(realbrush_test_smudge PUBLIC realbrush::db opencv_core)
+target_include_directories(realbrush_test_smudge PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 add_executable(test_annotate extract_test.cpp)
-target_link_libraries(test_annotate PRIVATE realbrush::annotate realbrush::db GTest::gtest_main opencv_imgproc)
+target_link_libraries(test_annotate PRIVATE realbrush::annotate realbrush::db realbrush_test_smudge GTest::gtest_main
+                      opencv_imgproc)
 gtest_discover_tests(test_annotate TEST_PREFIX "annotate." DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120)
 
 # Against the sample media's ground truth (needs the sample fixtures).

@@ -7,6 +7,7 @@
 
 #include "realbrush/annotate/extract.hpp"
 #include "realbrush/runtime/interaction.hpp"
+#include "synthetic_smudge.hpp"
 
 namespace fs = std::filesystem;
 using namespace realbrush;
@@ -57,57 +58,6 @@ double iou(const cv::Mat& a, const cv::Mat& b) {
 }
 
 
-/// A smudge pair on synthetic photos: a blue stroke across the frame (rows 120..200), a finger
-/// 60 px wide dragged down through it from y 60 to y 420 (columns 270..330), lifting pigment
-/// inside the stroke and laying it down below as a trail that fades with distance and towards
-/// the finger's sides. `filter`: the pigment filters the paper (transparent, densities add);
-/// otherwise it covers it (opaque). Returns the after photo; `before` and the true footprint
-/// (density > 0.08 where the finger passed) come back through the pointers.
-cv::Mat smudgePair(bool filter, cv::Mat* before, cv::Mat* truth, db::Annotation& a) {
-  const cv::Size size(600, 480);
-  const cv::Vec3f paper(0.88f, 0.92f, 0.94f), pigment(0.55f, 0.22f, 0.08f);  // BGR reflectance
-  cv::Mat dens_before(size, CV_32F, cv::Scalar(0)), dens_after;
-  for (int y = 120; y < 200; ++y)
-    for (int x = 20; x < 580; ++x) dens_before.at<float>(y, x) = 1.0f;
-  dens_after = dens_before.clone();
-  cv::Mat foot = cv::Mat::zeros(size, CV_8UC1);
-  const float cx = 300, hw = 30;
-  for (int x = 0; x < size.width; ++x) {
-    const float w = std::clamp((1 - std::abs(x + 0.5f - cx) / hw) / 0.35f, 0.0f, 1.0f);  // soft contact
-    if (w <= 0) continue;
-    float mass = 0;
-    for (int y = 60; y < 420; ++y) {
-      const float bg = dens_before.at<float>(y, x), pick = 0.4f * w;
-      const float dep = mass * (1 - std::exp(-1.0f / 60)) * w;
-      const float left = bg * (1 - pick) + dep;
-      mass += bg * pick - dep;
-      dens_after.at<float>(y, x) = left;
-      if (left > 0.08f) foot.at<uchar>(y, x) = 255;
-    }
-  }
-  auto render = [&](const cv::Mat& d) {
-    cv::Mat img(size, CV_8UC3);
-    for (int y = 0; y < size.height; ++y)
-      for (int x = 0; x < size.width; ++x) {
-        const float v = d.at<float>(y, x);
-        cv::Vec3b& o = img.at<cv::Vec3b>(y, x);
-        for (int c = 0; c < 3; ++c) {
-          const float r = filter ? paper[c] * std::pow(pigment[c] / paper[c], v)
-                                 : paper[c] * (1 - 0.95f * std::min(1.0f, v)) + pigment[c] * 0.95f * std::min(1.0f, v);
-          o[c] = cv::saturate_cast<uchar>(255 * r + ((x * 7 + y * 13) % 5 - 2));  // a little deterministic noise
-        }
-      }
-    return img;
-  };
-  *before = render(dens_before);
-  *truth = foot;
-  a = db::Annotation{};
-  a.region = cv::Rect(5, 5, size.width - 10, size.height - 10);
-  a.spine = {{303, 62}, {298, 150}, {302, 250}, {299, 330}, {301, 410}};
-  a.background_spine = {{30, 162}, {300, 158}, {570, 161}};
-  a.before_alignment = std::array<double, 9>{1, 0, 0, 0, 1, 0, 0, 0, 1};  // flat images: no features to register
-  return render(dens_after);
-}
 }  // namespace
 
 TEST(ExtractShape, SyntheticStrokeGivesItsMaskAFoldFreeUVAndFlatPaper) {
@@ -296,7 +246,7 @@ TEST(ExtractPair, SmudgeFootprintIsTheFingersBandInsidePaintAndItsTrailBelow) {
     SCOPED_TRACE(filter ? "transparent medium" : "opaque medium");
     db::Annotation a;
     cv::Mat before, truth;
-    const cv::Mat after = smudgePair(filter, &before, &truth, a);
+    const cv::Mat after = test::smudgePair(filter, &before, &truth, a);
     const annotate::PairResult r = annotate::extractPair(after, before, a, db::Role::Smudge);
     cv::Mat mine = cv::Mat::zeros(after.size(), CV_8UC1);
     r.foreground.mask.copyTo(mine(r.crop));
@@ -319,7 +269,7 @@ TEST(ExtractPair, SmudgeFootprintIsTheFingersBandInsidePaintAndItsTrailBelow) {
 TEST(ExtractPair, SmudgeWithoutATrailIsRefusedNamingWhy) {
   db::Annotation a;
   cv::Mat before, truth;
-  smudgePair(false, &before, &truth, a);
+  test::smudgePair(false, &before, &truth, a);
   // The finger lifted pigment but never left the stroke: nothing shows its width.
   const cv::Mat after = before.clone();
   cv::rectangle(after, cv::Rect(270, 120, 60, 80), cv::Scalar(200, 190, 180), cv::FILLED);

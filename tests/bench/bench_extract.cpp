@@ -6,6 +6,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "realbrush/annotate/extract.hpp"
+#include "synthetic_smudge.hpp"
 
 using namespace realbrush;
 
@@ -57,6 +58,19 @@ void BM_ExtractSmearPair(benchmark::State& st) {
   for (auto _ : st) benchmark::DoNotOptimize(annotate::extractPair(img, {}, a, db::Role::Smear));
 }
 BENCHMARK(BM_ExtractSmearPair)->Unit(benchmark::kMillisecond);
+
+// A smudge pair with its "before" photo (footprint from the mixing law and the trail, §4.2):
+// the synthetic scene of the extraction tests at 3x, a 1770x1410 px region.
+void BM_ExtractSmudgePair(benchmark::State& st) {
+  cv::setNumThreads(1);
+  db::Annotation a;
+  cv::Mat before, truth;
+  const cv::Mat after = test::smudgePair(st.range(0) != 0, &before, &truth, a, 3);
+  annotate::extractPair(after, before, a, db::Role::Smudge);
+  for (auto _ : st) benchmark::DoNotOptimize(annotate::extractPair(after, before, a, db::Role::Smudge));
+  st.counters["region_px"] = a.region.area();
+}
+BENCHMARK(BM_ExtractSmudgePair)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
