@@ -118,15 +118,26 @@ TEST(SampleInteractions, SmearingRedOverBlueOilStaysInPiStreaksAlongAndFades) {
   }
 }
 
-TEST(SampleInteractions, AnEmptyCanvasPaintsTheSameWithAndWithoutSmearing) {
+/// An oil stroke of a script, numbered `index`.
+ScriptStroke oilStroke(int index, Rgb8 colour, cv::Point2f a, cv::Point2f b) {
+  ScriptStroke s;
+  s.index = index;
+  s.medium = "oil";
+  s.color = colour;
+  s.points = line(a, b);
+  return s;
+}
+
+Script scriptOf(std::vector<ScriptStroke> strokes) {
   Script script;
   script.width = kCanvas.width;
   script.height = kCanvas.height;
-  ScriptStroke s;
-  s.medium = "oil";
-  s.color = {200, 40, 30};
-  s.points = line({80, 250}, {620, 260});
-  script.strokes.push_back(s);
+  script.strokes = std::move(strokes);
+  return script;
+}
+
+TEST(SampleInteractions, AnEmptyCanvasPaintsTheSameWithAndWithoutSmearing) {
+  const Script script = scriptOf({oilStroke(0, {200, 40, 30}, {80, 250}, {620, 260})});
   TiledCanvas a(kCanvas, script.paper), b(kCanvas, script.paper);
   PaintOptions off;
   off.smear = false;
@@ -137,21 +148,12 @@ TEST(SampleInteractions, AnEmptyCanvasPaintsTheSameWithAndWithoutSmearing) {
 }
 
 TEST(SampleInteractions, ADryEntryInAScriptStopsTheNextStrokeSmearing) {
-  Script script;
-  script.width = kCanvas.width;
-  script.height = kCanvas.height;
-  ScriptStroke blue;
-  blue.medium = "oil";
-  blue.color = {40, 60, 200};
-  blue.points = line({350, 60}, {360, 440});
-  ScriptStroke red = blue;
-  red.index = 2;
-  red.color = {200, 40, 30};
-  red.points = line({80, 250}, {620, 260});
+  const ScriptStroke blue = oilStroke(0, {40, 60, 200}, {350, 60}, {360, 440});
+  const ScriptStroke red = oilStroke(2, {200, 40, 30}, {80, 250}, {620, 260});
   ScriptStroke dry;
   dry.index = 1;
   dry.tool = "dry";
-  script.strokes = {blue, red};
+  Script script = scriptOf({blue, red});
   TiledCanvas wet(kCanvas, script.paper);
   const PaintReport rw = paintScript(script, library(), wet);
   ASSERT_EQ(rw.strokes.size(), 2u);
