@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include <QKeyEvent>
 #include <QMouseEvent>
 #include <QPainter>
 #include <QPainterPath>
@@ -14,6 +15,23 @@ namespace {
 
 QImage toImage(const cv::Mat& bgr) {
   return QImage(bgr.data, bgr.cols, bgr.rows, static_cast<qsizetype>(bgr.step), QImage::Format_BGR888).copy();
+}
+
+/// A mask as a premultiplied tint: binary masks at alpha 90, grey ones scaled by value.
+QImage tintImage(const cv::Mat& m, QColor c, bool grey) {
+  if (m.empty()) return {};
+  QImage img(m.cols, m.rows, QImage::Format_ARGB32_Premultiplied);
+  const QRgb on = qPremultiply(qRgba(c.red(), c.green(), c.blue(), 90));
+  for (int y = 0; y < m.rows; ++y) {
+    const uchar* r = m.ptr<uchar>(y);
+    auto* o = reinterpret_cast<QRgb*>(img.scanLine(y));
+    if (grey) {
+      for (int x = 0; x < m.cols; ++x) o[x] = qPremultiply(qRgba(c.red(), c.green(), c.blue(), r[x] * 150 / 255));
+    } else {
+      for (int x = 0; x < m.cols; ++x) o[x] = r[x] ? on : 0;
+    }
+  }
+  return img;
 }
 
 /// Drawn points closer than this (capture px) to the last kept one are dropped: a rough
@@ -45,6 +63,11 @@ void MarkView::clearPhoto() {
   photo_ = QImage();
   mask_ = cv::Mat();
   mask_image_ = QImage();
+  tints_.clear();
+  tint_images_.clear();
+  brush_mask_ = cv::Mat();
+  brush_image_ = QImage();
+  before_ = QImage();
   drag_ = Drag::None;
   update();
 }
@@ -61,18 +84,74 @@ void MarkView::setMaskVisible(bool on) {
   update();
 }
 
-void MarkView::rebuildMaskImage() {
-  if (mask_.empty()) {
-    mask_image_ = QImage();
-    return;
-  }
-  mask_image_ = QImage(mask_.cols, mask_.rows, QImage::Format_ARGB32_Premultiplied);
-  const QRgb on = qPremultiply(qRgba(0, 200, 255, 90));
-  for (int y = 0; y < mask_.rows; ++y) {
-    const uchar* m = mask_.ptr<uchar>(y);
-    auto* o = reinterpret_cast<QRgb*>(mask_image_.scanLine(y));
-    for (int x = 0; x < mask_.cols; ++x) o[x] = m[x] ? on : 0;
-  }
+void MarkView::rebuildMaskImage() { mask_image_ = tintImage(mask_, QColor(0, 200, 255), false); }
+
+void MarkView::setTints(std::vector<Tint> tints) {
+  tints_ = std::move(tints);
+  tint_images_.clear();
+  for (const auto& t : tints_) tint_images_.push_back(tintImage(t.mask, t.colour, t.grey));
+  update();
+}
+
+void MarkView::setTool(MarkTool t) {
+  tool_ = t;
+  // The brush outline follows the cursor without a button held.
+  setMouseTracking(t == MarkTool::Brush);
+  if (t != MarkTool::Brush) hover_.reset();
+  update();
+}
+
+void MarkView::setBrushMask(const cv::Mat& start, cv::Point origin, QColor colour, bool grey) {
+  if (drag_ == Drag::Paint) drag_ = Drag::None;  // the layer changed under the stroke
+  brush_mask_ = start;
+  brush_origin_ = origin;
+  brush_colour_ = colour;
+  brush_grey_ = grey;
+  brush_image_ = QImage();
+  update();
+}
+
+void MarkView::setBrushRadius(double r) {
+  brush_radius_ = std::clamp(r, 0.5, 500.0);
+  update();
+}
+
+void MarkView::rebuildBrushImage() { brush_image_ = tintImage(brush_mask_, brush_colour_, brush_grey_); }
+
+void MarkView::paintAt(cv::Point2f c) {
+  const cv::Point2f o(brush_origin_);
+  paintSegment(brush_mask_, brush_last_ - o, c - o, static_cast<float>(brush_radius_),
+               stroke_erases_ ? 0 : (brush_grey_ ? brush_value_ : 255));
+  brush_last_ = c;
+  rebuildBrushImage();
+}
+
+void MarkView::setBefore(const cv::Mat& bgr, cv::Point origin) {
+  before_ = toImage(bgr);
+  before_origin_ = origin;
+  update();
+}
+
+void MarkView::clearBefore() {
+  before_ = QImage();
+  if (drag_ == Drag::Align) drag_ = Drag::None;
+  update();
+}
+
+void MarkView::setBeforeOffset(cv::Point2f offset) {
+  if (drag_ == Drag::Align) return;  // the drag shows its own until released
+  before_offset_ = offset;
+  update();
+}
+
+void MarkView::setBeforeOpacity(double o) {
+  before_opacity_ = std::clamp(o, 0.0, 1.0);
+  update();
+}
+
+void MarkView::setBeforeDifference(bool on) {
+  before_difference_ = on;
+  update();
 }
 
 void MarkView::setMarks(const Marks& m) {
@@ -145,9 +224,25 @@ void MarkView::paintEvent(QPaintEvent*) {
   p.setRenderHint(QPainter::Antialiasing);
   const QRectF photo_rect(offset_, QSizeF(photo_.width() * scale_, photo_.height() * scale_));
   p.drawImage(photo_rect, photo_);
-  if (mask_visible_ && !mask_image_.isNull()) {
-    const QRectF r(toWidget(cv::Point2f(mask_origin_)), QSizeF(mask_image_.width() * scale_, mask_image_.height() * scale_));
-    p.drawImage(r, mask_image_);
+  const auto drawTint = [&](const QImage& img, cv::Point origin) {
+    if (img.isNull()) return;
+    p.drawImage(QRectF(toWidget(cv::Point2f(origin)), QSizeF(img.width() * scale_, img.height() * scale_)), img);
+  };
+  // The before photo over the region only: it is compared with this photo there.
+  if (!before_.isNull() && before_opacity_ > 0) {
+    p.save();
+    p.setClipRect(QRectF(toWidget(cv::Point2f(marks_.region.tl())), toWidget(cv::Point2f(marks_.region.br()))));
+    p.setOpacity(before_difference_ ? 1.0 : before_opacity_);
+    if (before_difference_) p.setCompositionMode(QPainter::CompositionMode_Difference);
+    const cv::Point2f at = cv::Point2f(before_origin_) + before_offset_;
+    p.drawImage(QRectF(toWidget(at), QSizeF(before_.width() * scale_, before_.height() * scale_)), before_);
+    p.restore();
+  }
+  if (mask_visible_) {
+    drawTint(mask_image_, mask_origin_);
+    for (std::size_t i = 0; i < tints_.size(); ++i) drawTint(tint_images_[i], tints_[i].origin);
+    // The stroke being painted, over the layer it replaces.
+    if (drag_ == Drag::Paint) drawTint(brush_image_, brush_origin_);
   }
   // Outside the region is not part of the exemplar: dimmed.
   const cv::Rect reg = (drag_ == Drag::Region)
@@ -199,6 +294,15 @@ void MarkView::paintEvent(QPaintEvent*) {
   if (pair_) drawSpine(marks_.background_spine, bg, target_ == SpineTarget::Background);
   drawSpine(marks_.spine, fg, target_ == SpineTarget::Foreground);
   if (drag_ == Drag::Draw) drawSpine(path_, target_ == SpineTarget::Foreground ? fg.lighter(130) : bg.lighter(130), true);
+  if (tool_ == MarkTool::Brush && hover_ && editable_) {
+    const double r = brush_radius_ * scale_;
+    p.setBrush(Qt::NoBrush);
+    p.setPen(QPen(QColor(0, 0, 0, 200), 3));
+    p.drawEllipse(*hover_, r, r);
+    p.setPen(QPen(brush_erase_ ? QColor(255, 255, 255) : brush_colour_.lighter(150), 1.5,
+                  brush_erase_ ? Qt::DashLine : Qt::SolidLine));
+    p.drawEllipse(*hover_, r, r);
+  }
 }
 
 void MarkView::mousePressEvent(QMouseEvent* e) {
@@ -209,7 +313,26 @@ void MarkView::mousePressEvent(QMouseEvent* e) {
     pan_from_ = pos;
     return;
   }
-  if (e->button() != Qt::LeftButton || !editable_) return;
+  if (!editable_) return;
+  if (tool_ == MarkTool::Brush && (e->button() == Qt::LeftButton || e->button() == Qt::RightButton)) {
+    if (brush_mask_.empty()) return;
+    // Painting works on a copy: the marks' masks are values shared with undo steps.
+    brush_mask_ = brush_mask_.clone();
+    stroke_erases_ = brush_erase_ != (e->button() == Qt::RightButton);
+    drag_ = Drag::Paint;
+    brush_last_ = toCapture(pos);
+    paintAt(brush_last_);
+    update();
+    return;
+  }
+  if (tool_ == MarkTool::AlignBefore && e->button() == Qt::LeftButton) {
+    if (before_.isNull()) return;
+    drag_ = Drag::Align;
+    align_from_ = pos;
+    align_start_ = before_offset_;
+    return;
+  }
+  if (e->button() != Qt::LeftButton) return;
   const cv::Point2f c = clampToPhoto(toCapture(pos));
   switch (tool_) {
     case MarkTool::DrawSpine:
@@ -224,12 +347,30 @@ void MarkView::mousePressEvent(QMouseEvent* e) {
       drag_ = Drag::Region;
       region_from_ = region_to_ = c;
       break;
+    case MarkTool::Brush:
+    case MarkTool::AlignBefore:
+      break;
   }
   update();
 }
 
 void MarkView::mouseMoveEvent(QMouseEvent* e) {
   const QPointF pos = e->position();
+  if (tool_ == MarkTool::Brush) {
+    hover_ = pos;
+    if (drag_ != Drag::Paint) update();
+  }
+  if (drag_ == Drag::Paint) {
+    paintAt(toCapture(pos));
+    update();
+    return;
+  }
+  if (drag_ == Drag::Align) {
+    const QPointF d = (pos - align_from_) / scale_;
+    before_offset_ = align_start_ + cv::Point2f(static_cast<float>(d.x()), static_cast<float>(d.y()));
+    update();
+    return;
+  }
   if (drag_ == Drag::Pan) {
     offset_ += pos - pan_from_;
     pan_from_ = pos;
@@ -255,6 +396,20 @@ void MarkView::mouseReleaseEvent(QMouseEvent* e) {
   const Drag was = drag_;
   drag_ = Drag::None;
   if (was == Drag::Pan || was == Drag::None || photo_.isNull()) return;
+  if (was == Drag::Paint) {
+    paintAt(toCapture(e->position()));
+    brush_image_ = QImage();
+    update();
+    emit maskPainted(brush_mask_, stroke_erases_);
+    return;
+  }
+  if (was == Drag::Align) {
+    const QPointF d = (e->position() - align_from_) / scale_;
+    before_offset_ = align_start_ + cv::Point2f(static_cast<float>(d.x()), static_cast<float>(d.y()));
+    update();
+    if (before_offset_ != align_start_) emit beforeMoved(before_offset_, false);
+    return;
+  }
   const cv::Point2f c = clampToPhoto(toCapture(e->position()));
   if (was == Drag::Draw) {
     // The release point ends the spine even when it is close to the last kept one.
@@ -283,8 +438,40 @@ void MarkView::mouseReleaseEvent(QMouseEvent* e) {
 
 void MarkView::wheelEvent(QWheelEvent* e) {
   const double steps = e->angleDelta().y() / 120.0;
-  if (steps != 0) zoomBy(std::pow(1.25, steps), e->position());
+  if (steps != 0 && tool_ == MarkTool::Brush && (e->modifiers() & Qt::ControlModifier)) {
+    setBrushRadius(brush_radius_ * std::pow(1.2, steps));
+    emit brushRadiusChanged(brush_radius_);
+  } else if (steps != 0) {
+    zoomBy(std::pow(1.25, steps), e->position());
+  }
   e->accept();
+}
+
+void MarkView::keyPressEvent(QKeyEvent* e) {
+  if (tool_ == MarkTool::AlignBefore && editable_ && !before_.isNull() && drag_ == Drag::None) {
+    const float step = (e->modifiers() & Qt::ShiftModifier) ? 10.0f : 1.0f;
+    cv::Point2f d(0, 0);
+    switch (e->key()) {
+      case Qt::Key_Left: d.x = -step; break;
+      case Qt::Key_Right: d.x = step; break;
+      case Qt::Key_Up: d.y = -step; break;
+      case Qt::Key_Down: d.y = step; break;
+      default: break;
+    }
+    if (d != cv::Point2f(0, 0)) {
+      before_offset_ += d;
+      update();
+      emit beforeMoved(before_offset_, true);
+      e->accept();
+      return;
+    }
+  }
+  QWidget::keyPressEvent(e);
+}
+
+void MarkView::leaveEvent(QEvent*) {
+  hover_.reset();
+  update();
 }
 
 }  // namespace realbrush::studio

@@ -10,10 +10,12 @@
 #include <QButtonGroup>
 #include <QCheckBox>
 #include <QCloseEvent>
+#include <QComboBox>
 #include <QElapsedTimer>
 #include <QFileDialog>
 #include <QFileInfo>
 #include <QGroupBox>
+#include <QHBoxLayout>
 #include <QHeaderView>
 #include <QKeySequence>
 #include <QLabel>
@@ -24,7 +26,10 @@
 #include <QProgressBar>
 #include <QPushButton>
 #include <QRadioButton>
+#include <QScrollArea>
 #include <QSlider>
+#include <QSpinBox>
+#include <QStandardItemModel>
 #include <QSplitter>
 #include <QStatusBar>
 #include <QToolBar>
@@ -72,6 +77,46 @@ cv::Rect displayArea(const cv::Rect& region, cv::Size photo) {
 
 constexpr int kSliderSteps = 2;  // slider units per L*
 
+/// A derived image of the exemplar as an 8-bit mask (attenuation: 0..1 as 0..255), or empty.
+cv::Mat derivedMask8(const db::Library& lib, std::int64_t id, const char* name) {
+  try {
+    cv::Mat m = lib.derivedImage(id, name);
+    if (m.empty()) return {};
+    if (m.channels() != 1) return {};
+    if (m.depth() == CV_16U) m.convertTo(m, CV_8U, 1.0 / 257.0);
+    else if (m.depth() != CV_8U) return {};
+    return m;
+  } catch (const std::exception&) {
+    return {};  // not derived (yet): the brush starts elsewhere
+  }
+}
+
+struct DerivedMasks {
+  cv::Mat f, b, att;
+};
+DerivedMasks derivedMasks(const db::Library& lib, std::int64_t id, db::Role role) {
+  namespace rd = runtime::derived;
+  DerivedMasks d;
+  if (role == db::Role::Shape) return d;
+  d.f = derivedMask8(lib, id, rd::kForegroundMask);
+  d.b = derivedMask8(lib, id, rd::kBackgroundMask);
+  if (role == db::Role::Smudge) d.att = derivedMask8(lib, id, rd::kAttenuation);
+  return d;
+}
+
+const QColor kShapeTint(0, 200, 255), kForegroundTint(255, 40, 40), kBackgroundTint(40, 110, 255),
+    kAttenuationTint(255, 200, 0);
+
+QColor tintOf(MaskLayer l) {
+  switch (l) {
+    case MaskLayer::Shape: return kShapeTint;
+    case MaskLayer::Foreground: return kForegroundTint;
+    case MaskLayer::Background: return kBackgroundTint;
+    case MaskLayer::Attenuation: return kAttenuationTint;
+  }
+  return kShapeTint;
+}
+
 }  // namespace
 
 // --- workers' results ---------------------------------------------------------------------
@@ -84,12 +129,17 @@ struct Prepared {
   cv::Mat lightness;        // smoothed L* of region
   double auto_threshold = 50;
   cv::Mat overlay;          // when asked and extracted
+  std::optional<std::int64_t> before_id;
+  cv::Mat before;           // the whole "before" capture, BGR, when the pair has one
+  db::Role role = db::Role::Shape;
+  DerivedMasks derived;     // when extracted
   QString error;
 };
 
 struct Extracted {
   annotate::ExemplarOutcome outcome;
   cv::Mat overlay;
+  DerivedMasks derived;
   QString error;  // the library could not be written (not an extraction failure)
   double seconds = 0;
 };
@@ -151,6 +201,7 @@ class MarksCommand : public QUndoCommand {
   int id_;
 };
 constexpr int kThresholdCommand = 1;
+constexpr int kNudgeCommand = 2;  // arrow-key nudges of the before photo
 
 // --- window -------------------------------------------------------------------------------
 
@@ -202,7 +253,16 @@ void StudioWindow::buildUi() {
   connect(view_, &MarkView::regionDrawn, this, [this](const cv::Rect& r) {
     Marks m = marks_;
     m.region = r;
+    // Painted overrides stay where they were painted on the photo.
+    for (MaskLayer l : {MaskLayer::Shape, MaskLayer::Foreground, MaskLayer::Background, MaskLayer::Attenuation})
+      m.maskOf(l) = refitMask(marks_.maskOf(l), marks_.region, r);
     editMarks(m, tr("Set region"));
+  });
+  connect(view_, &MarkView::maskPainted, this, &StudioWindow::onMaskPainted);
+  connect(view_, &MarkView::beforeMoved, this, &StudioWindow::onBeforeMoved);
+  connect(view_, &MarkView::brushRadiusChanged, this, [this](double r) {
+    const QSignalBlocker b(radius_box_);
+    radius_box_->setValue(static_cast<int>(std::lround(r)));
   });
 
   // Right: the marks' controls.
@@ -263,6 +323,83 @@ void StudioWindow::buildUi() {
   ml->addWidget(mask_box_);
   pl->addWidget(mask_group);
 
+  auto* brush_group = new QGroupBox(tr("Mask override (brush, B)"));
+  auto* bl = new QVBoxLayout(brush_group);
+  layer_combo_ = new QComboBox;
+  layer_combo_->addItem(tr("Shape mask"), int(MaskLayer::Shape));
+  layer_combo_->addItem(tr("Foreground F"), int(MaskLayer::Foreground));
+  layer_combo_->addItem(tr("Background B"), int(MaskLayer::Background));
+  layer_combo_->addItem(tr("Attenuation (smudge)"), int(MaskLayer::Attenuation));
+  layer_combo_->setToolTip(tr("Which mask the brush edits"));
+  connect(layer_combo_, &QComboBox::activated, this,
+          [this](int i) { setMaskLayer(static_cast<MaskLayer>(layer_combo_->itemData(i).toInt())); });
+  paint_button_ = new QRadioButton(tr("Paint"));
+  erase_button_ = new QRadioButton(tr("Erase"));
+  paint_button_->setChecked(true);
+  paint_button_->setToolTip(tr("Left drag paints, right drag erases (X swaps)"));
+  auto* pe_group = new QButtonGroup(brush_group);
+  pe_group->addButton(paint_button_);
+  pe_group->addButton(erase_button_);
+  connect(erase_button_, &QRadioButton::toggled, this, [this](bool on) { setBrushErase(on); });
+  auto* pe_row = new QHBoxLayout;
+  pe_row->addWidget(paint_button_);
+  pe_row->addWidget(erase_button_);
+  radius_box_ = new QSpinBox;
+  radius_box_->setRange(1, 200);
+  radius_box_->setValue(6);
+  radius_box_->setPrefix(tr("radius "));
+  radius_box_->setSuffix(tr(" px"));
+  radius_box_->setToolTip(tr("Brush radius in photo px (Ctrl+wheel over the photo)"));
+  connect(radius_box_, &QSpinBox::valueChanged, this, [this](int v) { setBrushRadius(v); });
+  level_box_ = new QSpinBox;
+  level_box_->setRange(1, 255);
+  level_box_->setValue(255);
+  level_box_->setPrefix(tr("level "));
+  level_box_->setToolTip(tr("Attenuation painted, 1..255 = 0..1 (the attenuation mask is grey)"));
+  connect(level_box_, &QSpinBox::valueChanged, view_, &MarkView::setBrushValue);
+  auto* rl_row = new QHBoxLayout;
+  rl_row->addWidget(radius_box_);
+  rl_row->addWidget(level_box_);
+  clear_override_button_ = new QPushButton(tr("Clear override"));
+  clear_override_button_->setToolTip(tr("Back to the automatic mask for this layer"));
+  connect(clear_override_button_, &QPushButton::clicked, this, &StudioWindow::clearMaskOverride);
+  override_label_ = new QLabel;
+  override_label_->setWordWrap(true);
+  bl->addWidget(layer_combo_);
+  bl->addLayout(pe_row);
+  bl->addLayout(rl_row);
+  bl->addWidget(clear_override_button_);
+  bl->addWidget(override_label_);
+  pl->addWidget(brush_group);
+
+  before_group_ = new QGroupBox(tr("Before photo (align, A)"));
+  auto* bfl = new QVBoxLayout(before_group_);
+  before_show_box_ = new QCheckBox(tr("Show over the region"));
+  before_show_box_->setChecked(true);
+  before_opacity_slider_ = new QSlider(Qt::Horizontal);
+  before_opacity_slider_->setRange(0, 100);
+  before_opacity_slider_->setValue(50);
+  before_opacity_slider_->setToolTip(tr("0: this photo only, 100: the before photo only"));
+  before_diff_box_ = new QCheckBox(tr("Difference (aligned = dark)"));
+  const auto showBefore = [this] {
+    view_->setBeforeOpacity(before_show_box_->isChecked() ? before_opacity_slider_->value() / 100.0 : 0.0);
+    view_->setBeforeDifference(before_diff_box_->isChecked());
+  };
+  connect(before_show_box_, &QCheckBox::toggled, this, showBefore);
+  connect(before_opacity_slider_, &QSlider::valueChanged, this, showBefore);
+  connect(before_diff_box_, &QCheckBox::toggled, this, showBefore);
+  before_label_ = new QLabel;
+  before_label_->setWordWrap(true);
+  before_reset_button_ = new QPushButton(tr("Reset alignment"));
+  before_reset_button_->setToolTip(tr("Back to the automatic (ORB) registration at extraction"));
+  connect(before_reset_button_, &QPushButton::clicked, this, &StudioWindow::resetBeforeAlignment);
+  bfl->addWidget(before_show_box_);
+  bfl->addWidget(before_opacity_slider_);
+  bfl->addWidget(before_diff_box_);
+  bfl->addWidget(before_label_);
+  bfl->addWidget(before_reset_button_);
+  pl->addWidget(before_group_);
+
   extract_button_ = new QPushButton(tr("Extract"));
   extract_button_->setToolTip(tr("Save the marks and extract this exemplar (Ctrl+E)"));
   connect(extract_button_, &QPushButton::clicked, this, &StudioWindow::extract);
@@ -288,7 +425,14 @@ void StudioWindow::buildUi() {
   auto* split = new QSplitter(Qt::Horizontal);
   split->addWidget(tree_);
   split->addWidget(centre);
-  split->addWidget(panel);
+  // The controls scroll rather than squeeze when the window is short.
+  auto* panel_scroll = new QScrollArea;
+  panel_scroll->setWidget(panel);
+  panel_scroll->setWidgetResizable(true);
+  panel_scroll->setHorizontalScrollBarPolicy(Qt::ScrollBarAlwaysOff);
+  panel_scroll->setMinimumWidth(260);
+  panel_scroll->setMaximumWidth(340);
+  split->addWidget(panel_scroll);
   split->setStretchFactor(0, 0);
   split->setStretchFactor(1, 1);
   split->setStretchFactor(2, 0);
@@ -333,11 +477,23 @@ void StudioWindow::buildUi() {
   region_action_ = new QAction(tr("&Region"), tools);
   region_action_->setShortcut(QKeySequence(tr("R")));
   region_action_->setToolTip(tr("Drag the exemplar's rectangle (R)"));
-  for (QAction* a : {draw_action_, move_action_, region_action_}) a->setCheckable(true);
+  brush_action_ = new QAction(tr("&Brush mask"), tools);
+  brush_action_->setShortcut(QKeySequence(tr("B")));
+  brush_action_->setToolTip(tr("Paint the mask override: left drag paints, right drag erases, Ctrl+wheel sizes (B)"));
+  align_action_ = new QAction(tr("&Align before photo"), tools);
+  align_action_->setShortcut(QKeySequence(tr("A")));
+  align_action_->setToolTip(tr("Drag the before photo over this one; arrow keys nudge 1 px, Shift 10 px (A)"));
+  auto* swap = new QAction(tr("Paint/erase swap"), this);
+  swap->setShortcut(QKeySequence(tr("X")));
+  connect(swap, &QAction::triggered, this, [this] { setBrushErase(!view_->brushErase()); });
+  addAction(swap);
+  for (QAction* a : {draw_action_, move_action_, region_action_, brush_action_, align_action_}) a->setCheckable(true);
   draw_action_->setChecked(true);
   connect(draw_action_, &QAction::triggered, this, [this] { setTool(MarkTool::DrawSpine); });
   connect(move_action_, &QAction::triggered, this, [this] { setTool(MarkTool::MovePoints); });
   connect(region_action_, &QAction::triggered, this, [this] { setTool(MarkTool::Region); });
+  connect(brush_action_, &QAction::triggered, this, [this] { setTool(MarkTool::Brush); });
+  connect(align_action_, &QAction::triggered, this, [this] { setTool(MarkTool::AlignBefore); });
   auto* fit = new QAction(tr("&Fit"), this);
   fit->setShortcut(QKeySequence(tr("F")));
   connect(fit, &QAction::triggered, view_, &MarkView::fit);
@@ -408,6 +564,9 @@ bool StudioWindow::openLibrary(const QString& file) {
   photo_capture_ = -1;
   photo_ = cv::Mat();
   lightness_ = cv::Mat();
+  before_capture_ = -1;
+  before_photo_ = cv::Mat();
+  derived_f_ = derived_b_ = derived_att_ = cv::Mat();
   view_->clearPhoto();
   view_->setMarks(marks_);
   overlay_->setText(tr("Choose an exemplar on the left."));
@@ -516,6 +675,9 @@ bool StudioWindow::selectExemplar(std::int64_t id) {
   view_->setPair(current_->role != db::Role::Shape);
   view_->setMarks(marks_);
   setTarget(SpineTarget::Foreground);
+  derived_f_ = derived_b_ = derived_att_ = cv::Mat();
+  lightness_ = cv::Mat();
+  setMaskLayer(current_->role == db::Role::Shape ? MaskLayer::Shape : MaskLayer::Foreground);
   overlay_->setText(current_->state == db::ExemplarState::Failed
                         ? tr("Extraction failed: %1").arg(q(current_->failure_reason))
                         : current_->state == db::ExemplarState::Extracted ? tr("Loading the overlay...")
@@ -540,6 +702,10 @@ void StudioWindow::startPrepare(bool with_overlay) {
   in->capture_id = current_->capture_id;
   in->region = marks_.region;
   if (photo_capture_ == current_->capture_id) in->photo = photo_;
+  in->role = current_->role;
+  if (current_->role != db::Role::Shape) in->before_id = current_->annotation.before_capture_id;
+  if (in->before_id && *in->before_id == before_capture_) in->before = before_photo_;
+  const bool derived = with_overlay && current_->role != db::Role::Shape;
   const fs::path file = lib_->file();
   const std::int64_t ex_id = current_->id;
   loading_ = true;
@@ -548,12 +714,15 @@ void StudioWindow::startPrepare(bool with_overlay) {
     prepare_watch_ = new QFutureWatcher<std::shared_ptr<Prepared>>(this);
     connect(prepare_watch_, &QFutureWatcherBase::finished, this, &StudioWindow::onPrepared);
   }
-  prepare_watch_->setFuture(QtConcurrent::run(&pool_, [in, file, ex_id, with_overlay] {
+  prepare_watch_->setFuture(QtConcurrent::run(&pool_, [in, file, ex_id, with_overlay, derived] {
     try {
       // Its own read-only connection: a Library is used by one thread at a time.
       std::optional<db::Library> lib;
-      if (in->photo.empty() || with_overlay) lib.emplace(db::Library::open(file, db::OpenMode::ReadOnly));
+      const bool need_before = in->before_id && in->before.empty();
+      if (in->photo.empty() || with_overlay || need_before) lib.emplace(db::Library::open(file, db::OpenMode::ReadOnly));
       if (in->photo.empty()) in->photo = toBgr8(lib->decodeCapture(in->capture_id));
+      if (need_before) in->before = toBgr8(lib->decodeCapture(*in->before_id));
+      if (derived) in->derived = derivedMasks(*lib, ex_id, in->role);
       in->region &= cv::Rect(0, 0, in->photo.cols, in->photo.rows);
       if (in->region.width >= 8 && in->region.height >= 8) {
         in->lightness = smoothedLightness(in->photo, in->region);
@@ -582,6 +751,20 @@ void StudioWindow::onPrepared() {
   lightness_region_ = r->region;
   lightness_ = r->lightness;
   auto_threshold_ = r->auto_threshold;
+  if (r->before_id && !r->before.empty()) {
+    before_capture_ = *r->before_id;
+    before_photo_ = r->before;
+    const cv::Rect area = displayArea(marks_.region, photo_.size()) & cv::Rect(0, 0, before_photo_.cols, before_photo_.rows);
+    if (!area.empty()) view_->setBefore(before_photo_(area), area.tl());
+  } else if (!r->before_id) {
+    view_->clearBefore();
+  }
+  if (!r->derived.f.empty() || !r->derived.b.empty()) {
+    derived_region_ = current_->annotation.region & cv::Rect(0, 0, photo_.cols, photo_.rows);
+    derived_f_ = r->derived.f;
+    derived_b_ = r->derived.b;
+    derived_att_ = r->derived.att;
+  }
   if (!r->overlay.empty()) overlay_->setImage(toImage(r->overlay));
   if (!r->error.isEmpty()) say(tr("%1: %2").arg(q(current_->name), r->error), true);
   else say(tr("%1 (%2, %3)").arg(q(current_->name), q(db::toString(current_->role)), q(db::toString(current_->state))));
@@ -590,12 +773,123 @@ void StudioWindow::onPrepared() {
   emit exemplarReady();
 }
 
-void StudioWindow::refreshMask() {
-  if (lightness_.empty() || lightness_region_ != (marks_.region & cv::Rect(0, 0, photo_.cols, photo_.rows))) {
-    view_->setMask(cv::Mat(), {0, 0});
-    return;
+cv::Mat StudioWindow::layerMask(MaskLayer l) const {
+  if (!current_) return {};
+  const cv::Mat& over = marks_.maskOf(l);
+  if (!over.empty()) return over;
+  const cv::Rect& region = marks_.region;
+  if (lightness_.empty() || lightness_region_ != (region & cv::Rect(0, 0, photo_.cols, photo_.rows))) return {};
+  const cv::Mat paint = thresholdMask(lightness_, threshold());
+  switch (l) {
+    case MaskLayer::Shape: return refitMask(paint, lightness_region_, region);
+    case MaskLayer::Foreground:
+    case MaskLayer::Background: {
+      const cv::Mat& d = l == MaskLayer::Foreground ? derived_f_ : derived_b_;
+      if (!d.empty() && d.size() == derived_region_.size()) return refitMask(d, derived_region_, region);
+      // Not extracted: the thresholded paint the spine runs through (both strokes where they touch).
+      runtime::Polyline local = marks_.of(l == MaskLayer::Foreground ? SpineTarget::Foreground : SpineTarget::Background);
+      for (auto& p : local) p -= cv::Point2f(lightness_region_.tl());
+      return refitMask(strokeUnder(paint, local), lightness_region_, region);
+    }
+    case MaskLayer::Attenuation:
+      if (!derived_att_.empty() && derived_att_.size() == derived_region_.size())
+        return refitMask(derived_att_, derived_region_, region);
+      return cv::Mat::zeros(region.size(), CV_8UC1);
   }
-  view_->setMask(thresholdMask(lightness_, threshold()), lightness_region_.tl());
+  return {};
+}
+
+void StudioWindow::refreshMask() {
+  const bool ready = !lightness_.empty() && lightness_region_ == (marks_.region & cv::Rect(0, 0, photo_.cols, photo_.rows));
+  const bool pair = current_ && current_->role != db::Role::Shape;
+  const bool brushing = view_->tool() == MarkTool::Brush;
+  const cv::Point at = marks_.region.tl();
+  std::vector<Tint> tints;
+  cv::Mat cyan;
+  if (!current_ || !ready) {
+    view_->setMask(cv::Mat(), {0, 0});
+  } else if (!pair) {
+    // A shape's override replaces the threshold mask entirely (extraction ignores the threshold).
+    if (!marks_.mask.empty()) view_->setMask(marks_.mask, at);
+    else view_->setMask(thresholdMask(lightness_, threshold()), lightness_region_.tl());
+  } else {
+    // F and B as far as known: painted, else extracted, else (being painted) the start.
+    for (MaskLayer l : {MaskLayer::Background, MaskLayer::Foreground}) {
+      const bool known = !marks_.maskOf(l).empty() ||
+                         !(l == MaskLayer::Foreground ? derived_f_ : derived_b_).empty() ||
+                         (brushing && mask_layer_ == l);
+      if (known) tints.push_back({layerMask(l), at, tintOf(l), false});
+    }
+    if (brushing && mask_layer_ == MaskLayer::Attenuation)
+      tints.push_back({layerMask(MaskLayer::Attenuation), at, kAttenuationTint, true});
+    // The threshold mask only while no F/B is known: it would hide them.
+    if (tints.empty()) view_->setMask(thresholdMask(lightness_, threshold()), lightness_region_.tl());
+    else view_->setMask(cv::Mat(), {0, 0});
+  }
+  view_->setTints(std::move(tints));
+  if (ready) view_->setBrushMask(layerMask(mask_layer_), at, tintOf(mask_layer_), mask_layer_ == MaskLayer::Attenuation);
+  else view_->setBrushMask(cv::Mat(), at, tintOf(mask_layer_), false);
+  view_->setBeforeOffset(beforeOffset());
+}
+
+cv::Point2f StudioWindow::beforeOffset() const {
+  return marks_.before_alignment ? translationOf(*marks_.before_alignment) : cv::Point2f(0, 0);
+}
+
+void StudioWindow::onMaskPainted(const cv::Mat& mask, bool erased) {
+  if (!current_ || mask.size() != marks_.region.size()) return;
+  Marks m = marks_;
+  m.maskOf(mask_layer_) = mask;
+  editMarks(m, erased ? tr("Erase mask") : tr("Paint mask"));
+}
+
+void StudioWindow::onBeforeMoved(cv::Point2f offset, bool nudged) {
+  if (!current_ || current_->role == db::Role::Shape) return;
+  Marks m = marks_;
+  m.before_alignment = translationHomography(offset);
+  editMarks(m, nudged ? tr("Nudge before photo") : tr("Move before photo"), nudged ? kNudgeCommand : -1);
+}
+
+void StudioWindow::setMaskLayer(MaskLayer l) {
+  const db::Role role = current_ ? current_->role : db::Role::Shape;
+  if (role == db::Role::Shape) l = MaskLayer::Shape;
+  else if (l == MaskLayer::Shape || (l == MaskLayer::Attenuation && role != db::Role::Smudge)) l = MaskLayer::Foreground;
+  mask_layer_ = l;
+  const int i = layer_combo_->findData(int(l));
+  if (i >= 0) {
+    const QSignalBlocker b(layer_combo_);
+    layer_combo_->setCurrentIndex(i);
+  }
+  refreshMask();
+  updateControls();
+}
+
+void StudioWindow::setBrushErase(bool erase) {
+  view_->setBrushErase(erase);
+  const QSignalBlocker b1(paint_button_), b2(erase_button_);
+  paint_button_->setChecked(!erase);
+  erase_button_->setChecked(erase);
+  view_->update();
+}
+
+void StudioWindow::setBrushRadius(double r) {
+  view_->setBrushRadius(r);
+  const QSignalBlocker b(radius_box_);
+  radius_box_->setValue(static_cast<int>(std::lround(view_->brushRadius())));
+}
+
+void StudioWindow::clearMaskOverride() {
+  if (marks_.maskOf(mask_layer_).empty()) return;
+  Marks m = marks_;
+  m.maskOf(mask_layer_) = cv::Mat();
+  editMarks(m, tr("Clear mask override"));
+}
+
+void StudioWindow::resetBeforeAlignment() {
+  if (!marks_.before_alignment) return;
+  Marks m = marks_;
+  m.before_alignment.reset();
+  editMarks(m, tr("Reset before alignment"));
 }
 
 double StudioWindow::threshold() const { return marks_.mask_threshold.value_or(auto_threshold_); }
@@ -606,11 +900,12 @@ const QImage& StudioWindow::overlay() const { return overlay_->image(); }
 
 QString StudioWindow::resultText() const { return result_->text(); }
 
-void StudioWindow::editMarks(const Marks& m, const QString& what) {
+void StudioWindow::editMarks(const Marks& m, const QString& what, int merge_id) {
   if (!current_ || extracting_ || m == marks_) return;
-  const bool threshold_only = m.region == marks_.region && m.spine == marks_.spine &&
-                              m.background_spine == marks_.background_spine;
-  undo_->push(new MarksCommand(this, marks_, m, what, threshold_only ? kThresholdCommand : -1));
+  Marks same_threshold = m;
+  same_threshold.mask_threshold = marks_.mask_threshold;
+  const bool threshold_only = same_threshold == marks_;
+  undo_->push(new MarksCommand(this, marks_, m, what, merge_id >= 0 ? merge_id : threshold_only ? kThresholdCommand : -1));
 }
 
 void StudioWindow::applyMarks(const Marks& m) {
@@ -636,6 +931,10 @@ void StudioWindow::setTool(MarkTool t) {
   draw_action_->setChecked(t == MarkTool::DrawSpine);
   move_action_->setChecked(t == MarkTool::MovePoints);
   region_action_->setChecked(t == MarkTool::Region);
+  brush_action_->setChecked(t == MarkTool::Brush);
+  align_action_->setChecked(t == MarkTool::AlignBefore);
+  if (t == MarkTool::AlignBefore) view_->setFocus();  // the arrow keys nudge
+  refreshMask();  // a pair's layer being painted is shown while the brush is up
 }
 
 void StudioWindow::setThreshold(std::optional<double> l_star) {
@@ -702,6 +1001,8 @@ bool StudioWindow::save() {
   undo_->setClean();
   // The library dropped what was derived from the old marks (db::Library::updateAnnotation).
   const bool was_derived = current_->state != db::ExemplarState::Annotated;
+  derived_f_ = derived_b_ = derived_att_ = cv::Mat();
+  refreshMask();
   current_->state = db::ExemplarState::Annotated;
   current_->failure_reason.clear();
   updateTreeItem(*current_);
@@ -716,6 +1017,7 @@ void StudioWindow::extract() {
   const db::Annotation a = withMarks(current_->annotation, marks_);
   const fs::path file = lib_->file();
   const std::int64_t id = current_->id;
+  const db::Role role = current_->role;
   annotate::ExemplarFilter filter;
   filter.medium = lib_->medium(current_->medium_id).name;
   filter.exemplar = current_->name;
@@ -728,7 +1030,7 @@ void StudioWindow::extract() {
     extract_watch_ = new QFutureWatcher<std::shared_ptr<Extracted>>(this);
     connect(extract_watch_, &QFutureWatcherBase::finished, this, &StudioWindow::onExtracted);
   }
-  extract_watch_->setFuture(QtConcurrent::run(&pool_, [file, id, a, filter] {
+  extract_watch_->setFuture(QtConcurrent::run(&pool_, [file, id, a, filter, role] {
     auto r = std::make_shared<Extracted>();
     const auto t0 = std::chrono::steady_clock::now();
     try {
@@ -741,7 +1043,10 @@ void StudioWindow::extract() {
         for (const auto& o : report.outcomes)
           if (o.id == id) r->outcome = o;
       });
-      if (r->outcome.extracted) r->overlay = annotate::renderOverlay(lib, id);
+      if (r->outcome.extracted) {
+        r->overlay = annotate::renderOverlay(lib, id);
+        r->derived = derivedMasks(lib, id, role);
+      }
     } catch (const std::exception& e) {
       r->error = QString::fromStdString(e.what());
     }
@@ -768,6 +1073,11 @@ void StudioWindow::onExtracted() {
     undo_->setClean();  // the marks are in the library now
     updateTreeItem(*current_);
     ok = r->outcome.extracted;
+    derived_region_ = current_->annotation.region & cv::Rect(0, 0, photo_.cols, photo_.rows);
+    derived_f_ = r->derived.f;
+    derived_b_ = r->derived.b;
+    derived_att_ = r->derived.att;
+    refreshMask();
     if (ok) {
       overlay_->setImage(toImage(r->overlay));
       result_->clear();
@@ -794,6 +1104,34 @@ void StudioWindow::updateControls() {
   suggest_button_->setEnabled(idle && !lightness_.empty());
   auto_box_->setEnabled(idle);
   threshold_slider_->setEnabled(idle);
+  const bool smudge = have && current_->role == db::Role::Smudge;
+  if (auto* model = qobject_cast<QStandardItemModel*>(layer_combo_->model())) {
+    model->item(0)->setEnabled(!pair);
+    model->item(1)->setEnabled(pair);
+    model->item(2)->setEnabled(pair);
+    model->item(3)->setEnabled(smudge);
+  }
+  layer_combo_->setEnabled(idle);
+  paint_button_->setEnabled(idle);
+  erase_button_->setEnabled(idle);
+  level_box_->setEnabled(idle && mask_layer_ == MaskLayer::Attenuation);
+  const bool overridden = have && !marks_.maskOf(mask_layer_).empty();
+  clear_override_button_->setEnabled(idle && overridden);
+  override_label_->setText(!have ? QString()
+                           : overridden ? tr("%1: painted override (extraction uses it)").arg(layer_combo_->currentText())
+                                        : tr("%1: automatic").arg(layer_combo_->currentText()));
+  const bool before = pair && current_->annotation.before_capture_id.has_value();
+  before_group_->setEnabled(idle && before);
+  before_group_->setVisible(!have || pair);
+  before_reset_button_->setEnabled(idle && marks_.before_alignment.has_value());
+  if (!before) {
+    before_label_->setText(pair ? tr("No before photo for this pair.") : QString());
+  } else if (marks_.before_alignment) {
+    const cv::Point2f d = beforeOffset();
+    before_label_->setText(tr("offset %1, %2 px (manual)").arg(d.x, 0, 'f', 1).arg(d.y, 0, 'f', 1));
+  } else {
+    before_label_->setText(tr("automatic (ORB registration at extraction); shown unshifted"));
+  }
   extract_button_->setEnabled(idle && !loading_);
   extract_action_->setEnabled(idle && !loading_);
   save_button_->setEnabled(idle && dirty());
@@ -808,7 +1146,8 @@ void StudioWindow::updateControls() {
   threshold_label_->setText(have ? tr("L* %1 (%2; automatic %3)")
                                        .arg(threshold(), 0, 'f', 1)
                                        .arg(marks_.mask_threshold ? tr("set") : tr("automatic"))
-                                       .arg(auto_threshold_, 0, 'f', 1)
+                                       .arg(auto_threshold_, 0, 'f', 1) +
+                                       (!pair && !marks_.mask.empty() ? tr("\nnot used: the painted mask overrides it") : QString())
                                  : QString());
   if (have) {
     const cv::Rect& r = marks_.region;

@@ -2,6 +2,7 @@
 // (lightness, threshold mask, the stroke under a spine). No Qt: tested on its own.
 #pragma once
 
+#include <array>
 #include <optional>
 
 #include <opencv2/core/mat.hpp>
@@ -16,18 +17,42 @@ namespace realbrush::studio {
 /// background stroke's (Annotation::background_spine). Shapes have only the foreground.
 enum class SpineTarget { Foreground, Background };
 
-/// The editable part of an annotation: one undo step replaces it whole.
+/// Which hand-painted mask override the brush edits (db::Annotation's mask fields):
+/// a shape's stroke mask, a pair's F or B, a smudge's blending attenuation mask.
+enum class MaskLayer { Shape, Foreground, Background, Attenuation };
+
+/// The editable part of an annotation: one undo step replaces it whole. The masks are
+/// treated as immutable values: an edit makes a new cv::Mat, so undo steps may share them.
 struct Marks {
   cv::Rect region;
   runtime::Polyline spine, background_spine;
   std::optional<double> mask_threshold;  ///< L* 0..100; empty = automatic
+  /// Overrides, CV_8UC1 the size of `region` (nonzero = inside; attenuation 0..255 = 0..1);
+  /// empty = extraction's automatic result.
+  cv::Mat mask, foreground_mask, background_mask, attenuation_mask;
+  /// The "before" photo's alignment, before -> capture px, row-major; empty = automatic.
+  std::optional<std::array<double, 9>> before_alignment;
 
   runtime::Polyline& of(SpineTarget t) { return t == SpineTarget::Foreground ? spine : background_spine; }
   const runtime::Polyline& of(SpineTarget t) const {
     return t == SpineTarget::Foreground ? spine : background_spine;
   }
+  cv::Mat& maskOf(MaskLayer l);
+  const cv::Mat& maskOf(MaskLayer l) const;
   bool operator==(const Marks& o) const;
 };
+
+/// Same size, type and pixels (or both empty).
+bool sameMask(const cv::Mat& a, const cv::Mat& b);
+/// `m` (covering capture rect `from`) moved onto capture rect `to`: the overlap kept, the
+/// rest 0. Empty in, empty out. A region's overrides follow it when it is redrawn.
+cv::Mat refitMask(const cv::Mat& m, const cv::Rect& from, const cv::Rect& to);
+/// Sets every pixel of `m` whose centre (x + 0.5, y + 0.5) lies within `radius` of the
+/// segment a-b (in m's px) to `value`: one brush dab or drag segment.
+void paintSegment(cv::Mat& m, cv::Point2f a, cv::Point2f b, float radius, uchar value);
+/// A translation by d as a homography (row-major), and back: the translation part of h.
+std::array<double, 9> translationHomography(cv::Point2f d);
+cv::Point2f translationOf(const std::array<double, 9>& h);
 
 Marks marksOf(const db::Annotation& a);
 /// The annotation with the marks written in; everything else (masks, before photo) kept.

@@ -21,6 +21,10 @@
 
 class QAction;
 class QCheckBox;
+class QComboBox;
+class QDoubleSpinBox;
+class QGroupBox;
+class QSpinBox;
 class QLabel;
 class QProgressBar;
 class QPushButton;
@@ -55,8 +59,9 @@ class StudioWindow : public QMainWindow {
   const std::optional<db::Exemplar>& current() const { return current_; }
 
   const Marks& marks() const { return marks_; }
-  /// Replaces the marks as one undo step named `what`.
-  void editMarks(const Marks& m, const QString& what);
+  /// Replaces the marks as one undo step named `what`. Consecutive edits with the same
+  /// merge_id >= 0 are one step (threshold moves always merge).
+  void editMarks(const Marks& m, const QString& what, int merge_id = -1);
   bool dirty() const;
   bool loading() const { return loading_; }
   bool extracting() const { return extracting_; }
@@ -74,6 +79,15 @@ class StudioWindow : public QMainWindow {
   QSlider* thresholdSlider() const { return threshold_slider_; }
   QTreeWidget* exemplarTree() const { return tree_; }
   QUndoStack* undoStack() const { return undo_; }
+  MaskLayer maskLayer() const { return mask_layer_; }
+  /// The mask the brush starts from for `l` (region-sized): the override when set, else the
+  /// automatic result (threshold mask, extracted F/B, or for an unextracted pair the
+  /// thresholded paint under that spine; attenuation: as extracted, else 0). Empty while
+  /// the region's lightness is not ready.
+  cv::Mat layerMask(MaskLayer l) const;
+  /// The before photo's offset in use (translation part of before_alignment; 0 when automatic).
+  cv::Point2f beforeOffset() const;
+  QSpinBox* brushRadiusBox() const { return radius_box_; }
 
  public slots:
   bool save();
@@ -85,6 +99,14 @@ class StudioWindow : public QMainWindow {
   /// nullopt: automatic.
   void setThreshold(std::optional<double> l_star);
   void setTool(realbrush::studio::MarkTool t);
+  /// Which mask override the brush edits (layers the role lacks fall back to its first).
+  void setMaskLayer(realbrush::studio::MaskLayer l);
+  void setBrushErase(bool erase);
+  void setBrushRadius(double capture_px);
+  /// Drops the active layer's override: extraction goes back to its automatic mask.
+  void clearMaskOverride();
+  /// Drops the manual alignment: extraction registers the before photo itself (ORB).
+  void resetBeforeAlignment();
 
  signals:
   /// The exemplar's photo, threshold mask and (when extracted) overlay are shown.
@@ -109,6 +131,8 @@ class StudioWindow : public QMainWindow {
   void onPrepared();
   void onExtracted();
   void refreshMask();
+  void onMaskPainted(const cv::Mat& mask, bool erased);
+  void onBeforeMoved(cv::Point2f offset, bool nudged);
   void updateControls();
   void updateTitle();
   void say(const QString& text, bool error = false);
@@ -124,6 +148,13 @@ class StudioWindow : public QMainWindow {
   cv::Rect lightness_region_;
   cv::Mat lightness_;       // smoothed L* of lightness_region_
   double auto_threshold_ = 50;
+  std::int64_t before_capture_ = -1;
+  cv::Mat before_photo_;    // whole decoded "before" capture, BGR
+  // What the last extraction derived for a pair (crop frame = derived_region_), the
+  // brush's start for F, B and the attenuation mask. Dropped when the library drops it.
+  cv::Rect derived_region_;
+  cv::Mat derived_f_, derived_b_, derived_att_;
+  MaskLayer mask_layer_ = MaskLayer::Shape;
   std::uint64_t generation_ = 0;
   bool loading_ = false, extracting_ = false;
   double last_extract_s_ = 0;
@@ -145,6 +176,21 @@ class StudioWindow : public QMainWindow {
   QSlider* threshold_slider_ = nullptr;
   QLabel* threshold_label_ = nullptr;
   QCheckBox* mask_box_ = nullptr;
+  QComboBox* layer_combo_ = nullptr;
+  QRadioButton* paint_button_ = nullptr;
+  QRadioButton* erase_button_ = nullptr;
+  QSpinBox* radius_box_ = nullptr;
+  QSpinBox* level_box_ = nullptr;
+  QPushButton* clear_override_button_ = nullptr;
+  QLabel* override_label_ = nullptr;
+  QGroupBox* before_group_ = nullptr;
+  QCheckBox* before_show_box_ = nullptr;
+  QSlider* before_opacity_slider_ = nullptr;
+  QCheckBox* before_diff_box_ = nullptr;
+  QLabel* before_label_ = nullptr;
+  QPushButton* before_reset_button_ = nullptr;
+  QAction* brush_action_ = nullptr;
+  QAction* align_action_ = nullptr;
   QPushButton* extract_button_ = nullptr;
   QPushButton* save_button_ = nullptr;
   QProgressBar* busy_ = nullptr;
