@@ -364,7 +364,6 @@ void StudioWindow::buildUi() {
   clear_override_button_->setToolTip(tr("Back to the automatic mask for this layer"));
   connect(clear_override_button_, &QPushButton::clicked, this, &StudioWindow::clearMaskOverride);
   override_label_ = new QLabel;
-  override_label_->setWordWrap(true);
   bl->addWidget(layer_combo_);
   bl->addLayout(pe_row);
   bl->addLayout(rl_row);
@@ -415,24 +414,33 @@ void StudioWindow::buildUi() {
   result_->setTextInteractionFlags(Qt::TextSelectableByMouse);
   result_->setAlignment(Qt::AlignLeft | Qt::AlignTop);
   // Room for a long reason: a wrapped label in a splitter does not always grow by itself.
-  result_->setMinimumHeight(6 * result_->fontMetrics().lineSpacing());
-  pl->addWidget(extract_button_);
-  pl->addWidget(save_button_);
-  pl->addWidget(busy_);
-  pl->addWidget(result_);
+  result_->setMinimumHeight(4 * result_->fontMetrics().lineSpacing());
   pl->addStretch(1);
 
   auto* split = new QSplitter(Qt::Horizontal);
   split->addWidget(tree_);
   split->addWidget(centre);
-  // The controls scroll rather than squeeze when the window is short.
+  // The marks' controls scroll rather than squeeze when the window is short; Extract, Save
+  // and the result stay in view below them.
   auto* panel_scroll = new QScrollArea;
   panel_scroll->setWidget(panel);
   panel_scroll->setWidgetResizable(true);
   panel_scroll->setHorizontalScrollBarPolicy(Qt::ScrollBarAlwaysOff);
-  panel_scroll->setMinimumWidth(260);
-  panel_scroll->setMaximumWidth(340);
-  split->addWidget(panel_scroll);
+  panel_scroll->setFrameShape(QFrame::NoFrame);
+  auto* side = new QWidget;
+  side->setMinimumWidth(260);
+  side->setMaximumWidth(340);
+  auto* sdl = new QVBoxLayout(side);
+  sdl->setContentsMargins(0, 0, 0, 0);
+  sdl->addWidget(panel_scroll, 1);
+  auto* actions = new QVBoxLayout;
+  actions->setContentsMargins(9, 0, 9, 9);
+  actions->addWidget(extract_button_);
+  actions->addWidget(save_button_);
+  actions->addWidget(busy_);
+  actions->addWidget(result_);
+  sdl->addLayout(actions);
+  split->addWidget(side);
   split->setStretchFactor(0, 0);
   split->setStretchFactor(1, 1);
   split->setStretchFactor(2, 0);
@@ -517,8 +525,14 @@ void StudioWindow::buildUi() {
   bar->addSeparator();
   bar->addActions(tools->actions());
   bar->addSeparator();
-  bar->addAction(undo);
-  bar->addAction(redo);
+  // Fixed labels in the tool bar: the menu's say what they undo, which would crowd it.
+  auto* bar_undo = bar->addAction(tr("Undo"), undo_, &QUndoStack::undo);
+  auto* bar_redo = bar->addAction(tr("Redo"), undo_, &QUndoStack::redo);
+  bar_undo->setEnabled(false);
+  bar_redo->setEnabled(false);
+  connect(undo_, &QUndoStack::canUndoChanged, bar_undo, &QAction::setEnabled);
+  connect(undo_, &QUndoStack::canRedoChanged, bar_redo, &QAction::setEnabled);
+  connect(undo_, &QUndoStack::undoTextChanged, bar_undo, [bar_undo](const QString& t) { bar_undo->setToolTip(tr("Undo %1").arg(t)); });
   bar->addSeparator();
   bar->addAction(fit);
   bar->addAction(zin);
@@ -1118,8 +1132,10 @@ void StudioWindow::updateControls() {
   const bool overridden = have && !marks_.maskOf(mask_layer_).empty();
   clear_override_button_->setEnabled(idle && overridden);
   override_label_->setText(!have ? QString()
-                           : overridden ? tr("%1: painted override (extraction uses it)").arg(layer_combo_->currentText())
+                           : overridden ? tr("%1: painted").arg(layer_combo_->currentText())
                                         : tr("%1: automatic").arg(layer_combo_->currentText()));
+  override_label_->setToolTip(overridden ? tr("Extraction uses the painted mask; Clear override goes back to automatic")
+                                         : tr("Extraction computes this mask; painting starts from the one shown"));
   const bool before = pair && current_->annotation.before_capture_id.has_value();
   before_group_->setEnabled(idle && before);
   before_group_->setVisible(!have || pair);

@@ -1,16 +1,22 @@
 // rb-annotate-studio on a copy of the sample library (fixture sample_library): a shape
 // exemplar's spine drawn, saved and read back, extracted from the studio; a spine off the
 // stroke fails with its reason; a smear pair's background spine. Screenshots in the build tree.
+#include <cmath>
 #include <cstdlib>
 
 #include <QApplication>
+#include <QCheckBox>
 #include <QElapsedTimer>
+#include <QMouseEvent>
+#include <QPushButton>
 #include <QSignalSpy>
 #include <QTest>
 
 #include <gtest/gtest.h>
+#include <opencv2/core.hpp>
 
 #include "realbrush/db/library.hpp"
+#include "realbrush/runtime/exemplar_data.hpp"
 #include "realbrush/studio/studio_window.hpp"
 #include "studio_test_support.hpp"
 
@@ -115,4 +121,122 @@ TEST(StudioOnSampleLibrary, ShapeSpineDrawnSavedExtractedAndAPairsBackgroundSpin
   std::printf("[studio] oil-smear-00 extracted from the studio in %.3f s\n", win.lastExtractSeconds());
   EXPECT_EQ(db::Library::open(file, db::OpenMode::ReadOnly).exemplar(smear).state, db::ExemplarState::Extracted);
   test::saveShot(&win, "sample_smear_extracted");
+}
+
+// A smear pair: F painted out in a spot after extraction (the brush starts from the
+// extracted F), the before photo dragged and nudged into a manual alignment, which the next
+// extraction uses; Reset goes back to automatic.
+TEST(StudioOnSampleLibrary, PairForegroundPaintedOutAndBeforePhotoAlignedByHand) {
+  const fs::path src = samplesLibrary();
+  ASSERT_TRUE(fs::exists(src)) << "REALBRUSH_SAMPLES_DIR/samples.rblib (fixture sample_library) missing: " << src;
+  const fs::path file = test::copyLibrary(src, "samples_copy_pair");
+  StudioWindow win;
+  win.resize(1500, 950);
+  win.show();
+  ASSERT_TRUE(QTest::qWaitForWindowExposed(&win));
+  ASSERT_TRUE(win.openLibrary(q(file))) << win.lastMessage().toStdString();
+  const std::int64_t id = show(win, "oil", "oil-smear-00");
+  ASSERT_NE(id, 0) << win.lastMessage().toStdString();
+  ASSERT_TRUE(extract(win)) << win.resultText().toStdString();
+  const cv::Mat auto_before_aligned =
+      db::Library::open(file, db::OpenMode::ReadOnly).derivedImage(id, runtime::derived::kBeforeAligned);
+
+  // The brush's start for F is the extracted F, in the region's frame.
+  win.setTool(studio::MarkTool::Brush);
+  win.setMaskLayer(studio::MaskLayer::Foreground);
+  const cv::Rect region = win.marks().region;
+  const cv::Mat start = win.layerMask(studio::MaskLayer::Foreground).clone();
+  ASSERT_EQ(start.size(), region.size());
+  const cv::Mat derived_f = db::Library::open(file, db::OpenMode::ReadOnly).derivedImage(id, runtime::derived::kForegroundMask);
+  ASSERT_EQ(cv::countNonZero(start), cv::countNonZero(derived_f)) << "the start is the extracted F";
+  ASSERT_EQ(win.markView()->tints().size(), 2u) << "F and B tinted";
+  test::saveShot(&win, "sample_pair_f_and_b");
+
+  // A notch in F's edge a quarter along its spine (a hole across the spine would cut F
+  // and extraction would rightly refuse it): walk from the spine sideways to F's edge.
+  const runtime::Polyline fsp = runtime::resampleBySpacing(win.marks().spine, 4.0);
+  const cv::Point2f on = fsp[fsp.size() / 4], along = fsp[fsp.size() / 4 + 1] - on;
+  const cv::Point2f normal = cv::Point2f(-along.y, along.x) / std::hypot(along.x, along.y);
+  const auto inF = [&](cv::Point2f c) {
+    const cv::Point l(cvFloor(c.x) - region.x, cvFloor(c.y) - region.y);
+    return cv::Rect(0, 0, start.cols, start.rows).contains(l) && start.at<uchar>(l) != 0;
+  };
+  ASSERT_TRUE(inF(on)) << "the spine runs on F";
+  float half = 0;
+  while (half < 200 && inF(on + (half + 1) * normal)) ++half;
+  ASSERT_GE(half, 10.0f) << "F is wide enough for a notch";
+  const cv::Point2f spot = on + (half - 2) * normal;
+  const cv::Point local(cvFloor(spot.x) - region.x, cvFloor(spot.y) - region.y);
+  win.setBrushErase(true);
+  win.setBrushRadius(5);
+  const std::vector<QPoint> w = test::toWidget(win, {spot});
+  test::mouseDrag(win.markView(), {w[0], w[0]});
+  cv::Mat band;
+  const cv::Mat want = test::expectedBrush(start, region, test::toCapture(win, w), 5.0, 0, 0.02, band);
+  ASSERT_GT(cv::countNonZero(want != start), 30) << "the spot had F in it";
+  test::saveShot(&win, "sample_pair_f_erased");
+  {
+    // The README's picture: the marks view and the controls, 256 colours keep it small.
+    // Zoomed to the notch, the brush outline beside it.
+    studio::MarkView* v = win.markView();
+    v->zoomBy(3.0, v->toWidget(spot));
+    const QPointF hover = v->toWidget(spot + 14.0f * normal);
+    QMouseEvent move(QEvent::MouseMove, hover, v->mapToGlobal(hover), Qt::NoButton, Qt::NoButton, Qt::NoModifier);
+    QApplication::sendEvent(v, &move);
+    const QPoint at = v->mapTo(&win, QPoint(0, 0));
+    const QRect part(at.x(), at.y(), win.width() - at.x(), v->height());
+    const QImage img = win.grab(part).toImage().convertToFormat(QImage::Format_Indexed8, Qt::DiffuseDither);
+    img.save(QString::fromStdString(test::shotsDir() + "/annotate-studio-masks.png"));
+    v->fit();
+  }
+  ASSERT_TRUE(win.save());
+  const cv::Mat fm = db::Library::open(file, db::OpenMode::ReadOnly).exemplar(id).annotation.foreground_mask;
+  ASSERT_EQ(fm.size(), region.size());
+  cv::Mat diff = (fm != want) & (band == 0);
+  EXPECT_EQ(cv::countNonZero(diff), 0) << "F erased in the spot, the rest as extracted";
+  EXPECT_EQ(fm.at<uchar>(local), 0);
+  EXPECT_TRUE(db::Library::open(file, db::OpenMode::ReadOnly).exemplar(id).annotation.background_mask.empty())
+      << "B was not painted: still automatic";
+
+  // Alignment: drag the before photo by (40, -25) widget px, then nudge it.
+  win.setTool(studio::MarkTool::AlignBefore);
+  studio::MarkView* v = win.markView();
+  ASSERT_TRUE(v->hasBefore());
+  const double z = v->zoom();
+  const QPoint a = v->toWidget(cv::Point2f(region.x + region.width / 2.0f, region.y + region.height / 2.0f)).toPoint();
+  test::mouseDrag(v, {a, a + QPoint(20, -12), a + QPoint(40, -25)});
+  QTest::keyClick(v, Qt::Key_Left, Qt::ShiftModifier);
+  QTest::keyClick(v, Qt::Key_Down);
+  const cv::Point2f want_offset(float(40 / z - 10), float(-25 / z + 1));
+  test::saveShot(&win, "sample_pair_before_aligned");
+  for (auto* c : win.findChildren<QCheckBox*>())
+    if (c->text().startsWith("Difference")) c->setChecked(true);
+  for (auto* c : win.findChildren<QCheckBox*>())
+    if (c->text() == "Show mask") c->setChecked(false);
+  test::saveShot(&win, "sample_pair_before_difference");
+  ASSERT_TRUE(win.save());
+  const auto h = db::Library::open(file, db::OpenMode::ReadOnly).exemplar(id).annotation.before_alignment;
+  ASSERT_TRUE(h.has_value());
+  EXPECT_NEAR((*h)[2], want_offset.x, 0.5);
+  EXPECT_NEAR((*h)[5], want_offset.y, 0.5);
+  EXPECT_EQ((*h)[0], 1.0);
+  EXPECT_EQ((*h)[1], 0.0);
+
+  // Extraction uses both: F has the hole, the before photo is warped by the manual offset.
+  ASSERT_TRUE(extract(win)) << win.resultText().toStdString();
+  db::Library lib = db::Library::open(file, db::OpenMode::ReadOnly);
+  const cv::Mat f_after = lib.derivedImage(id, runtime::derived::kForegroundMask);
+  EXPECT_EQ(f_after.at<uchar>(local), 0) << "the erased spot is out of the extracted F";
+  const cv::Mat manual_before_aligned = lib.derivedImage(id, runtime::derived::kBeforeAligned);
+  ASSERT_EQ(manual_before_aligned.size(), auto_before_aligned.size());
+  EXPECT_GT(cv::norm(manual_before_aligned, auto_before_aligned, cv::NORM_L1) / manual_before_aligned.total(), 100.0)
+      << "the manual alignment replaced the automatic one";
+
+  QPushButton* reset = nullptr;
+  for (auto* b : win.findChildren<QPushButton*>())
+    if (b->text() == "Reset alignment") reset = b;
+  ASSERT_NE(reset, nullptr);
+  QTest::mouseClick(reset, Qt::LeftButton);
+  ASSERT_TRUE(win.save());
+  EXPECT_FALSE(db::Library::open(file, db::OpenMode::ReadOnly).exemplar(id).annotation.before_alignment.has_value());
 }

@@ -2,6 +2,8 @@
 // Every mark is made through the real mouse path on the marks view.
 #include <QApplication>
 #include <QPushButton>
+#include <QRadioButton>
+#include <QSpinBox>
 #include <QSignalSpy>
 #include <QSlider>
 #include <QTest>
@@ -10,6 +12,7 @@
 #include <QWheelEvent>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
 #include "realbrush/db/library.hpp"
@@ -322,4 +325,181 @@ TEST_F(StudioOnSyntheticLibrary, ClosingWithUnsavedMarksAsksAndCancelKeepsTheWin
   EXPECT_TRUE(win_->close());
   EXPECT_TRUE(*answered);
   EXPECT_TRUE(stored(lib_.first).annotation.spine.empty()) << "discarded marks are not written";
+}
+
+// --- mask overrides and the before photo ---------------------------------------------------
+
+namespace {
+
+/// Pixels where a and b differ outside `skip` (nonzero = not compared).
+int differingOutside(const cv::Mat& a, const cv::Mat& b, const cv::Mat& skip) {
+  cv::Mat d = (a != b) & (skip == 0);
+  return cv::countNonZero(d);
+}
+
+QRadioButton* radio(StudioWindow& w, const QString& text) {
+  for (auto* b : w.findChildren<QRadioButton*>())
+    if (b->text() == text) return b;
+  return nullptr;
+}
+
+}  // namespace
+
+TEST_F(StudioOnSyntheticLibrary, BrushPaintsErasesUndoesAndClearsTheShapeMaskOverride) {
+  open("brush");
+  win_->setTool(studio::MarkTool::Brush);
+  win_->brushRadiusBox()->setValue(5);  // the spin box sets the brush
+  EXPECT_DOUBLE_EQ(win_->markView()->brushRadius(), 5.0);
+  const cv::Rect region = win_->marks().region;
+  const cv::Mat automatic = win_->layerMask(studio::MaskLayer::Shape).clone();
+  ASSERT_EQ(automatic.size(), region.size());
+  ASSERT_GT(cv::countNonZero(automatic), 5000) << "the threshold mask is the start";
+  EXPECT_TRUE(win_->marks().mask.empty());
+
+  // A stroke on the paper above the paint (the stroke's top is at y >= 61 there).
+  const auto w = test::toWidget(*win_, {{130, 40}, {160, 42}, {190, 38}, {250, 40}});
+  test::mouseDrag(win_->markView(), w);
+  const runtime::Polyline line = test::toCapture(*win_, w);
+  cv::Mat band;
+  const cv::Mat want = test::expectedBrush(automatic, region, line, 5.0, 255, 0.02, band);
+  ASSERT_GT(cv::countNonZero(want != automatic), 500) << "the stroke adds paper pixels";
+  EXPECT_EQ(win_->undoStack()->count(), 1) << "one brush drag, one undo step";
+  ASSERT_TRUE(win_->save());
+  const cv::Mat saved = stored(lib_.first).annotation.mask;
+  ASSERT_EQ(saved.size(), region.size());
+  ASSERT_EQ(saved.type(), CV_8UC1);
+  EXPECT_EQ(differingOutside(saved, want, band), 0) << "painted exactly within the radius, nothing else changed";
+  EXPECT_EQ(saved.at<uchar>(40 - region.y, 200 - region.x), 255);
+  EXPECT_EQ(saved.at<uchar>(50 - region.y, 200 - region.x), 0) << "10 px from the stroke: paper";
+  EXPECT_EQ(cv::countNonZero(win_->markView()->mask()), cv::countNonZero(saved)) << "the view shows the override";
+  const cv::Mat painted = win_->marks().mask.clone();
+  test::saveShot(win_.get(), "synthetic_brush_painted");
+
+  // Erase part of it with the right button (the Paint mode's opposite), radius 8.
+  win_->setBrushRadius(8);
+  EXPECT_EQ(win_->brushRadiusBox()->value(), 8);
+  const auto e = test::toWidget(*win_, {{150, 40}, {175, 41}});
+  test::mouseDrag(win_->markView(), e, Qt::RightButton);
+  const cv::Mat want_erased = test::expectedBrush(painted, region, test::toCapture(*win_, e), 8.0, 0, 0.02, band);
+  ASSERT_TRUE(win_->save());
+  const cv::Mat erased = stored(lib_.first).annotation.mask;
+  EXPECT_EQ(differingOutside(erased, want_erased, band), 0);
+  EXPECT_EQ(erased.at<uchar>(40 - region.y, 160 - region.x), 0);
+  EXPECT_EQ(erased.at<uchar>(40 - region.y, 230 - region.x), 255) << "beyond the eraser the paint stays";
+
+  // The Erase radio button: a left drag erases too.
+  QRadioButton* erase = radio(*win_, "Erase");
+  ASSERT_NE(erase, nullptr);
+  QTest::mouseClick(erase, Qt::LeftButton);
+  EXPECT_TRUE(win_->markView()->brushErase());
+  const auto e2 = test::toWidget(*win_, {{240, 40}, {245, 40}});
+  test::mouseDrag(win_->markView(), e2);
+  EXPECT_EQ(win_->marks().mask.at<uchar>(40 - region.y, 242 - region.x), 0);
+
+  // Undo: exactly the previous masks, then automatic again.
+  win_->undoStack()->undo();
+  EXPECT_TRUE(studio::sameMask(win_->marks().mask, erased));
+  win_->undoStack()->undo();
+  EXPECT_TRUE(studio::sameMask(win_->marks().mask, painted));
+  win_->undoStack()->undo();
+  EXPECT_TRUE(win_->marks().mask.empty());
+  EXPECT_EQ(cv::countNonZero(win_->markView()->mask()), cv::countNonZero(automatic)) << "the threshold mask again";
+  win_->undoStack()->redo();
+  EXPECT_TRUE(studio::sameMask(win_->marks().mask, painted));
+
+  // Clear override: back to automatic, saved as no mask.
+  QPushButton* clear = button(*win_, "Clear override");
+  ASSERT_NE(clear, nullptr);
+  EXPECT_TRUE(clear->isEnabled());
+  QTest::mouseClick(clear, Qt::LeftButton);
+  EXPECT_TRUE(win_->marks().mask.empty());
+  EXPECT_FALSE(clear->isEnabled());
+  ASSERT_TRUE(win_->save());
+  EXPECT_TRUE(stored(lib_.first).annotation.mask.empty());
+}
+
+TEST_F(StudioOnSyntheticLibrary, ExtractionUsesThePaintedShapeMask) {
+  open("brush_extract");
+  dragAlongStroke();
+  const auto derivedMaskAt = [&](cv::Point capture_px) {
+    db::Library lib = db::Library::open(lib_.file, db::OpenMode::ReadOnly);
+    const auto crop = nlohmann::json::parse(lib.derived(lib_.first, "crop")->json);
+    const cv::Mat m = lib.derivedImage(lib_.first, "mask");
+    const cv::Point p = capture_px - cv::Point(crop["x"].get<int>(), crop["y"].get<int>());
+    return cv::Rect(0, 0, m.cols, m.rows).contains(p) ? int(m.at<uchar>(p)) : 0;
+  };
+  QSignalSpy done(win_.get(), &StudioWindow::extractionFinished);
+  win_->extract();
+  ASSERT_TRUE(done.wait(60000));
+  ASSERT_TRUE(done.takeFirst().at(0).toBool()) << win_->resultText().toStdString();
+  const cv::Point blob(210, 50);  // 11 px above the stroke's top at x = 210
+  EXPECT_EQ(derivedMaskAt(blob), 0) << "automatic: paper";
+
+  // A blob joined to the stroke's top: it is part of the stroke for extraction now.
+  win_->setTool(studio::MarkTool::Brush);
+  win_->setBrushRadius(9);
+  test::mouseDrag(win_->markView(), test::toWidget(*win_, {{210, 52}, {211, 56}}));
+  ASSERT_FALSE(win_->marks().mask.empty());
+  win_->extract();
+  ASSERT_TRUE(done.wait(60000));
+  ASSERT_TRUE(done.takeFirst().at(0).toBool()) << win_->resultText().toStdString();
+  EXPECT_EQ(stored(lib_.first).state, db::ExemplarState::Extracted);
+  EXPECT_FALSE(stored(lib_.first).annotation.mask.empty()) << "extract saved the override";
+  EXPECT_EQ(derivedMaskAt(blob), 255) << "the painted blob is in the extracted mask";
+  EXPECT_EQ(derivedMaskAt({90, 205}), 0) << "far from both: still paper";
+}
+
+TEST_F(StudioOnSyntheticLibrary, BeforePhotoDragAndArrowKeysStoreATranslationAndResetClearsIt) {
+  lib_ = test::makeSyntheticLibrary("align");
+  const std::int64_t pair = test::addPairWithBefore(lib_, {6, -4});
+  win_ = std::make_unique<StudioWindow>();
+  win_->resize(1200, 800);
+  win_->show();
+  ASSERT_TRUE(QTest::qWaitForWindowExposed(win_.get()));
+  ASSERT_TRUE(win_->openLibrary(q(lib_.file)));
+  ASSERT_TRUE(win_->selectExemplar(pair));
+  ASSERT_TRUE(test::waitIdle(*win_));
+  studio::MarkView* v = win_->markView();
+  ASSERT_TRUE(v->hasBefore()) << win_->lastMessage().toStdString();
+  win_->setTool(studio::MarkTool::AlignBefore);
+  const double z = v->zoom();
+  ASSERT_GT(z, 1.2) << "the drag must go through the zoom mapping";
+
+  // Drag by (-29, 17) widget px, in three moves.
+  const QPoint a = v->toWidget({200, 110}).toPoint();
+  test::mouseDrag(v, {a, a + QPoint(-10, 5), a + QPoint(-20, 12), a + QPoint(-29, 17)});
+  ASSERT_TRUE(win_->marks().before_alignment.has_value());
+  EXPECT_NEAR(win_->beforeOffset().x, -29 / z, 1e-4);
+  EXPECT_NEAR(win_->beforeOffset().y, 17 / z, 1e-4);
+  EXPECT_EQ(win_->undoStack()->count(), 1);
+
+  // Arrow keys: 1 px, Shift 10 px; the nudges are one undo step.
+  QTest::keyClick(v, Qt::Key_Right);
+  QTest::keyClick(v, Qt::Key_Right);
+  QTest::keyClick(v, Qt::Key_Up);
+  QTest::keyClick(v, Qt::Key_Down, Qt::ShiftModifier);
+  const cv::Point2f want(float(-29 / z + 2), float(17 / z - 1 + 10));
+  ASSERT_TRUE(win_->save());
+  const auto h = stored(pair).annotation.before_alignment;
+  ASSERT_TRUE(h.has_value());
+  EXPECT_NEAR((*h)[2], want.x, 0.5);
+  EXPECT_NEAR((*h)[5], want.y, 0.5);
+  for (int i : {0, 4, 8}) EXPECT_EQ((*h)[i], 1.0);
+  for (int i : {1, 3, 6, 7}) EXPECT_EQ((*h)[i], 0.0);
+  EXPECT_NEAR(v->beforeOffset().x, want.x, 1e-3) << "the view draws it there";
+  EXPECT_EQ(win_->undoStack()->count(), 2);
+  test::saveShot(win_.get(), "synthetic_before_aligned");
+
+  win_->undoStack()->undo();
+  EXPECT_NEAR(win_->beforeOffset().x, -29 / z, 1e-4) << "undo: back to the dragged offset";
+  win_->undoStack()->redo();
+
+  QPushButton* reset = button(*win_, "Reset alignment");
+  ASSERT_NE(reset, nullptr);
+  ASSERT_TRUE(reset->isEnabled());
+  QTest::mouseClick(reset, Qt::LeftButton);
+  EXPECT_FALSE(win_->marks().before_alignment.has_value());
+  EXPECT_EQ(v->beforeOffset(), cv::Point2f(0, 0));
+  ASSERT_TRUE(win_->save());
+  EXPECT_FALSE(stored(pair).annotation.before_alignment.has_value());
 }

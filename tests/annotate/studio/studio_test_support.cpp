@@ -131,6 +131,56 @@ SyntheticLibrary makeSyntheticLibrary(const std::string& name) {
   return s;
 }
 
+std::int64_t addPairWithBefore(const SyntheticLibrary& s, cv::Point before_shift) {
+  db::Library lib = db::Library::open(s.file);
+  const db::Exemplar first = lib.exemplar(s.first);
+  const db::Capture cap = lib.capture(first.capture_id);
+  const cv::Mat after = lib.decodeCapture(first.capture_id);
+  cv::Mat before;
+  const cv::Mat T = (cv::Mat_<double>(2, 3) << 1, 0, before_shift.x, 0, 1, before_shift.y);
+  cv::warpAffine(after, before, T, after.size(), cv::INTER_NEAREST, cv::BORDER_REPLICATE);
+  db::Capture c;
+  c.medium_id = cap.medium_id;
+  c.bytes = db::encodePng(before);
+  c.format = "png";
+  c.width = before.cols;
+  c.height = before.rows;
+  c.source = "fake";
+  c.original_name = "synthetic-before.png";
+  const std::int64_t bid = lib.addCapture(c);
+  db::Exemplar e;
+  e.medium_id = cap.medium_id;
+  e.capture_id = first.capture_id;
+  e.role = db::Role::Smudge;
+  e.name = "pair-1";
+  e.annotation.region = first.annotation.region;
+  e.annotation.spine = {{100, 120}, {300, 110}};
+  e.annotation.background_spine = {{200, 40}, {200, 190}};
+  e.annotation.before_capture_id = bid;
+  return lib.addExemplar(e);
+}
+
+double distanceTo(cv::Point2f p, const runtime::Polyline& b) { return maxDistanceTo({p}, b); }
+
+cv::Mat expectedBrush(const cv::Mat& start, const cv::Rect& area, const runtime::Polyline& line, double radius,
+                      uchar value, double tol, cv::Mat& band) {
+  cv::Mat want = start.clone();
+  band = cv::Mat::zeros(start.size(), CV_8UC1);
+  for (int y = 0; y < want.rows; ++y)
+    for (int x = 0; x < want.cols; ++x) {
+      const double d = distanceTo(cv::Point2f(area.x + x + 0.5f, area.y + y + 0.5f), line);
+      if (d <= radius - tol) want.at<uchar>(y, x) = value;
+      else if (d <= radius + tol) band.at<uchar>(y, x) = 255;
+    }
+  return want;
+}
+
+runtime::Polyline toCapture(const studio::StudioWindow& win, const std::vector<QPoint>& widget_px) {
+  runtime::Polyline out;
+  for (const auto& p : widget_px) out.push_back(win.markView()->toCapture(QPointF(p)));
+  return out;
+}
+
 double maxDistanceTo(const runtime::Polyline& a, const runtime::Polyline& b) {
   double worst = 0;
   for (const auto& p : a) {

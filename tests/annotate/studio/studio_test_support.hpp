@@ -12,6 +12,8 @@
 #include <QMessageBox>
 #include <QPoint>
 
+#include <opencv2/core/mat.hpp>
+
 #include "realbrush/runtime/geometry.hpp"
 
 class QWidget;
@@ -48,6 +50,19 @@ struct SyntheticLibrary {
   runtime::Polyline true_spine;
 };
 SyntheticLibrary makeSyntheticLibrary(const std::string& name);
+/// Adds a smudge pair "pair-1" on the same photo with a "before" photo (the photo moved by
+/// before_shift px) to the library; returns its id.
+std::int64_t addPairWithBefore(const SyntheticLibrary& s, cv::Point before_shift);
+
+/// Largest distance from p to the polyline (a single point: to it), px.
+double distanceTo(cv::Point2f p, const runtime::Polyline& line);
+/// The mask a brush of `radius` painted along `line` (capture px) over `start` (covering
+/// capture rect `area`) should give: `value` within radius - tol of the line, `start`
+/// beyond radius + tol; `band` gets 255 where the pixel is in between (not checked).
+cv::Mat expectedBrush(const cv::Mat& start, const cv::Rect& area, const runtime::Polyline& line, double radius,
+                      uchar value, double tol, cv::Mat& band);
+/// Capture px of widget points under the view's zoom (what a drag through them reached).
+runtime::Polyline toCapture(const studio::StudioWindow& win, const std::vector<QPoint>& widget_px);
 
 /// Largest distance from each point of a to the polyline b, px.
 double maxDistanceTo(const runtime::Polyline& a, const runtime::Polyline& b);
