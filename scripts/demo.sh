@@ -26,3 +26,7 @@ step "Library contents"
 step "Painting runtime/scripts/demo.json"
 "$build/runtime/rb-paint" runtime/scripts/demo.json --library "$library" -o "$out/painting.png" --trace "$out/painting-trace.json"
 echo "painting: $(realpath "$out/painting.png")"
+
+step "Painting runtime/scripts/layers.json (glazing, covering, smearing)"
+"$build/runtime/rb-paint" runtime/scripts/layers.json --library "$library" -o "$out/layers.png"
+echo "layers: $(realpath "$out/layers.png")"

@@ -315,6 +315,11 @@ PairResult extractPair(const cv::Mat& photo_in, const cv::Mat& before_in, const 
       if (Lb.empty())
         throw ExtractError("smudge exemplar without a 'before' photo needs a foreground mask");
       const detail::Footprint fp = detail::smudgeFootprint(colour, Cb, B, fsp, p);
+      r.pigment_law = nlohmann::json{{"law", fp.law.subtractive ? "filter" : "cover"},
+                                     {"filter_residual", fp.law.filter_residual},
+                                     {"cover_residual", fp.law.cover_residual},
+                                     {"tint_pixels", fp.law.tint_pixels}}
+                          .dump();
       const cv::Mat pieces = componentsOnSpine(fp.mask, fsp, "foreground (smudge) stroke");
       F = detail::selectStroke(pieces, fsp, p, "foreground (smudge) stroke");
     }
@@ -403,6 +408,7 @@ std::vector<db::Derived> PairResult::toDerived() const {
   if (!attenuation.empty()) d.push_back({rd::kAttenuation, rd::encodeUnit(attenuation), {}});
   d.push_back({rd::kFeature, rd::encodeUnit(feature), {}});
   if (!before_aligned.empty()) d.push_back({rd::kBeforeAligned, rd::encodeLightness(before_aligned), {}});
+  if (!pigment_law.empty()) d.push_back({rd::kPigmentLaw, {}, pigment_law});
   return d;
 }
 

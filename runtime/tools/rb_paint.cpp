@@ -54,7 +54,7 @@ int main(int argc, char** argv) {
   CLI::App app{"Paint a stroke script with photographed media (RealBrush)"};
   std::string script_file, library_file, out_file, trace_file;
   bool naive = false;
-  bool no_smear = false;
+  bool no_smear = false, no_glaze = false;
   std::string merge = "alpha";
   std::string colour_model = "user";
   app.add_option("script", script_file, "stroke script (JSON, see runtime/README.md)")->required();
@@ -69,6 +69,9 @@ int main(int argc, char** argv) {
   app.add_flag("--no-smear", no_smear,
                "paint strokes never smear into the paint they cross (a stroke's \"smear\": false does this "
                "for one stroke; \"tool\": \"smudge\" strokes still smudge)");
+  app.add_flag("--no-glaze", no_glaze,
+               "transparent media (judged so on their smudge pairs, e.g. watercolor) cover the paint under them "
+               "like opaque ones instead of glazing over it");
   app.add_option("--merge", merge, "merging of matched segments: alpha (cross-dissolve) or seam")
       ->check(CLI::IsMember({"alpha", "seam"}));
   CLI11_PARSE(app, argc, argv);
@@ -97,6 +100,7 @@ int main(int argc, char** argv) {
                                                   : SynthesisParams::ColourModel::UserLightness;
     PaintOptions options;
     options.smear = !no_smear;
+    options.interaction.glaze = !no_glaze;
     const PaintReport report = paintScript(script, library, *canvas, params, options);
     for (const std::string& w : report.warnings) std::cerr << "rb-paint: warning: " << w << "\n";
     const cv::Mat image = canvas->toBgr();

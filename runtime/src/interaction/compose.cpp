@@ -262,22 +262,28 @@ void forEachPi(const SynthesizedStroke& s, const RegionWork& w, F&& f) {
 
 }  // namespace
 
+Composite compositeFor(const InteractionIndex& index, const InteractionSynthesisParams& params) {
+  return params.glaze && index.transparent() ? Composite::Glaze : Composite::Cover;
+}
+
 InteractionReport paintSmearing(Canvas& canvas, const SynthesizedStroke& stroke, const InteractionIndex& index,
                                 const InteractionSynthesisParams& params) {
   InteractionReport rep;
   if (stroke.rect.empty() || stroke.Q.empty()) return rep;
+  const Composite mode = compositeFor(index, params);
   if (index.smearCount() == 0) {
-    paintStroke(canvas, stroke);
+    paintStroke(canvas, stroke, mode);
     return rep;
   }
   const Patch patch = readUnder(canvas, stroke.rect);
   auto regions = prepare(canvas, stroke, patch, index, false, params, rep);
   if (regions.empty()) {
-    paintStroke(canvas, stroke);
+    paintStroke(canvas, stroke, mode);
     return rep;
   }
   // C^0 = C_f; C^n = α C_b^n + (1 - α) C^(n-1), regions in order of u (§6.5).
   cv::Mat colour(stroke.rect.size(), CV_32FC3, cv::Scalar(stroke.ink[0], stroke.ink[1], stroke.ink[2]));
+  cv::Mat mixed = cv::Mat::zeros(stroke.rect.size(), CV_8UC1);  // Π pixels the smear reached
   const float ramp = rampU(stroke);
   for (auto& [w, m] : regions) {
     ColourIntegral cb(stroke, patch, w.region.omega, params.epsilon);
@@ -292,8 +298,16 @@ InteractionReport paintSmearing(Canvas& canvas, const SynthesizedStroke& stroke,
       const float a = al > 1e-3f ? std::clamp((op * (al + (1 - al) * ab) - (1 - al) * ab) / al, 0.f, 1.f) : op;
       cv::Vec3f& c = colour.at<cv::Vec3f>(y, x);
       c = b * a + c * (1.f - a);
+      mixed.at<uchar>(y, x) = 255;
     });
     rep.regions.push_back(std::move(w.region));
+  }
+  if (mode == Composite::Glaze) {
+    // Where the stroke mixed with wet paint (Π) the mixture already holds the paint it
+    // picked up: it covers there. Elsewhere the transparent stroke glazes over what is under.
+    cv::Mat glazed = glazeColour(canvas, stroke.rect.tl(), stroke.alpha, colour);
+    colour.copyTo(glazed, mixed);
+    colour = glazed;
   }
   canvas.composite(stroke.rect.tl(), stroke.Q, stroke.alpha, colour);
   return rep;

@@ -101,6 +101,7 @@ struct InteractionData {
   std::string medium;
   std::vector<InteractionExemplar> exemplars;
   std::vector<std::string> skipped;
+  int filter_votes = 0, cover_votes = 0;  ///< smudge pairs' judged mixing law
 };
 
 /// An exemplar from decoded images in its crop frame: foreground vectorization and u,v,

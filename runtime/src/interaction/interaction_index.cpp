@@ -113,6 +113,15 @@ InteractionIndex InteractionIndex::load(const db::Library& library, const std::s
         d->exemplars.push_back(detail::loadOne(library, e));
       } catch (const std::exception& ex) {
         d->skipped.push_back(who + ": " + ex.what());
+        continue;
+      }
+      // The mixing law is a vote; a record that says something else is not counted.
+      if (const auto law = library.derived(e.id, derived::kPigmentLaw); law && !law->json.empty()) {
+        const nlohmann::json j = nlohmann::json::parse(law->json, nullptr, false);
+        const std::string v = j.is_object() && j.contains("law") && j["law"].is_string() ? j["law"].get<std::string>() : "";
+        if (v == "filter") ++d->filter_votes;
+        else if (v == "cover") ++d->cover_votes;
+        else d->skipped.push_back(who + ": pigment_law not understood (not counted)");
       }
     }
   }
@@ -138,5 +147,6 @@ int InteractionIndex::smudgeCount() const {
   return static_cast<int>(data_->exemplars.size()) - smearCount();
 }
 const std::vector<std::string>& InteractionIndex::skipped() const { return data_->skipped; }
+bool InteractionIndex::transparent() const { return data_->filter_votes > data_->cover_votes; }
 
 }  // namespace realbrush::runtime

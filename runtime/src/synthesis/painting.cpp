@@ -2,14 +2,71 @@
 
 #include <chrono>
 
+#include <algorithm>
+
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 
 namespace realbrush::runtime {
 
-void paintStroke(Canvas& canvas, const SynthesizedStroke& stroke) {
+cv::Mat glazeColour(const Canvas& canvas, cv::Point origin, const cv::Mat& alpha, const cv::Mat& colour) {
+  CV_Assert(alpha.type() == CV_32FC1 && colour.type() == CV_32FC3 && alpha.size() == colour.size());
+  const cv::Rect rect(origin, alpha.size());
+  const Lab p = canvas.paper();
+  cv::Mat under(rect.size(), CV_32FC3, cv::Scalar(p[0], p[1], p[2]));
+  const cv::Rect in = rect & cv::Rect(0, 0, canvas.size().width, canvas.size().height);
+  if (!in.empty()) {
+    cv::Mat lab, cov;
+    canvas.read(in, lab, cov);
+    lab.copyTo(under(in - origin));
+  }
+  // The stroke over bare paper, as Canvas::composite lays it: its transmittance is that over
+  // the paper, in linear RGB.
+  cv::Mat over(rect.size(), CV_32FC3);
+  for (int y = 0; y < rect.height; ++y) {
+    const float* a = alpha.ptr<float>(y);
+    const cv::Vec3f* c = colour.ptr<cv::Vec3f>(y);
+    cv::Vec3f* o = over.ptr<cv::Vec3f>(y);
+    for (int x = 0; x < rect.width; ++x) o[x] = cv::Vec3f(p[0], p[1], p[2]) * (1.f - a[x]) + c[x] * a[x];
+  }
+  cv::Mat ul, ol, pl;
+  cv::cvtColor(under, ul, cv::COLOR_Lab2LBGR);
+  cv::cvtColor(over, ol, cv::COLOR_Lab2LBGR);
+  cv::cvtColor(cv::Mat(1, 1, CV_32FC3, cv::Scalar(p[0], p[1], p[2])), pl, cv::COLOR_Lab2LBGR);
+  const cv::Vec3f paper_lin = pl.at<cv::Vec3f>(0, 0);
+  cv::Mat g(rect.size(), CV_32FC3);
+  for (int y = 0; y < rect.height; ++y) {
+    const cv::Vec3f* u = ul.ptr<cv::Vec3f>(y);
+    const cv::Vec3f* o = ol.ptr<cv::Vec3f>(y);
+    cv::Vec3f* r = g.ptr<cv::Vec3f>(y);
+    for (int x = 0; x < rect.width; ++x)
+      for (int k = 0; k < 3; ++k)
+        r[x][k] = std::clamp(u[x][k] * std::clamp(o[x][k] / std::max(paper_lin[k], 1e-4f), 0.f, 1.f), 0.f, 1.f);
+  }
+  cv::Mat glab;
+  cv::cvtColor(g, glab, cv::COLOR_LBGR2Lab);
+  // composite() lays (1 - a) under + a X: the X that lands on the glaze.
+  cv::Mat out(rect.size(), CV_32FC3);
+  for (int y = 0; y < rect.height; ++y) {
+    const float* a = alpha.ptr<float>(y);
+    const cv::Vec3f* u = under.ptr<cv::Vec3f>(y);
+    const cv::Vec3f* t = glab.ptr<cv::Vec3f>(y);
+    const cv::Vec3f* c = colour.ptr<cv::Vec3f>(y);
+    cv::Vec3f* o = out.ptr<cv::Vec3f>(y);
+    for (int x = 0; x < rect.width; ++x) o[x] = a[x] > 1e-3f ? (t[x] - u[x] * (1.f - a[x])) * (1.f / a[x]) : c[x];
+  }
+  return out;
+}
+
+void paintStroke(Canvas& canvas, const SynthesizedStroke& stroke, Composite mode) {
   if (stroke.rect.empty()) return;
-  canvas.composite(stroke.rect.tl(), stroke.Q, stroke.alpha, stroke.ink);
+  if (mode == Composite::Cover) {
+    canvas.composite(stroke.rect.tl(), stroke.Q, stroke.alpha, stroke.ink);
+    return;
+  }
+  const cv::Mat ink(stroke.alpha.size(), CV_32FC3, cv::Scalar(stroke.ink[0], stroke.ink[1], stroke.ink[2]));
+  canvas.composite(stroke.rect.tl(), stroke.Q, stroke.alpha, glazeColour(canvas, stroke.rect.tl(), stroke.alpha, ink));
 }
 
 StrokeQuery toQuery(const ScriptStroke& s) {
@@ -35,6 +92,7 @@ nlohmann::json PaintReport::traceJson(bool naive) const {
     strokes_j.push_back({{"index", s.index},
                          {"medium", s.medium},
                          {"tool", s.tool},
+                         {"composite", s.composite},
                          {"interactions", s.interactions.toJson()},
                          {"seed", s.seed},
                          {"mode", naive ? "naive" : "piecewise"},
@@ -55,7 +113,7 @@ PaintReport paintScript(const Script& script, LibraryIndex& library, Canvas& can
       library.medium(s.medium);
       if (s.tool == "smudge" && library.interactions(s.medium).smudgeCount() == 0)
         throw IndexError("medium '" + s.medium + "' has no smudge exemplars to smudge with");
-      if (options.smear && s.smear) library.interactions(s.medium);
+      if (s.tool == "paint" && ((options.smear && s.smear) || options.interaction.glaze)) library.interactions(s.medium);
     } catch (const std::exception& e) {
       throw ScriptError("stroke " + std::to_string(s.index) + ": " + e.what());
     }
@@ -85,6 +143,8 @@ PaintReport paintScript(const Script& script, LibraryIndex& library, Canvas& can
     }
     r.rect = out.rect;
     r.segments = out.segments;
+    if (!smudging && compositeFor(library.interactions(s.medium), options.interaction) == Composite::Glaze)
+      r.composite = "glaze";
     if (out.rect.empty() || cv::countNonZero(out.Q) == 0) {
       r.skipped = true;
       report.warnings.push_back("stroke " + std::to_string(s.index) + " lies wholly outside the " +
@@ -97,7 +157,7 @@ PaintReport paintScript(const Script& script, LibraryIndex& library, Canvas& can
         } else if (options.smear && s.smear) {
           r.interactions = paintSmearing(canvas, out, library.interactions(s.medium), options.interaction);
         } else {
-          paintStroke(canvas, out);
+          paintStroke(canvas, out, compositeFor(library.interactions(s.medium), options.interaction));
         }
       } catch (const std::exception& e) {
         throw ScriptError("stroke " + std::to_string(s.index) + ": " + e.what());

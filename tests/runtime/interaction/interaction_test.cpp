@@ -292,6 +292,43 @@ TEST(Drying, ADriedPhotographNoLongerSmudges) {
   EXPECT_EQ(smudge(copy, f, interactions()).regions.size(), 1u);
 }
 
+TEST(Composite, GlazeOverPaperIsCoverAndOverPaintFiltersIt) {
+  const SynthesizedStroke yellow = strokeAlong({260, 20}, {260, 380}, 60, {230, 200, 40}, kCanvas, 5);
+  const SynthesizedStroke& blue = query();  // horizontal, red-brown here: any colour filters
+  // Over bare paper the two modes lay the same colour.
+  TiledCanvas cover(kCanvas, kPaper), glaze(kCanvas, kPaper);
+  paintStroke(cover, blue, Composite::Cover);
+  paintStroke(glaze, blue, Composite::Glaze);
+  EXPECT_LE(cv::norm(cover.toBgr(), glaze.toBgr(), cv::NORM_INF), 1.0);
+  // Over paint: under x the stroke's transmittance (its colour over paper / paper), linear RGB.
+  TiledCanvas c2(kCanvas, kPaper), g2(kCanvas, kPaper), alone(kCanvas, kPaper);
+  paintStroke(c2, yellow);
+  paintStroke(g2, yellow);
+  paintStroke(alone, blue);
+  const cv::Mat under = labOf(g2);
+  paintStroke(c2, blue, Composite::Cover);
+  paintStroke(g2, blue, Composite::Glaze);
+  const cv::Mat lc = labOf(c2), lg = labOf(g2), la = labOf(alone);
+  auto lin = [](const cv::Vec3f& lab) {
+    cv::Mat m(1, 1, CV_32FC3, cv::Scalar(lab[0], lab[1], lab[2])), out;
+    cv::cvtColor(m, out, cv::COLOR_Lab2LBGR);
+    return out.at<cv::Vec3f>(0, 0);
+  };
+  const cv::Vec3f paper = lin(labOf(alone).at<cv::Vec3f>(5, 5));
+  int checked = 0, darker = 0;
+  for (int y = 190; y <= 210; y += 2)
+    for (int x = 240; x <= 280; x += 2) {
+      const cv::Vec3f u = lin(under.at<cv::Vec3f>(y, x)), o = lin(la.at<cv::Vec3f>(y, x)), g = lin(lg.at<cv::Vec3f>(y, x));
+      for (int k = 0; k < 3; ++k) EXPECT_NEAR(g[k], u[k] * std::min(1.f, o[k] / paper[k]), 2e-3) << x << "," << y;
+      ++checked;
+      // Two filters pass less light than either: darker than the paint under and the stroke alone.
+      if (lg.at<cv::Vec3f>(y, x)[0] < std::min(under.at<cv::Vec3f>(y, x)[0], la.at<cv::Vec3f>(y, x)[0]) - 1.f) ++darker;
+    }
+  EXPECT_GT(darker, checked * 9 / 10);
+  // Cover keeps little of the yellow where the stroke is dense; the glaze keeps its hue in it.
+  EXPECT_GT(lg.at<cv::Vec3f>(200, 260)[2], lc.at<cv::Vec3f>(200, 260)[2] - 1.f);
+}
+
 // --- Property test over many random crossings ---------------------------------------------
 
 TEST(InteractionProperty, RandomCrossingsVectorizeOrAreDiscardedWithoutHolesOrNaN) {

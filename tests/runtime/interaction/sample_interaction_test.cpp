@@ -171,6 +171,46 @@ TEST(SampleInteractions, ADryEntryInAScriptStopsTheNextStrokeSmearing) {
   EXPECT_GT(cv::norm(dried.toBgr(), wet.toBgr(), cv::NORM_L1), 1000.0);
 }
 
+TEST(SampleInteractions, WatercolorGlazesOilAndCharcoalCover) {
+  // The mixing law extraction judged on each medium's smudge pairs (annotate, footprint.cpp).
+  EXPECT_TRUE(library().interactions("watercolor").transparent());
+  EXPECT_FALSE(library().interactions("oil").transparent());
+  EXPECT_FALSE(library().interactions("charcoal").transparent());
+  // A blue watercolor wash across a yellow one, painted by a script: darker where they cross
+  // than either alone (two filters), and traced as a glaze; with glazing off it is not.
+  const ScriptStroke yellow = oilStroke(0, {235, 200, 60}, {350, 60}, {360, 440});
+  ScriptStroke blue = oilStroke(1, {60, 110, 200}, {80, 250}, {620, 260});
+  Script script = scriptOf({yellow, blue});
+  for (auto& st : script.strokes) {
+    st.medium = "watercolor";
+    st.smear = false;
+  }
+  TiledCanvas glazed(kCanvas, script.paper), covered(kCanvas, script.paper), alone(kCanvas, script.paper);
+  const PaintReport rg = paintScript(script, library(), glazed);
+  EXPECT_EQ(rg.strokes[1].composite, "glaze");
+  PaintOptions no_glaze;
+  no_glaze.interaction.glaze = false;
+  const PaintReport rc = paintScript(script, library(), covered, {}, no_glaze);
+  EXPECT_EQ(rc.strokes[1].composite, "cover");
+  paintScript(scriptOf({script.strokes[1]}), library(), alone);
+  const cv::Mat lg = labOf(glazed), lc = labOf(covered), la = labOf(alone);
+  TiledCanvas yellow_only(kCanvas, script.paper);
+  paintScript(scriptOf({script.strokes[0]}), library(), yellow_only);
+  const cv::Mat ly = labOf(yellow_only);
+  double g = 0, c = 0, y = 0, b = 0;
+  for (int yy = 245; yy <= 265; ++yy)
+    for (int xx = 345; xx <= 365; ++xx) {
+      g += lg.at<cv::Vec3f>(yy, xx)[0];
+      c += lc.at<cv::Vec3f>(yy, xx)[0];
+      y += ly.at<cv::Vec3f>(yy, xx)[0];
+      b += la.at<cv::Vec3f>(yy, xx)[0];
+    }
+  EXPECT_LT(g, std::min(y, b) - 441 * 3.0) << "the glaze is darker than either wash alone";
+  EXPECT_LT(g, c - 441 * 2.0) << "and darker than laying the blue over the yellow";
+  // Away from the crossing the blue wash is the same either way.
+  EXPECT_LE(cv::norm(glazed.toBgr()(cv::Rect(80, 240, 150, 20)), covered.toBgr()(cv::Rect(80, 240, 150, 20)), cv::NORM_INF), 1.0);
+}
+
 TEST(SampleInteractions, StrokesAndSmudgesChangeNothingOutsideTheirFootprint) {
   for (const char* medium : {"oil", "watercolor", "charcoal"}) {
     TiledCanvas canvas(kCanvas, kPaper);

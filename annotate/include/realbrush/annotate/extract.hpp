@@ -82,6 +82,9 @@ struct PairResult {
   cv::Mat attenuation;               ///< CV_32FC1 0..1 (smudge), empty otherwise
   cv::Mat feature;                   ///< CV_32FC1 size x 2*size: channel 1 over channel 2
   cv::Mat before_aligned;            ///< CV_32FC1 L* of the aligned "before" photo, or empty
+  /// Smudge footprints found from the photos: the medium's mixing law ("filter": transparent,
+  /// "cover": opaque) as the kPigmentLaw json; empty when F was given by hand.
+  std::string pigment_law;
   std::vector<db::Derived> toDerived() const;
 };
 

@@ -34,6 +34,10 @@ inline constexpr const char* kSmudgeOperator = "smudge_operator";  ///< CV_16UC1
 inline constexpr const char* kAttenuation = "attenuation";      ///< CV_16UC1, 0..1 * 65535
 inline constexpr const char* kFeature = "feature";              ///< CV_16UC1 50x100: ch1 over ch2
 inline constexpr const char* kBeforeAligned = "before_aligned"; ///< CV_16UC1 lightness, optional
+/// Smudge pairs with a "before" photo: how the medium's pigment mixes with the paper, judged
+/// on the trail's tints. json {"law": "filter" | "cover", "filter_residual", "cover_residual",
+/// "tint_pixels"}; "filter" = transparent (glazes), "cover" = opaque.
+inline constexpr const char* kPigmentLaw = "pigment_law";
 
 /// u,v (CV_32FC2, NaN outside) <-> CV_16UC3 (u*65535, (v+1)/2*65535, 65535 valid / 0).
 cv::Mat encodeUV(const cv::Mat& uv);

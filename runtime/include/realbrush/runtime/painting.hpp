@@ -14,9 +14,22 @@
 
 namespace realbrush::runtime {
 
-/// Composites a synthesized stroke: where Q, canvas = (1 - alpha) canvas + alpha ink.
-/// Over white paper this reproduces C_f exactly (alpha = (100 - L) / (100 - L_ink)).
-void paintStroke(Canvas& canvas, const SynthesizedStroke& stroke);
+/// How a stroke's colour combines with the paint under it: the paper's fourth basis,
+/// "composite", which it leaves to future work. Cover lays the stroke over what is there
+/// (opaque media). Glaze filters it (transparent media): the result is what is under times
+/// the stroke's transmittance, the stroke over bare paper divided by the paper, per linear
+/// RGB channel (Beer-Lambert: densities add), so blue over yellow goes green and over bare
+/// paper both modes give the same colour.
+enum class Composite { Cover, Glaze };
+
+/// Composites a synthesized stroke: where Q, canvas = (1 - alpha) canvas + alpha ink
+/// (Cover), or the glaze of the ink. Over white paper this reproduces C_f exactly
+/// (alpha = (100 - L) / (100 - L_ink)).
+void paintStroke(Canvas& canvas, const SynthesizedStroke& stroke, Composite mode = Composite::Cover);
+
+/// The per-pixel colour (CIELAB CV_32FC3, alpha's size) that Canvas::composite with `alpha`
+/// at `origin` turns into the glaze of `colour` over what the canvas holds there.
+cv::Mat glazeColour(const Canvas& canvas, cv::Point origin, const cv::Mat& alpha, const cv::Mat& colour);
 
 StrokeQuery toQuery(const ScriptStroke& s);
 
@@ -24,6 +37,7 @@ struct StrokeReport {
   int index = 0;
   std::string medium;
   std::string tool = "paint";
+  std::string composite = "cover";    ///< "cover" or "glaze" (paint strokes)
   InteractionReport interactions;     ///< overlap regions smeared or smudged, and those left out
   std::uint64_t seed = 0;
   cv::Rect rect;                      ///< clipped to the canvas

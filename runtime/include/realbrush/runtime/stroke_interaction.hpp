@@ -41,6 +41,9 @@ struct InteractionSynthesisParams {
   double cusp_ratio = 0.45;
   double epsilon = 0.06;  ///< §6.4 colour integration weight w = 1 / (du + ε), u units
   bool mirror = true;     ///< also match each exemplar mirrored across its spine
+  /// Transparent media (InteractionIndex::transparent) glaze over the paint under them
+  /// (Composite::Glaze, painting.hpp); false: every medium covers.
+  bool glaze = true;
 };
 
 namespace detail {
@@ -63,6 +66,10 @@ class InteractionIndex {
   const std::string& medium() const;
   int smearCount() const;
   int smudgeCount() const;
+  /// The medium's pigment filters the paper rather than covering it (watercolor, ink): the
+  /// mixing law extraction judged on most of its smudge pairs (derived "pigment_law").
+  /// False when no pair says.
+  bool transparent() const;
   const std::vector<std::string>& skipped() const;
   const detail::InteractionData& data() const { return *data_; }
 
@@ -70,6 +77,10 @@ class InteractionIndex {
   explicit InteractionIndex(std::shared_ptr<const detail::InteractionData> d) : data_(std::move(d)) {}
   std::shared_ptr<const detail::InteractionData> data_;
 };
+
+/// Glaze for a transparent medium (when the params allow it), cover otherwise.
+enum class Composite;
+Composite compositeFor(const InteractionIndex& index, const InteractionSynthesisParams& params);
 
 /// One interaction region of a query stroke, in canvas px.
 struct InteractionRegion {
