@@ -503,3 +503,42 @@ TEST_F(StudioOnSyntheticLibrary, BeforePhotoDragAndArrowKeysStoreATranslationAnd
   ASSERT_TRUE(win_->save());
   EXPECT_FALSE(stored(pair).annotation.before_alignment.has_value());
 }
+
+TEST_F(StudioOnSyntheticLibrary, SmudgeAttenuationIsPaintedAtTheChosenGreyLevel) {
+  lib_ = test::makeSyntheticLibrary("attenuation");
+  const std::int64_t pair = test::addPairWithBefore(lib_, {3, 1});
+  win_ = std::make_unique<StudioWindow>();
+  win_->resize(1200, 800);
+  win_->show();
+  ASSERT_TRUE(QTest::qWaitForWindowExposed(win_.get()));
+  ASSERT_TRUE(win_->openLibrary(q(lib_.file)));
+  ASSERT_TRUE(win_->selectExemplar(pair));
+  ASSERT_TRUE(test::waitIdle(*win_));
+  win_->setTool(studio::MarkTool::Brush);
+  // A pair has no shape layer: the brush goes to F.
+  win_->setMaskLayer(studio::MaskLayer::Shape);
+  EXPECT_EQ(win_->maskLayer(), studio::MaskLayer::Foreground);
+  win_->setMaskLayer(studio::MaskLayer::Attenuation);
+  ASSERT_EQ(win_->maskLayer(), studio::MaskLayer::Attenuation);
+  const cv::Rect region = win_->marks().region;
+  const cv::Mat start = win_->layerMask(studio::MaskLayer::Attenuation);
+  ASSERT_EQ(start.size(), region.size());
+  EXPECT_EQ(cv::countNonZero(start), 0) << "not extracted: the attenuation starts at 0";
+  QSpinBox* level = nullptr;
+  for (auto* b : win_->findChildren<QSpinBox*>())
+    if (b->prefix().startsWith("level")) level = b;
+  ASSERT_NE(level, nullptr);
+  ASSERT_TRUE(level->isEnabled());
+  level->setValue(128);
+  win_->setBrushRadius(4);
+  const auto w = test::toWidget(*win_, {{120, 60}, {180, 60}});
+  test::mouseDrag(win_->markView(), w);
+  cv::Mat band;
+  const cv::Mat want = test::expectedBrush(start, region, test::toCapture(*win_, w), 4.0, 128, 0.02, band);
+  ASSERT_TRUE(win_->save());
+  const cv::Mat got = stored(pair).annotation.attenuation_mask;
+  ASSERT_EQ(got.size(), region.size());
+  EXPECT_EQ(differingOutside(got, want, band), 0);
+  EXPECT_EQ(got.at<uchar>(60 - region.y, 150 - region.x), 128);
+  EXPECT_TRUE(stored(pair).annotation.foreground_mask.empty()) << "only the attenuation layer was painted";
+}
