@@ -22,7 +22,9 @@ ShapeResult extractShape(const cv::Mat& photo_in, const db::Annotation& a, const
   ShapeResult r;
   cv::Mat raw;
   if (!a.mask.empty()) {
-    if (a.mask.size() != region.size() || a.mask.type() != CV_8UC1)
+    // The override is the annotation's region's size (as the pair overrides), even where
+    // that region runs past the photo's edge and `region` is clipped.
+    if (a.mask.size() != a.region.size() || a.mask.type() != CV_8UC1)
       throw ExtractError("mask override is not an 8-bit mask the size of the region");
     raw = a.mask(cv::Rect(region.tl() - a.region.tl(), region.size())) != 0;
     r.threshold = -1;

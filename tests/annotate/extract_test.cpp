@@ -118,6 +118,22 @@ TEST(ExtractShape, MaskThresholdOverrideIsHonoured) {
   EXPECT_NE(errorOf([&] { annotate::extractShape(photo, a); }).find("mask is empty"), std::string::npos);
 }
 
+TEST(ExtractShape, MaskOverrideOfARegionRunningOffThePhotoIsUsed) {
+  cv::Mat truth;
+  runtime::Polyline sp;
+  const cv::Mat photo = photoWithStroke(&truth, &sp);
+  db::Annotation a = annotationFor(photo, sp);
+  a.region = cv::Rect(-20, -10, photo.cols + 30, photo.rows + 20);  // past the top-left corner
+  a.mask = cv::Mat::zeros(a.region.size(), CV_8UC1);
+  truth.copyTo(a.mask(cv::Rect(20, 10, photo.cols, photo.rows)));
+  const annotate::ShapeResult r = annotate::extractShape(photo, a);
+  cv::Mat mine = cv::Mat::zeros(photo.size(), CV_8UC1);
+  r.stroke.mask.copyTo(mine(r.crop));
+  EXPECT_GT(iou(mine, truth), 0.97);
+  a.mask = cv::Mat::zeros(photo.size(), CV_8UC1);  // the clipped size is not the region's
+  EXPECT_NE(errorOf([&] { annotate::extractShape(photo, a); }).find("size of the region"), std::string::npos);
+}
+
 TEST(ExtractShape, BadInputGivesAClearReason) {
   runtime::Polyline sp;
   const cv::Mat photo = photoWithStroke(nullptr, &sp);
