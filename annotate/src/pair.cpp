@@ -162,7 +162,8 @@ runtime::Polyline trimToMask(const runtime::Polyline& spine, const cv::Mat& mask
   return runtime::resampleBySpacing(best, 4.0);
 }
 
-/// Homography mapping the before area's pixels to the region's, by ORB features + RANSAC.
+/// Homography (a similarity) mapping the before area's pixels to the region's, by ORB
+/// features + RANSAC.
 std::optional<cv::Mat> registerBefore(const cv::Mat& before_gray, const cv::Mat& after_gray, int min_inliers) {
   auto orb = cv::ORB::create(3000);
   std::vector<cv::KeyPoint> ka, kb;
@@ -179,13 +180,55 @@ std::optional<cv::Mat> registerBefore(const cv::Mat& before_gray, const cv::Mat&
     pa.push_back(ka[m.queryIdx].pt);
     pb.push_back(kb[m.trainIdx].pt);
   }
+  // A camera on a stand between two shots moves, turns a little and maybe zooms: a
+  // similarity. A full homography has room to fit the features on the strokes (which the
+  // smudge or smear changed) and tilted the paper by several px at the region's corners.
   cv::Mat inl;
-  cv::Mat H = cv::findHomography(pa, pb, cv::RANSAC, 2.0, inl);
-  if (H.empty() || cv::countNonZero(inl) < min_inliers) return std::nullopt;
+  const cv::Mat A = cv::estimateAffinePartial2D(pa, pb, inl, cv::RANSAC, 2.0, 4000, 0.995, 20);
+  if (A.empty() || cv::countNonZero(inl) < min_inliers) return std::nullopt;
+  cv::Mat H = cv::Mat::eye(3, 3, CV_64F);
+  A.copyTo(H(cv::Rect(0, 0, 3, 2)));
   return H;
 }
 
 }  // namespace
+
+namespace {
+/// The area of the before photo searched for the region (it may have moved a little).
+cv::Rect beforeArea(const cv::Rect& region, cv::Size before) {
+  const int pad = 48;
+  const cv::Rect barea = cv::Rect(region.x - pad, region.y - pad, region.width + 2 * pad, region.height + 2 * pad) &
+                         cv::Rect(0, 0, before.width, before.height);
+  if (barea.empty()) throw ExtractError("'before' photo does not cover the region");
+  return barea;
+}
+
+/// Region-frame homography from the before area's px, found by ORB + RANSAC.
+std::optional<cv::Mat> registerInRegion(const cv::Mat& photo, const cv::Mat& before, const cv::Rect& region,
+                                        const cv::Rect& barea, const ExtractParams& p) {
+  cv::Mat gb, ga;
+  cv::cvtColor(before(barea), gb, cv::COLOR_BGR2GRAY);
+  cv::cvtColor(photo(region), ga, cv::COLOR_BGR2GRAY);
+  return registerBefore(gb, ga, p.min_feature_matches);
+}
+}  // namespace
+
+std::optional<std::array<double, 9>> registerBeforePhoto(const cv::Mat& photo_in, const cv::Mat& before_in,
+                                                        const cv::Rect& region_in, const ExtractParams& p) {
+  const cv::Mat photo = detail::toBgr8(photo_in), before = detail::toBgr8(before_in);
+  const cv::Rect region = detail::regionIn(photo, region_in);
+  const cv::Rect barea = beforeArea(region, before.size());
+  const auto h = registerInRegion(photo, before, region, barea, p);
+  if (!h) return std::nullopt;
+  // Region px <- before-area px, to capture px <- before-photo px.
+  const cv::Mat Tb = (cv::Mat_<double>(3, 3) << 1, 0, -barea.x, 0, 1, -barea.y, 0, 0, 1);
+  const cv::Mat Tr = (cv::Mat_<double>(3, 3) << 1, 0, region.x, 0, 1, region.y, 0, 0, 1);
+  cv::Mat Hc = Tr * (*h) * Tb;
+  Hc /= Hc.at<double>(2, 2);
+  std::array<double, 9> out{};
+  for (int i = 0; i < 9; ++i) out[i] = Hc.at<double>(i / 3, i % 3);
+  return out;
+}
 
 PairResult extractPair(const cv::Mat& photo_in, const cv::Mat& before_in, const db::Annotation& a, db::Role role,
                        const ExtractParams& p) {
@@ -213,10 +256,7 @@ PairResult extractPair(const cv::Mat& photo_in, const cv::Mat& before_in, const 
   cv::Mat Lb, Cb;  // lightness and flat-fielded colour of the aligned "before" photo
   if (!before_in.empty()) {
     const cv::Mat before = detail::toBgr8(before_in);
-    const int pad = 48;
-    const cv::Rect barea = cv::Rect(region.x - pad, region.y - pad, region.width + 2 * pad, region.height + 2 * pad) &
-                           cv::Rect(0, 0, before.cols, before.rows);
-    if (barea.empty()) throw ExtractError("'before' photo does not cover the region");
+    const cv::Rect barea = beforeArea(region, before.size());
     cv::Mat H;
     if (a.before_alignment) {
       // A person's alignment wins over the automatic one (they set it because it was wrong).
@@ -226,10 +266,7 @@ PairResult extractPair(const cv::Mat& photo_in, const cv::Mat& before_in, const 
       const cv::Mat Tr = (cv::Mat_<double>(3, 3) << 1, 0, -region.x, 0, 1, -region.y, 0, 0, 1);
       H = Tr * Hc * Tb;
     } else {
-      cv::Mat gb, ga;
-      cv::cvtColor(before(barea), gb, cv::COLOR_BGR2GRAY);
-      cv::cvtColor(photo(region), ga, cv::COLOR_BGR2GRAY);
-      auto h = registerBefore(gb, ga, p.min_feature_matches);
+      auto h = registerInRegion(photo, before, region, barea, p);
       if (!h) throw ExtractError("'before' photo could not be aligned (too few feature matches); give a manual alignment");
       H = *h;
     }

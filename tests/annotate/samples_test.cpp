@@ -238,3 +238,40 @@ TEST_F(SampleExtraction, ReExtractionReplacesDerivedDataAndKeepsTheSameRecords) 
   for (size_t i = 1; i < exs.size(); ++i) EXPECT_EQ(lib.exemplar(exs[i].id).state, db::ExemplarState::Annotated);
   fs::remove_all(file.parent_path());
 }
+
+TEST_F(SampleExtraction, BeforePhotoRegistrationFindsTheCameraShift) {
+  const samples::SampleManifest man = samples::readManifest(samplesDir());
+  db::Library lib = db::Library::open(samplesDir() / "samples.rblib", db::OpenMode::ReadOnly);
+  int pairs = 0;
+  double worst = 0;
+  std::vector<double> errors;
+  for (const auto& se : man.exemplars) {
+    if (se.role == "shape") continue;
+    SCOPED_TRACE(se.name);
+    const auto ex = lib.findExemplar(lib.findMedium(se.medium)->id, se.name);
+    ASSERT_TRUE(ex && ex->annotation.before_capture_id);
+    const cv::Mat photo = lib.decodeCapture(ex->capture_id), before = lib.decodeCapture(*ex->annotation.before_capture_id);
+    const auto h = annotate::registerBeforePhoto(photo, before, ex->annotation.region);
+    ASSERT_TRUE(h) << "no registration";
+    // The sample camera moved by an integer shift: before px + shift = photo px. Where the
+    // registration puts the region's corners and centre against where they are.
+    const cv::Rect r = ex->annotation.region;
+    double err = 0;
+    for (const cv::Point2d q : {cv::Point2d(r.x, r.y), cv::Point2d(r.br().x, r.y), cv::Point2d(r.x, r.br().y),
+                                cv::Point2d(r.br().x, r.br().y), cv::Point2d(r.x + r.width / 2.0, r.y + r.height / 2.0)}) {
+      // q is a photo px; the before px showing it is q - shift, mapped by h back to the photo.
+      const cv::Point2d b = q - cv::Point2d(se.before_shift.x, se.before_shift.y);
+      const double w = (*h)[6] * b.x + (*h)[7] * b.y + (*h)[8];
+      const cv::Point2d m(((*h)[0] * b.x + (*h)[1] * b.y + (*h)[2]) / w, ((*h)[3] * b.x + (*h)[4] * b.y + (*h)[5]) / w);
+      err = std::max(err, cv::norm(m - q));
+    }
+    worst = std::max(worst, err);
+    errors.push_back(err);
+    EXPECT_LT(err, 1.5) << "registration off by " << err << " px in the region";
+    ++pairs;
+  }
+  EXPECT_EQ(pairs, 50);
+  std::sort(errors.begin(), errors.end());
+  std::printf("before-photo registration: %d pairs, error in the region median %.2f px, worst %.2f px\n", pairs,
+              errors[errors.size() / 2], worst);
+}

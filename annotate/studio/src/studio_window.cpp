@@ -131,6 +131,7 @@ struct Prepared {
   cv::Mat overlay;          // when asked and extracted
   std::optional<std::int64_t> before_id;
   cv::Mat before;           // the whole "before" capture, BGR, when the pair has one
+  std::optional<cv::Point2f> auto_before_offset;  // extraction's own registration, at the region's centre
   db::Role role = db::Role::Shape;
   DerivedMasks derived;     // when extracted
   QString error;
@@ -580,6 +581,7 @@ bool StudioWindow::openLibrary(const QString& file) {
   lightness_ = cv::Mat();
   before_capture_ = -1;
   before_photo_ = cv::Mat();
+  auto_before_offset_.reset();
   derived_f_ = derived_b_ = derived_att_ = cv::Mat();
   view_->clearPhoto();
   view_->setMarks(marks_);
@@ -738,6 +740,23 @@ void StudioWindow::startPrepare(bool with_overlay) {
       if (need_before) in->before = toBgr8(lib->decodeCapture(*in->before_id));
       if (derived) in->derived = derivedMasks(*lib, ex_id, in->role);
       in->region &= cv::Rect(0, 0, in->photo.cols, in->photo.rows);
+      if (!in->before.empty() && in->region.width >= 8 && in->region.height >= 8) {
+        // What extraction does without a manual alignment, shown as the offset at the
+        // region's centre (the view shifts the before photo; a drag corrects from there).
+        try {
+          if (const auto h = annotate::registerBeforePhoto(in->photo, in->before, in->region)) {
+            cv::Mat H(3, 3, CV_64F, const_cast<double*>(h->data()));
+            const cv::Mat Hi = H.inv();
+            const cv::Point2d c(in->region.x + in->region.width / 2.0, in->region.y + in->region.height / 2.0);
+            const double w = Hi.at<double>(2, 0) * c.x + Hi.at<double>(2, 1) * c.y + Hi.at<double>(2, 2);
+            const cv::Point2d b((Hi.at<double>(0, 0) * c.x + Hi.at<double>(0, 1) * c.y + Hi.at<double>(0, 2)) / w,
+                                (Hi.at<double>(1, 0) * c.x + Hi.at<double>(1, 1) * c.y + Hi.at<double>(1, 2)) / w);
+            in->auto_before_offset = cv::Point2f(c - b);
+          }
+        } catch (const std::exception&) {
+          // No automatic registration to show; extraction will say why if it needs one.
+        }
+      }
       if (in->region.width >= 8 && in->region.height >= 8) {
         in->lightness = smoothedLightness(in->photo, in->region);
         in->auto_threshold = studio::autoThreshold(in->lightness);
@@ -765,6 +784,7 @@ void StudioWindow::onPrepared() {
   lightness_region_ = r->region;
   lightness_ = r->lightness;
   auto_threshold_ = r->auto_threshold;
+  auto_before_offset_ = r->auto_before_offset;
   if (r->before_id && !r->before.empty()) {
     before_capture_ = *r->before_id;
     before_photo_ = r->before;
@@ -847,7 +867,8 @@ void StudioWindow::refreshMask() {
 }
 
 cv::Point2f StudioWindow::beforeOffset() const {
-  return marks_.before_alignment ? translationOf(*marks_.before_alignment) : cv::Point2f(0, 0);
+  if (marks_.before_alignment) return translationOf(*marks_.before_alignment);
+  return auto_before_offset_.value_or(cv::Point2f(0, 0));
 }
 
 void StudioWindow::onMaskPainted(const cv::Mat& mask, bool erased) {
@@ -1146,7 +1167,11 @@ void StudioWindow::updateControls() {
     const cv::Point2f d = beforeOffset();
     before_label_->setText(tr("offset %1, %2 px (manual)").arg(d.x, 0, 'f', 1).arg(d.y, 0, 'f', 1));
   } else {
-    before_label_->setText(tr("automatic (ORB registration at extraction); shown unshifted"));
+    before_label_->setText(auto_before_offset_
+                               ? tr("offset %1, %2 px (automatic: ORB registration, as extraction does; drag to correct)")
+                                     .arg(auto_before_offset_->x, 0, 'f', 1)
+                                     .arg(auto_before_offset_->y, 0, 'f', 1)
+                               : tr("automatic registration found too few matching features: align by hand"));
   }
   extract_button_->setEnabled(idle && !loading_);
   extract_action_->setEnabled(idle && !loading_);

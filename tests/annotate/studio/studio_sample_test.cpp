@@ -203,11 +203,15 @@ TEST(StudioOnSampleLibrary, PairForegroundPaintedOutAndBeforePhotoAlignedByHand)
   studio::MarkView* v = win.markView();
   ASSERT_TRUE(v->hasBefore());
   const double z = v->zoom();
+  // The before photo starts where extraction's own registration puts it (the sample camera
+  // moved by a few px between the shots).
+  const cv::Point2f auto_offset = win.beforeOffset();
+  EXPECT_GT(cv::norm(auto_offset), 0.5) << "the automatic registration is shown";
   const QPoint a = v->toWidget(cv::Point2f(region.x + region.width / 2.0f, region.y + region.height / 2.0f)).toPoint();
   test::mouseDrag(v, {a, a + QPoint(20, -12), a + QPoint(40, -25)});
   QTest::keyClick(v, Qt::Key_Left, Qt::ShiftModifier);
   QTest::keyClick(v, Qt::Key_Down);
-  const cv::Point2f want_offset(float(40 / z - 10), float(-25 / z + 1));
+  const cv::Point2f want_offset = auto_offset + cv::Point2f(float(40 / z - 10), float(-25 / z + 1));
   test::saveShot(&win, "sample_pair_before_aligned");
   for (auto* c : win.findChildren<QCheckBox*>())
     if (c->text().startsWith("Difference")) c->setChecked(true);

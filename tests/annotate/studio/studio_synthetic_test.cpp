@@ -465,12 +465,17 @@ TEST_F(StudioOnSyntheticLibrary, BeforePhotoDragAndArrowKeysStoreATranslationAnd
   const double z = v->zoom();
   ASSERT_GT(z, 1.2) << "the drag must go through the zoom mapping";
 
+  // The before photo starts where extraction's own registration puts it: the before photo is
+  // this one moved by (6, -4), so it is shown moved back by (-6, 4).
+  const cv::Point2f start = win_->beforeOffset();
+  EXPECT_NEAR(start.x, -6.0, 1.0);
+  EXPECT_NEAR(start.y, 4.0, 1.0);
   // Drag by (-29, 17) widget px, in three moves.
   const QPoint a = v->toWidget({200, 110}).toPoint();
   test::mouseDrag(v, {a, a + QPoint(-10, 5), a + QPoint(-20, 12), a + QPoint(-29, 17)});
   ASSERT_TRUE(win_->marks().before_alignment.has_value());
-  EXPECT_NEAR(win_->beforeOffset().x, -29 / z, 1e-4);
-  EXPECT_NEAR(win_->beforeOffset().y, 17 / z, 1e-4);
+  EXPECT_NEAR(win_->beforeOffset().x, start.x - 29 / z, 1e-4);
+  EXPECT_NEAR(win_->beforeOffset().y, start.y + 17 / z, 1e-4);
   EXPECT_EQ(win_->undoStack()->count(), 1);
 
   // Arrow keys: 1 px, Shift 10 px; the nudges are one undo step.
@@ -478,7 +483,7 @@ TEST_F(StudioOnSyntheticLibrary, BeforePhotoDragAndArrowKeysStoreATranslationAnd
   QTest::keyClick(v, Qt::Key_Right);
   QTest::keyClick(v, Qt::Key_Up);
   QTest::keyClick(v, Qt::Key_Down, Qt::ShiftModifier);
-  const cv::Point2f want(float(-29 / z + 2), float(17 / z - 1 + 10));
+  const cv::Point2f want = start + cv::Point2f(float(-29 / z + 2), float(17 / z - 1 + 10));
   ASSERT_TRUE(win_->save());
   const auto h = stored(pair).annotation.before_alignment;
   ASSERT_TRUE(h.has_value());
@@ -491,7 +496,7 @@ TEST_F(StudioOnSyntheticLibrary, BeforePhotoDragAndArrowKeysStoreATranslationAnd
   test::saveShot(win_.get(), "synthetic_before_aligned");
 
   win_->undoStack()->undo();
-  EXPECT_NEAR(win_->beforeOffset().x, -29 / z, 1e-4) << "undo: back to the dragged offset";
+  EXPECT_NEAR(win_->beforeOffset().x, start.x - 29 / z, 1e-4) << "undo: back to the dragged offset";
   win_->undoStack()->redo();
 
   QPushButton* reset = button(*win_, "Reset alignment");
@@ -499,7 +504,7 @@ TEST_F(StudioOnSyntheticLibrary, BeforePhotoDragAndArrowKeysStoreATranslationAnd
   ASSERT_TRUE(reset->isEnabled());
   QTest::mouseClick(reset, Qt::LeftButton);
   EXPECT_FALSE(win_->marks().before_alignment.has_value());
-  EXPECT_EQ(v->beforeOffset(), cv::Point2f(0, 0));
+  EXPECT_EQ(v->beforeOffset(), start) << "back to the automatic registration";
   ASSERT_TRUE(win_->save());
   EXPECT_FALSE(stored(pair).annotation.before_alignment.has_value());
 }

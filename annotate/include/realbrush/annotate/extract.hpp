@@ -3,6 +3,7 @@
 // studio and rb-annotate both call exactly this.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <optional>
@@ -87,6 +88,13 @@ struct PairResult {
   std::string pigment_law;
   std::vector<db::Derived> toDerived() const;
 };
+
+/// The automatic registration of a pair's "before" photo, as extraction does it without a
+/// manual alignment (ORB features + RANSAC around `region`): the homography from before-photo
+/// px to capture px, row-major (db::Annotation::before_alignment's form), or nullopt when too
+/// few features match. Throws ExtractError when the before photo does not cover the region.
+std::optional<std::array<double, 9>> registerBeforePhoto(const cv::Mat& photo, const cv::Mat& before_photo,
+                                                        const cv::Rect& region, const ExtractParams& p = {});
 
 /// Single stroke (§4.1). photo: the decoded capture (8-bit BGR or gray).
 ShapeResult extractShape(const cv::Mat& photo, const db::Annotation& a, const ExtractParams& p = {});

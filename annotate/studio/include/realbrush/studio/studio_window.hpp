@@ -150,6 +150,7 @@ class StudioWindow : public QMainWindow {
   double auto_threshold_ = 50;
   std::int64_t before_capture_ = -1;
   cv::Mat before_photo_;    // whole decoded "before" capture, BGR
+  std::optional<cv::Point2f> auto_before_offset_;  // the automatic registration, when it found one
   // What the last extraction derived for a pair (crop frame = derived_region_), the
   // brush's start for F, B and the attenuation mask. Dropped when the library drops it.
   cv::Rect derived_region_;
