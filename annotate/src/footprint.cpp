@@ -36,9 +36,24 @@ float percentile(std::vector<float> v, double q) {
   return v[k];
 }
 
-/// Pigment density relative to B's full density under the medium's mixing law, blurred a
-/// little (grain and JPEG noise).
-cv::Mat densityMap(const cv::Mat& colour, const PigmentLaw& law, double blur = 1.0) {
+/// Per channel, the q-quantile of f(colour) over the pixels of `mask`.
+template <class F>
+cv::Vec3f quantileOver(const cv::Mat& colour, const cv::Mat& mask, double q, F f) {
+  std::vector<float> ch[3];
+  for (int y = 0; y < colour.rows; ++y) {
+    const cv::Vec3f* c = colour.ptr<cv::Vec3f>(y);
+    const uchar* m = mask.ptr<uchar>(y);
+    for (int x = 0; x < colour.cols; ++x)
+      if (m[x]) {
+        const cv::Vec3f v = f(c[x]);
+        for (int k = 0; k < 3; ++k) ch[k].push_back(v[k]);
+      }
+  }
+  return cv::Vec3f(percentile(ch[0], q), percentile(ch[1], q), percentile(ch[2], q));
+}
+
+/// Pigment density relative to B's full density under the medium's mixing law.
+cv::Mat densityMap(const cv::Mat& colour, const PigmentLaw& law) {
   cv::Mat d(colour.size(), CV_32FC1);
   const float norm = law.full.dot(law.full);
   for (int y = 0; y < colour.rows; ++y) {
@@ -49,8 +64,14 @@ cv::Mat densityMap(const cv::Mat& colour, const PigmentLaw& law, double blur = 1
       o[x] = norm > 1e-9f ? v.dot(law.full) / norm : 0;
     }
   }
-  if (blur > 0) cv::GaussianBlur(d, d, cv::Size(0, 0), blur);
   return d;
+}
+
+/// The same blurred a little (grain and JPEG noise).
+cv::Mat blurred(const cv::Mat& d) {
+  cv::Mat out;
+  cv::GaussianBlur(d, out, cv::Size(0, 0), 1.0);
+  return out;
 }
 
 float bilinear(const cv::Mat& m, cv::Point2f q) {
@@ -65,7 +86,7 @@ float bilinear(const cv::Mat& m, cv::Point2f q) {
 /// Where the averaged cross profile of the trail reaches zero on one side. The finger's
 /// contact falls off towards its edge and so does the pigment it carries there, so the
 /// deposit falls off about as the square of the contact: √profile is extrapolated linearly
-/// from where it is 60% of its peak to where it is 25%.
+/// from where it is 50% of its peak to where it is 15%.
 float edgeOf(const std::vector<float>& prof, int centre, int step, float peak) {
   const float sp = std::sqrt(std::max(peak, 1e-6f));
   int hi = -1, lo = -1;
@@ -86,20 +107,9 @@ float edgeOf(const std::vector<float>& prof, int centre, int step, float peak) {
 
 PigmentLaw pigmentLaw(const cv::Mat& before, const cv::Mat& after, const cv::Mat& B, const cv::Mat& trail) {
   PigmentLaw law;
-  std::vector<float> dr[3], od[3];
-  for (int y = 0; y < before.rows; ++y) {
-    const cv::Vec3f* c = before.ptr<cv::Vec3f>(y);
-    const uchar* m = B.ptr<uchar>(y);
-    for (int x = 0; x < before.cols; ++x)
-      if (m[x]) {
-        const cv::Vec3f d = drop(c[x]), o = opticalDensity(c[x]);
-        for (int k = 0; k < 3; ++k) { dr[k].push_back(d[k]); od[k].push_back(o[k]); }
-      }
-  }
-  cv::Vec3f full_drop, full_od;
   // Full density: what the stroke holds over most of its area. Not the median: granulation,
   // streaks and paper showing through pull that below the stroke's body.
-  for (int k = 0; k < 3; ++k) { full_drop[k] = percentile(dr[k], 0.85); full_od[k] = percentile(od[k], 0.85); }
+  const cv::Vec3f full_drop = quantileOver(before, B, 0.85, drop), full_od = quantileOver(before, B, 0.85, opticalDensity);
   // Light tints tell the mixing laws apart: an opaque medium covers the paper (the colour
   // moves on a straight line from paper to pigment), a transparent one filters it (optical
   // densities scale). Whichever keeps the tints' direction closer to the full stroke's.
@@ -132,25 +142,16 @@ Footprint smudgeFootprint(const cv::Mat& after, const cv::Mat& before, const cv:
 
   // Tints for the mixing law: what the smudge added outside B, first judged as cover.
   PigmentLaw cover;
-  {
-    std::vector<float> dr[3];
-    for (int y = 0; y < before.rows; ++y) {
-      const cv::Vec3f* c = before.ptr<cv::Vec3f>(y);
-      const uchar* m = B.ptr<uchar>(y);
-      for (int x = 0; x < before.cols; ++x)
-        if (m[x])
-          for (int k = 0; k < 3; ++k) dr[k].push_back(1 - c[x][k]);
-    }
-    for (int k = 0; k < 3; ++k) cover.full[k] = percentile(dr[k], 0.5);
-  }
-  const cv::Mat added0 = densityMap(after, cover) - densityMap(before, cover);
+  cover.full = quantileOver(before, B, 0.5, drop);
+  const cv::Mat added0 = blurred(densityMap(after, cover)) - blurred(densityMap(before, cover));
   const cv::Mat tints = (added0 > 2 * p.footprint_density) & ~Bgrow;
   fp.law = pigmentLaw(before, after, B, tints);
 
-  const cv::Mat Da = densityMap(after, fp.law), Db = densityMap(before, fp.law);
+  const cv::Mat Da_sharp = densityMap(after, fp.law), Db_sharp = densityMap(before, fp.law);
+  const cv::Mat Da = blurred(Da_sharp), Db = blurred(Db_sharp);
   const cv::Mat added = Da - Db;
   // The cross profile is averaged along the trail, so it needs no blur (blur would widen it).
-  const cv::Mat added_sharp = densityMap(after, fp.law, 0) - densityMap(before, fp.law, 0);
+  const cv::Mat added_sharp = Da_sharp - Db_sharp;
   const float thr = static_cast<float>(p.footprint_density);
 
   // The finger's path: the rough spine smoothed hard (a person's line wobbles by a few px).
@@ -171,7 +172,6 @@ Footprint smudgeFootprint(const cv::Mat& after, const cv::Mat& before, const cv:
   for (int k = 0; k < n; ++k)
     if (inside(Bgrow, sp[k])) last_in_b = k;
   if (last_in_b < 0) throw ExtractError("smudge footprint: the finger's spine does not cross the background stroke");
-  fp.exit_sample = last_in_b;
 
   // Trail cross profile, averaged over the trail's first stretch (up to 120 px) while it holds pigment.
   const int R = static_cast<int>(std::ceil(std::hypot(after.cols, after.rows) / 4));
@@ -193,7 +193,6 @@ Footprint smudgeFootprint(const cv::Mat& after, const cv::Mat& before, const cv:
     }
   }
   for (int i = 0; i <= 2 * R; ++i) prof[i] = cnt[i] > 0 ? prof[i] / cnt[i] : 0.0f;
-  fp.trail_samples = used;
 
   // Downstream of B: the trail, where the smudge added pigment.
   cv::Mat F = (added > thr) & ~Bgrow;
@@ -213,7 +212,6 @@ Footprint smudgeFootprint(const cv::Mat& after, const cv::Mat& before, const cv:
   // Where the finger lifted pigment inside B (media whose dense paint shows it), slide the
   // band sideways onto it: a person's spine is off by a few px. (One shift for the whole way
   // through B: separate shifts for its two halves were noisier on the sample media.)
-  std::vector<float> shift(n, 0.0f);
   {
     cv::Mat Bcore;
     cv::erode(B, Bcore, cv::getStructuringElement(cv::MORPH_ELLIPSE, {7, 7}));
@@ -223,10 +221,10 @@ Footprint smudgeFootprint(const cv::Mat& after, const cv::Mat& before, const cv:
       if (inside(Bcore, sp[k])) { first_in_b = k; break; }
     const int max_shift = std::max(2, static_cast<int>(0.15f * (fp.right - fp.left)));
     const int l0 = static_cast<int>(std::lround(fp.left)), r0 = static_cast<int>(std::lround(fp.right));
-    auto bestShift = [&](int k0, int k1) {
+    if (first_in_b >= 0 && last_in_b > first_in_b) {
       std::vector<double> lp(2 * R + 1, 0.0);
       std::vector<int> lc(2 * R + 1, 0);
-      for (int k = k0; k <= k1; ++k) {
+      for (int k = first_in_b; k <= last_in_b; ++k) {
         if (!inside(Bcore, sp[k])) continue;
         for (int j = -R; j <= R; ++j) {
           const cv::Point2f q = sp[k] + static_cast<float>(j) * nrm[k];
@@ -246,27 +244,23 @@ Footprint smudgeFootprint(const cv::Mat& after, const cv::Mat& before, const cv:
       double best_score = score(0);
       for (int sh = -max_shift; sh <= max_shift; ++sh)
         if (const double sc = score(sh); sc > best_score) { best_score = sc; best = sh; }
-      return static_cast<float>(best);
-    };
-    if (first_in_b >= 0 && last_in_b > first_in_b) {
-      fp.shift = bestShift(first_in_b, last_in_b);
-      std::fill(shift.begin(), shift.end(), fp.shift);
+      fp.shift = static_cast<float>(best);
     }
   }
+  const float left_edge = fp.left + fp.shift, right_edge = fp.right + fp.shift;
   // The band the finger swept inside B, on until both its edges are past B (B's far edge
   // crosses the band at a slant).
   std::vector<cv::Point> poly;
   int end = last_in_b;
-  while (end + 1 < n && (inside(Bgrow, sp[end] + (fp.left + shift[end]) * nrm[end]) ||
-                          inside(Bgrow, sp[end] + (fp.right + shift[end]) * nrm[end])))
+  while (end + 1 < n && (inside(Bgrow, sp[end] + left_edge * nrm[end]) || inside(Bgrow, sp[end] + right_edge * nrm[end])))
     ++end;
   end = std::min(n - 1, end + 1);
   for (int k = 0; k <= end; ++k) {
-    const cv::Point2f q = sp[k] + (fp.left + shift[k]) * nrm[k];
+    const cv::Point2f q = sp[k] + left_edge * nrm[k];
     poly.emplace_back(cvRound(q.x), cvRound(q.y));
   }
   for (int k = end; k >= 0; --k) {
-    const cv::Point2f q = sp[k] + (fp.right + shift[k]) * nrm[k];
+    const cv::Point2f q = sp[k] + right_edge * nrm[k];
     poly.emplace_back(cvRound(q.x), cvRound(q.y));
   }
   cv::Mat band = cv::Mat::zeros(after.size(), CV_8UC1);

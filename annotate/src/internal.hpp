@@ -59,7 +59,6 @@ struct Footprint {
   PigmentLaw law;
   float left = 0, right = 0; ///< band edges on the trail, px along the spine's normal (left < 0 < right)
   float shift = 0;           ///< sideways shift of the band inside B onto the lifted pigment (px)
-  int exit_sample = -1, trail_samples = 0;
 };
 Footprint smudgeFootprint(const cv::Mat& after, const cv::Mat& before, const cv::Mat& B,
                           const runtime::Polyline& spine, const ExtractParams& p);

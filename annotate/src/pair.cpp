@@ -191,9 +191,6 @@ std::optional<cv::Mat> registerBefore(const cv::Mat& before_gray, const cv::Mat&
   return H;
 }
 
-}  // namespace
-
-namespace {
 /// The area of the before photo searched for the region (it may have moved a little).
 cv::Rect beforeArea(const cv::Rect& region, cv::Size before) {
   const int pad = 48;
