@@ -305,7 +305,7 @@ InteractionReport paintSmearing(Canvas& canvas, const SynthesizedStroke& stroke,
   if (mode == Composite::Glaze) {
     // Where the stroke mixed with wet paint (Π) the mixture already holds the paint it
     // picked up: it covers there. Elsewhere the transparent stroke glazes over what is under.
-    cv::Mat glazed = glazeColour(canvas, stroke.rect.tl(), stroke.alpha, colour);
+    cv::Mat glazed = glazeColour(patch.lab, patch.paper, stroke.alpha, colour);
     colour.copyTo(glazed, mixed);
     colour = glazed;
   }

@@ -10,17 +10,10 @@
 
 namespace realbrush::runtime {
 
-cv::Mat glazeColour(const Canvas& canvas, cv::Point origin, const cv::Mat& alpha, const cv::Mat& colour) {
-  CV_Assert(alpha.type() == CV_32FC1 && colour.type() == CV_32FC3 && alpha.size() == colour.size());
-  const cv::Rect rect(origin, alpha.size());
-  const Lab p = canvas.paper();
-  cv::Mat under(rect.size(), CV_32FC3, cv::Scalar(p[0], p[1], p[2]));
-  const cv::Rect in = rect & cv::Rect(0, 0, canvas.size().width, canvas.size().height);
-  if (!in.empty()) {
-    cv::Mat lab, cov;
-    canvas.read(in, lab, cov);
-    lab.copyTo(under(in - origin));
-  }
+cv::Mat glazeColour(const cv::Mat& under, Lab p, const cv::Mat& alpha, const cv::Mat& colour) {
+  CV_Assert(alpha.type() == CV_32FC1 && colour.type() == CV_32FC3 && alpha.size() == colour.size() &&
+            under.type() == CV_32FC3 && under.size() == alpha.size());
+  const cv::Rect rect({0, 0}, alpha.size());
   // The stroke over bare paper, as Canvas::composite lays it: its transmittance is that over
   // the paper, in linear RGB.
   cv::Mat over(rect.size(), CV_32FC3);
@@ -65,8 +58,16 @@ void paintStroke(Canvas& canvas, const SynthesizedStroke& stroke, Composite mode
     canvas.composite(stroke.rect.tl(), stroke.Q, stroke.alpha, stroke.ink);
     return;
   }
+  const Lab p = canvas.paper();
+  cv::Mat under(stroke.rect.size(), CV_32FC3, cv::Scalar(p[0], p[1], p[2]));
+  const cv::Rect in = stroke.rect & cv::Rect(0, 0, canvas.size().width, canvas.size().height);
+  if (!in.empty()) {
+    cv::Mat lab, cov;
+    canvas.read(in, lab, cov);
+    lab.copyTo(under(in - stroke.rect.tl()));
+  }
   const cv::Mat ink(stroke.alpha.size(), CV_32FC3, cv::Scalar(stroke.ink[0], stroke.ink[1], stroke.ink[2]));
-  canvas.composite(stroke.rect.tl(), stroke.Q, stroke.alpha, glazeColour(canvas, stroke.rect.tl(), stroke.alpha, ink));
+  canvas.composite(stroke.rect.tl(), stroke.Q, stroke.alpha, glazeColour(under, p, stroke.alpha, ink));
 }
 
 StrokeQuery toQuery(const ScriptStroke& s) {
@@ -143,8 +144,11 @@ PaintReport paintScript(const Script& script, LibraryIndex& library, Canvas& can
     }
     r.rect = out.rect;
     r.segments = out.segments;
-    if (!smudging && compositeFor(library.interactions(s.medium), options.interaction) == Composite::Glaze)
-      r.composite = "glaze";
+    // Only a paint stroke that may glaze asks the medium's interactions how it mixes.
+    const Composite mode = !smudging && options.interaction.glaze
+                               ? compositeFor(library.interactions(s.medium), options.interaction)
+                               : Composite::Cover;
+    if (mode == Composite::Glaze) r.composite = "glaze";
     if (out.rect.empty() || cv::countNonZero(out.Q) == 0) {
       r.skipped = true;
       report.warnings.push_back("stroke " + std::to_string(s.index) + " lies wholly outside the " +
@@ -157,7 +161,7 @@ PaintReport paintScript(const Script& script, LibraryIndex& library, Canvas& can
         } else if (options.smear && s.smear) {
           r.interactions = paintSmearing(canvas, out, library.interactions(s.medium), options.interaction);
         } else {
-          paintStroke(canvas, out, compositeFor(library.interactions(s.medium), options.interaction));
+          paintStroke(canvas, out, mode);
         }
       } catch (const std::exception& e) {
         throw ScriptError("stroke " + std::to_string(s.index) + ": " + e.what());

@@ -28,8 +28,9 @@ enum class Composite { Cover, Glaze };
 void paintStroke(Canvas& canvas, const SynthesizedStroke& stroke, Composite mode = Composite::Cover);
 
 /// The per-pixel colour (CIELAB CV_32FC3, alpha's size) that Canvas::composite with `alpha`
-/// at `origin` turns into the glaze of `colour` over what the canvas holds there.
-cv::Mat glazeColour(const Canvas& canvas, cv::Point origin, const cv::Mat& alpha, const cv::Mat& colour);
+/// turns into the glaze of `colour` over `under` (the canvas's CIELAB there; `paper` is the
+/// canvas's paper colour).
+cv::Mat glazeColour(const cv::Mat& under, Lab paper, const cv::Mat& alpha, const cv::Mat& colour);
 
 StrokeQuery toQuery(const ScriptStroke& s);
 
