@@ -186,6 +186,10 @@ cv::Mat toMask8(const cv::Mat& m) {
 
 }  // namespace detail
 
+double autoMaskThreshold(const cv::Mat& lightness, const ExtractParams& p) {
+  return detail::lightnessLevels(lightness, p).threshold;
+}
+
 cv::Mat flatField(const cv::Mat& photo, const cv::Rect& area_in, const ExtractParams& p) {
   const cv::Mat bgr = detail::toBgr8(photo);
   const cv::Rect area = area_in & cv::Rect(0, 0, bgr.cols, bgr.rows);

@@ -111,26 +111,7 @@ cv::Mat smoothedLightness(const cv::Mat& photo, const cv::Rect& area) {
 }
 
 double autoThreshold(const cv::Mat& lightness) {
-  if (lightness.empty()) return 50;
-  cv::Mat L8, bin;
-  lightness.convertTo(L8, CV_8U, 2.55);
-  const int t = static_cast<int>(cv::threshold(L8, bin, 0, 255, cv::THRESH_BINARY | cv::THRESH_OTSU));
-  int hist[256] = {0};
-  for (int y = 0; y < L8.rows; ++y) {
-    const uchar* r = L8.ptr<uchar>(y);
-    for (int x = 0; x < L8.cols; ++x) ++hist[r[x]];
-  }
-  auto median = [&](int lo, int hi) {
-    long total = 0, acc = 0;
-    for (int i = lo; i <= hi; ++i) total += hist[i];
-    for (int i = lo; i <= hi; ++i) {
-      acc += hist[i];
-      if (2 * acc >= total) return i / 2.55;
-    }
-    return (lo + hi) / 2 / 2.55;
-  };
-  const double stroke = median(0, t), paper = median(std::min(255, t + 1), 255);
-  return paper - annotate::ExtractParams{}.mask_contrast_fraction * (paper - stroke);
+  return lightness.empty() ? 50 : annotate::autoMaskThreshold(lightness);
 }
 
 cv::Mat thresholdMask(const cv::Mat& lightness, double threshold) {

@@ -109,6 +109,10 @@ PairResult extractPair(const cv::Mat& photo, const cv::Mat& before_photo, const 
 /// image's top-left corner (smaller x + y). Throws ExtractError on an empty mask.
 runtime::Polyline suggestSpine(const cv::Mat& mask, std::optional<cv::Point2f> start_hint = std::nullopt);
 
+/// The automatic mask threshold on a flat-fielded lightness image (L*): paper and stroke
+/// levels from an Otsu split, then mask_contrast_fraction of the way from paper to stroke.
+double autoMaskThreshold(const cv::Mat& lightness, const ExtractParams& p = {});
+
 /// Flat-fielded colour of an area of a photo: paper white becomes 1 in every channel.
 /// CV_32FC3 BGR, the area's size.
 cv::Mat flatField(const cv::Mat& photo, const cv::Rect& area, const ExtractParams& p = {});

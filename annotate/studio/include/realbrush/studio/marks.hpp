@@ -61,10 +61,9 @@ db::Annotation withMarks(db::Annotation a, const Marks& m);
 /// The lightness the mask is thresholded on, as extraction computes it: flat-fielded L*
 /// of `area` of the photo, smoothed by the same 0.8 px blur (annotate/src/shape.cpp).
 cv::Mat smoothedLightness(const cv::Mat& photo, const cv::Rect& area);
-/// The automatic threshold extraction uses when the annotation sets none: paper L minus
-/// mask_contrast_fraction of the paper-to-stroke contrast, both levels the medians of the
-/// Otsu classes. Mirrors annotate's internal lightnessLevels(), which is not public; computed
-/// on the unsmoothed lightness there, which this differs from by a blur (< 0.5 L* on the samples).
+/// The automatic threshold extraction uses when the annotation sets none
+/// (annotate::autoMaskThreshold), 50 for an empty image. Extraction computes it on the
+/// unsmoothed lightness, which this differs from by a blur (< 0.5 L* on the samples).
 double autoThreshold(const cv::Mat& lightness);
 /// Pixels darker than the threshold (CV_8UC1 0/255): the raw mask before component selection.
 cv::Mat thresholdMask(const cv::Mat& lightness, double threshold);
