@@ -256,15 +256,16 @@ TEST_F(SampleExtraction, BeforePhotoRegistrationFindsTheCameraShift) {
     // The sample camera moved by an integer shift: before px + shift = photo px. Where the
     // registration puts the region's corners and centre against where they are.
     const cv::Rect r = ex->annotation.region;
+    const std::vector<cv::Point2d> q{{double(r.x), double(r.y)},          {double(r.br().x), double(r.y)},
+                                     {double(r.x), double(r.br().y)},     {double(r.br().x), double(r.br().y)},
+                                     {r.x + r.width / 2.0, r.y + r.height / 2.0}};
+    // The before px showing photo px q is q - shift; h should map it back onto q.
+    std::vector<cv::Point2d> b, m;
+    for (const auto& p : q) b.push_back(p - cv::Point2d(se.before_shift.x, se.before_shift.y));
+    std::array<double, 9> hv = *h;
+    cv::perspectiveTransform(b, m, cv::Mat(3, 3, CV_64F, hv.data()));
     double err = 0;
-    for (const cv::Point2d q : {cv::Point2d(r.x, r.y), cv::Point2d(r.br().x, r.y), cv::Point2d(r.x, r.br().y),
-                                cv::Point2d(r.br().x, r.br().y), cv::Point2d(r.x + r.width / 2.0, r.y + r.height / 2.0)}) {
-      // q is a photo px; the before px showing it is q - shift, mapped by h back to the photo.
-      const cv::Point2d b = q - cv::Point2d(se.before_shift.x, se.before_shift.y);
-      const double w = (*h)[6] * b.x + (*h)[7] * b.y + (*h)[8];
-      const cv::Point2d m(((*h)[0] * b.x + (*h)[1] * b.y + (*h)[2]) / w, ((*h)[3] * b.x + (*h)[4] * b.y + (*h)[5]) / w);
-      err = std::max(err, cv::norm(m - q));
-    }
+    for (std::size_t i = 0; i < q.size(); ++i) err = std::max(err, cv::norm(m[i] - q[i]));
     worst = std::max(worst, err);
     errors.push_back(err);
     EXPECT_LT(err, 1.5) << "registration off by " << err << " px in the region";

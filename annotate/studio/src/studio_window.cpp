@@ -745,13 +745,12 @@ void StudioWindow::startPrepare(bool with_overlay) {
         // region's centre (the view shifts the before photo; a drag corrects from there).
         try {
           if (const auto h = annotate::registerBeforePhoto(in->photo, in->before, in->region)) {
-            cv::Mat H(3, 3, CV_64F, const_cast<double*>(h->data()));
-            const cv::Mat Hi = H.inv();
-            const cv::Point2d c(in->region.x + in->region.width / 2.0, in->region.y + in->region.height / 2.0);
-            const double w = Hi.at<double>(2, 0) * c.x + Hi.at<double>(2, 1) * c.y + Hi.at<double>(2, 2);
-            const cv::Point2d b((Hi.at<double>(0, 0) * c.x + Hi.at<double>(0, 1) * c.y + Hi.at<double>(0, 2)) / w,
-                                (Hi.at<double>(1, 0) * c.x + Hi.at<double>(1, 1) * c.y + Hi.at<double>(1, 2)) / w);
-            in->auto_before_offset = cv::Point2f(c - b);
+            // The before px shown at the region's centre c: H maps it onto c.
+            const std::vector<cv::Point2d> c{{in->region.x + in->region.width / 2.0, in->region.y + in->region.height / 2.0}};
+            std::array<double, 9> hv = *h;
+            std::vector<cv::Point2d> b;
+            cv::perspectiveTransform(c, b, cv::Mat(3, 3, CV_64F, hv.data()).inv());
+            in->auto_before_offset = cv::Point2f(c[0] - b[0]);
           }
         } catch (const std::exception&) {
           // No automatic registration to show; extraction will say why if it needs one.
