@@ -46,12 +46,16 @@ class StudioOnSyntheticLibrary : public ::testing::Test {
  protected:
   void open(const std::string& name) {
     lib_ = test::makeSyntheticLibrary(name);
+    showExemplar(lib_.first);
+  }
+  /// A window on lib_ with `exemplar` chosen and ready.
+  void showExemplar(std::int64_t exemplar) {
     win_ = std::make_unique<StudioWindow>();
     win_->resize(1200, 800);
     win_->show();
     ASSERT_TRUE(QTest::qWaitForWindowExposed(win_.get()));
     ASSERT_TRUE(win_->openLibrary(q(lib_.file))) << win_->lastMessage().toStdString();
-    ASSERT_TRUE(win_->selectExemplar(lib_.first));
+    ASSERT_TRUE(win_->selectExemplar(exemplar));
     ASSERT_TRUE(test::waitIdle(*win_));
     ASSERT_TRUE(win_->markView()->hasPhoto()) << win_->lastMessage().toStdString();
   }
@@ -452,13 +456,8 @@ TEST_F(StudioOnSyntheticLibrary, ExtractionUsesThePaintedShapeMask) {
 TEST_F(StudioOnSyntheticLibrary, BeforePhotoDragAndArrowKeysStoreATranslationAndResetClearsIt) {
   lib_ = test::makeSyntheticLibrary("align");
   const std::int64_t pair = test::addPairWithBefore(lib_, {6, -4});
-  win_ = std::make_unique<StudioWindow>();
-  win_->resize(1200, 800);
-  win_->show();
-  ASSERT_TRUE(QTest::qWaitForWindowExposed(win_.get()));
-  ASSERT_TRUE(win_->openLibrary(q(lib_.file)));
-  ASSERT_TRUE(win_->selectExemplar(pair));
-  ASSERT_TRUE(test::waitIdle(*win_));
+  showExemplar(pair);
+  if (HasFatalFailure()) return;
   studio::MarkView* v = win_->markView();
   ASSERT_TRUE(v->hasBefore()) << win_->lastMessage().toStdString();
   win_->setTool(studio::MarkTool::AlignBefore);
@@ -512,13 +511,8 @@ TEST_F(StudioOnSyntheticLibrary, BeforePhotoDragAndArrowKeysStoreATranslationAnd
 TEST_F(StudioOnSyntheticLibrary, SmudgeAttenuationIsPaintedAtTheChosenGreyLevel) {
   lib_ = test::makeSyntheticLibrary("attenuation");
   const std::int64_t pair = test::addPairWithBefore(lib_, {3, 1});
-  win_ = std::make_unique<StudioWindow>();
-  win_->resize(1200, 800);
-  win_->show();
-  ASSERT_TRUE(QTest::qWaitForWindowExposed(win_.get()));
-  ASSERT_TRUE(win_->openLibrary(q(lib_.file)));
-  ASSERT_TRUE(win_->selectExemplar(pair));
-  ASSERT_TRUE(test::waitIdle(*win_));
+  showExemplar(pair);
+  if (HasFatalFailure()) return;
   win_->setTool(studio::MarkTool::Brush);
   // A pair has no shape layer: the brush goes to F.
   win_->setMaskLayer(studio::MaskLayer::Shape);

@@ -90,6 +90,20 @@ fs::path copyLibrary(const fs::path& src, const std::string& name) {
   return f;
 }
 
+namespace {
+std::int64_t addPngCapture(db::Library& lib, std::int64_t medium, const cv::Mat& img, const std::string& name) {
+  db::Capture c;
+  c.medium_id = medium;
+  c.bytes = db::encodePng(img);
+  c.format = "png";
+  c.width = img.cols;
+  c.height = img.rows;
+  c.source = "fake";
+  c.original_name = name;
+  return lib.addCapture(c);
+}
+}  // namespace
+
 SyntheticLibrary makeSyntheticLibrary(const std::string& name) {
   SyntheticLibrary s;
   s.file = tempLibraryPath(name);
@@ -110,15 +124,7 @@ SyntheticLibrary makeSyntheticLibrary(const std::string& name) {
   m.name = "synthetic";
   m.description = "a test stroke";
   const std::int64_t mid = lib.addMedium(m);
-  db::Capture c;
-  c.medium_id = mid;
-  c.bytes = db::encodePng(img);
-  c.format = "png";
-  c.width = size.width;
-  c.height = size.height;
-  c.source = "fake";
-  c.original_name = "synthetic.png";
-  const std::int64_t cid = lib.addCapture(c);
+  const std::int64_t cid = addPngCapture(lib, mid, img, "synthetic.png");
   for (const char* n : {"stroke-1", "stroke-2"}) {
     db::Exemplar e;
     e.medium_id = mid;
@@ -139,15 +145,7 @@ std::int64_t addPairWithBefore(const SyntheticLibrary& s, cv::Point before_shift
   cv::Mat before;
   const cv::Mat T = (cv::Mat_<double>(2, 3) << 1, 0, before_shift.x, 0, 1, before_shift.y);
   cv::warpAffine(after, before, T, after.size(), cv::INTER_NEAREST, cv::BORDER_REPLICATE);
-  db::Capture c;
-  c.medium_id = cap.medium_id;
-  c.bytes = db::encodePng(before);
-  c.format = "png";
-  c.width = before.cols;
-  c.height = before.rows;
-  c.source = "fake";
-  c.original_name = "synthetic-before.png";
-  const std::int64_t bid = lib.addCapture(c);
+  const std::int64_t bid = addPngCapture(lib, cap.medium_id, before, "synthetic-before.png");
   db::Exemplar e;
   e.medium_id = cap.medium_id;
   e.capture_id = first.capture_id;
