@@ -34,7 +34,7 @@ mkdir card
 cp strokes.jpg card/IMG_0001.jpg
 convert -size 300x200 xc:white -fill black -draw "circle 150,100 150,140" card/IMG_0002.png
 out=$("$RB" capture --camera fake:card --library lib.rblib --medium ink --role smear --count 2 --interval 0)
-echo "$out" | grep -q "\[2/2\] IMG_0002.png: imported as capture 2" || fail "capture: $out"
+grep -q "\[2/2\] IMG_0002.png: imported as capture 2" <<<"$out" || fail "capture: $out"
 
 # Import: the same bytes again are skipped; a bad file is named and makes the exit status 1.
 printf 'not a photo' > broken.jpg
@@ -43,20 +43,20 @@ out=$("$RB" import -q strokes.jpg broken.jpg --library lib.rblib --medium ink 2>
 rc=$?
 set -e
 [ $rc -eq 1 ] || fail "import exit status $rc"
-echo "$out" | grep -q "strokes.jpg: already in the library as capture 1" || fail "duplicate: $out"
-echo "$out" | grep -q "broken.jpg: not a photo" || fail "bad file: $out"
-echo "$out" | grep -q "0 imported, 1 duplicates skipped, 1 failed" || fail "summary: $out"
+grep -q "strokes.jpg: already in the library as capture 1" <<<"$out" || fail "duplicate: $out"
+grep -q "broken.jpg: not a photo" <<<"$out" || fail "bad file: $out"
+grep -q "0 imported, 1 duplicates skipped, 1 failed" <<<"$out" || fail "summary: $out"
 
 # Calibration from the blank sheet (flat field, white, markers), referenced by capture 1.
 out=$("$RB" calibrate --library lib.rblib --name day1 --flat blank.jpg --markers blank.jpg --apply-to 1 --px-per-mm 5)
-echo "$out" | grep -q "calibration 1 'day1'.*flat field, sheet rectified" || fail "calibrate: $out"
+grep -q "calibration 1 'day1'.*flat field, sheet rectified" <<<"$out" || fail "calibrate: $out"
 "$RB" calibrated --library lib.rblib --capture 1 -o calibrated.png
 [ "$(identify -format %wx%h calibrated.png)" = "1050x1485" ] || fail "rectified size $(identify -format %wx%h calibrated.png)"
 
 out=$("$RB" split --library lib.rblib --capture 1 --mode grid --role shape)
-echo "$out" | grep -q "^3 exemplars from capture 1" || fail "grid split: $out"
+grep -q "^3 exemplars from capture 1" <<<"$out" || fail "grid split: $out"
 out=$("$RB" split --library lib.rblib --capture 1 --prefix comp)
-echo "$out" | grep -q "^3 exemplars from capture 1" || fail "component split: $out"
+grep -q "^3 exemplars from capture 1" <<<"$out" || fail "component split: $out"
 
 # Live view: the fake gives a frame; the virtual gphoto2 camera says it cannot.
 "$RB" liveview --camera fake:card -o frame.png
@@ -66,7 +66,7 @@ out=$("$RB" liveview --camera "Directory Browse@disk:$W/card" -o none.png 2>&1)
 rc=$?
 set -e
 [ $rc -eq 3 ] || fail "liveview on Directory Browse exit status $rc"
-echo "$out" | grep -q "this camera does not support live view" || fail "liveview message: $out"
+grep -q "this camera does not support live view" <<<"$out" || fail "liveview message: $out"
 [ ! -e none.png ] || fail "an output file was left after a failure"
 "$RB" detect >/dev/null 2>&1 || fail "detect"
 echo "cli smoke OK"
