@@ -83,24 +83,23 @@ float bilinear(const cv::Mat& m, cv::Point2f q) {
   return (1 - fy) * ((1 - fx) * r0[x0] + fx * r0[x0 + 1]) + fy * ((1 - fx) * r1[x0] + fx * r1[x0 + 1]);
 }
 
-/// Where the averaged cross profile of the trail reaches zero on one side. The finger's
-/// contact falls off towards its edge and so does the pigment it carries there, so the
-/// deposit falls off about as the square of the contact: √profile is extrapolated linearly
-/// from where it is 50% of its peak to where it is 15%.
+/// Where the averaged cross profile of the trail reaches zero on one side: where √profile
+/// falls below 10% of √peak (1% of the peak deposit), interpolated between px. The deposit
+/// falls off towards the finger's edge about as the square of its contact, so √profile falls
+/// on a near-straight line there; but lens blur and the finger's soft landing round its foot
+/// off, and a line extrapolated from higher up (50% to 15%) overshot the edge by 1-3 px a side
+/// on the sample media (inside-B IoU 0.950 mean, against 0.959 for the crossing).
 float edgeOf(const std::vector<float>& prof, int centre, int step, float peak) {
+  constexpr float kFoot = 0.1f;
   const float sp = std::sqrt(std::max(peak, 1e-6f));
-  int hi = -1, lo = -1;
-  for (int i = centre; i >= 0 && i < static_cast<int>(prof.size()); i += step) {
-    const float s = std::sqrt(std::max(prof[i], 0.0f));
-    if (hi < 0 && s < 0.5f * sp) hi = i;
-    if (s < 0.15f * sp) { lo = i; break; }
+  auto level = [&](int i) { return std::sqrt(std::max(prof[i], 0.0f)) / sp; };
+  for (int i = centre + step; i >= 0 && i < static_cast<int>(prof.size()); i += step) {
+    if (level(i) >= kFoot) continue;
+    const float above = level(i - step), below = level(i);
+    const float t = above - below > 1e-6f ? (above - kFoot) / (above - below) : 0.0f;
+    return static_cast<float>(i - step - centre) + t * static_cast<float>(step);
   }
-  if (hi < 0 || lo < 0 || lo == hi) return lo >= 0 ? static_cast<float>(lo - centre) : std::nanf("");
-  const float shi = std::sqrt(std::max(prof[hi], 0.0f)), slo = std::sqrt(std::max(prof[lo], 0.0f));
-  if (shi - slo < 1e-6f) return static_cast<float>(lo - centre);
-  // Line through (hi, shi) and (lo, slo); where it reaches 0.
-  const float zero = static_cast<float>(lo) + (static_cast<float>(lo - hi)) * slo / (shi - slo);
-  return zero - static_cast<float>(centre);
+  return std::nanf("");
 }
 
 }  // namespace
@@ -266,7 +265,9 @@ Footprint smudgeFootprint(const cv::Mat& after, const cv::Mat& before, const cv:
   cv::Mat band = cv::Mat::zeros(after.size(), CV_8UC1);
   cv::fillPoly(band, std::vector<std::vector<cv::Point>>{poly}, cv::Scalar(255), cv::LINE_8);
   F |= band & (Da > thr);
-  cv::morphologyEx(F, F, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_ELLIPSE, {5, 5}));
+  // Close pinholes only: a wider closing bridged the gaps between a streaky trail's lanes
+  // (sample oil: worst IoU 0.896 with 5 px, 0.907 with 3 px).
+  cv::morphologyEx(F, F, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_ELLIPSE, {3, 3}));
   fp.mask = F;
   return fp;
 }

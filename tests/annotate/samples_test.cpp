@@ -129,7 +129,7 @@ TEST_F(SampleExtraction, EveryExemplarExtractsAndMatchesTheGroundTruth) {
   Bar b_bar{"background mask IoU >= 0.95", 1.0};
   Bar smear_f_bar{"smear foreground IoU >= 0.95", 0.85};
   Bar pair_fold_bar{"pair u,v (F and B) fold-free", 1.0};
-  Bar smudge_f_bar{"smudge footprint IoU >= 0.9", 0.85};
+  Bar smudge_f_bar{"smudge footprint IoU >= 0.9", 0.95};
   Bar smudge_f_issue_bar{"smudge footprint IoU >= 0.95 (issue)", 0.0};
   double worst_shape_iou = 1, worst_b_iou = 1, worst_smear_f_iou = 1, worst_smudge_f_iou = 1, worst_haus = 0,
          worst_smear = 1, worst_smudge = 1;
@@ -198,7 +198,7 @@ TEST_F(SampleExtraction, EveryExemplarExtractsAndMatchesTheGroundTruth) {
         worst_smudge_f_iou = std::min(worst_smudge_f_iou, f_iou);
         // Inside dense paint the footprint is the band measured on the trail; the trail's faint
         // end depends on how the medium's density shows (see the note on issue 3).
-        smudge_f_bar.add(se.name, f_iou, f_iou >= 0.9, f_iou >= 0.85);
+        smudge_f_bar.add(se.name, f_iou, f_iou >= 0.9, f_iou >= 0.88);
         smudge_f_issue_bar.add(se.name, f_iou, f_iou >= 0.95, true);
         corr = pearson(toRegionF(r.smudge_operator, r.crop, region), samples::readOperator(man, se, se.smudge_operator_file), both);
         worst_smudge = std::min(worst_smudge, corr);
