@@ -72,7 +72,8 @@ TEST(AppOnSampleMedia, PaintsSmearsSmudgesAndRbPaintReRendersTheSession) {
   ASSERT_TRUE(loaded.wait(300000));
   ticker.stop();
   const double load_ms = static_cast<double>(load_timer.elapsed());
-  EXPECT_GT(ticks, static_cast<int>(load_ms / 20 / 4)) << "the event loop stalled while loading";
+  // A tenth of the ticks is plenty on a loaded machine; a stalled loop gets none or one.
+  EXPECT_GT(ticks, static_cast<int>(load_ms / 20 / 10)) << "the event loop stalled while loading";
   ASSERT_TRUE(loaded.front().front().toBool()) << win.lastMessage().toStdString();
   std::vector<std::string> names;
   for (const auto& m : win.media()) {

@@ -23,7 +23,14 @@ for i in $(seq 0 40); do xdotool mousemove $((cx - 200 + i * 10)) $((cy - 40 + i
 xdotool mouseup 1
 sleep 1
 xdotool key ctrl+s  # no window manager: keys go to the window under the pointer
-sleep 1.5
+dialog=""
+for _ in $(seq 1 40); do  # a loaded machine may take a while to open the file dialog
+  dialog=$(xdotool search --name "Save session as rb-paint script" 2>/dev/null | head -1 || true)
+  [ -n "$dialog" ] && break
+  sleep 0.5
+done
+[ -n "$dialog" ] || { echo "the save dialog never opened"; cat app.log; exit 1; }
+sleep 0.5  # let it take the keyboard
 xdotool key Return  # the dialog proposes painting.json in the working folder
 for _ in $(seq 1 20); do [ -s painting.json ] && break; sleep 0.5; done
 import -window root screen.png || true
