@@ -348,7 +348,10 @@ PairResult extractPair(const cv::Mat& photo_in, const cv::Mat& before_in, const 
     } else {
       if (Lb.empty())
         throw ExtractError("smudge exemplar without a 'before' photo needs a foreground mask");
-      const detail::Footprint fp = detail::smudgeFootprint(colour, Cb, B, fsp, p);
+      // The trail's end is a person's call where they set it (the studio's footprint control).
+      ExtractParams pfp = p;
+      if (a.footprint_density) pfp.footprint_density = *a.footprint_density;
+      const detail::Footprint fp = detail::smudgeFootprint(colour, Cb, B, fsp, pfp);
       r.pigment_law = nlohmann::json{{"law", fp.law.subtractive ? "filter" : "cover"},
                                      {"filter_residual", fp.law.filter_residual},
                                      {"cover_residual", fp.law.cover_residual},

@@ -41,6 +41,9 @@ AnnotationRow prepareAnnotation(const Annotation& a, const std::string& what) {
   if (a.region.width < 0 || a.region.height < 0) throw Error(what + ": region has a negative size");
   if (a.mask_threshold && !(std::isfinite(*a.mask_threshold) && *a.mask_threshold >= 0 && *a.mask_threshold <= 100))
     throw Error(what + ": mask_threshold must be within 0..100");
+  if (a.footprint_density &&
+      !(std::isfinite(*a.footprint_density) && *a.footprint_density >= 0.01 && *a.footprint_density <= 0.5))
+    throw Error(what + ": footprint_density must be within 0.01..0.5");
   detail::checkJsonObject(a.extra_json, what + ": extra_json");
   AnnotationRow r;
   try {
@@ -62,14 +65,14 @@ void bindAnnotation(Statement& s, int first, const Annotation& a, const Annotati
   s.bind(first + 3, a.region.height).bind(first + 4, r.spine).bind(first + 5, r.background_spine);
   s.bindBlob(first + 6, r.mask).bindBlob(first + 7, r.fg).bindBlob(first + 8, r.bg);
   s.bindBlob(first + 9, r.att).bind(first + 10, a.mask_threshold).bind(first + 11, a.before_capture_id);
-  s.bind(first + 12, r.before_alignment).bind(first + 13, a.extra_json);
+  s.bind(first + 12, r.before_alignment).bind(first + 13, a.extra_json).bind(first + 14, a.footprint_density);
 }
 
 constexpr const char* kExemplarSelect =
     "SELECT e.id, e.medium_id, e.capture_id, e.role, e.name, e.state, e.failure_reason, "
     "e.created_at, a.exemplar_id, a.region_x, a.region_y, a.region_w, a.region_h, a.spine, "
     "a.background_spine, a.mask, a.foreground_mask, a.background_mask, a.attenuation_mask, "
-    "a.mask_threshold, a.before_capture_id, a.before_alignment, a.extra_json "
+    "a.mask_threshold, a.before_capture_id, a.before_alignment, a.extra_json, a.footprint_density "
     "FROM exemplars e LEFT JOIN annotations a ON a.exemplar_id = e.id ";
 
 cv::Mat decodeMask(const Statement& s, int col, const cv::Rect& region, const BlobLimits& limits,
@@ -109,6 +112,7 @@ Exemplar readExemplar(const Statement& s, const detail::LibraryState& impl) {
   a.before_capture_id = s.optInt64(20);
   if (!s.isNull(21)) a.before_alignment = detail::matrix9FromJson(s.text(21), what + ": before_alignment");
   a.extra_json = s.text(22);
+  a.footprint_density = s.optReal(23);
   return e;
 }
 
@@ -155,8 +159,8 @@ std::int64_t Library::addExemplar(const Exemplar& e) {
   auto a = impl_->stmt(
       "INSERT INTO annotations (exemplar_id, region_x, region_y, region_w, region_h, spine, "
       "background_spine, mask, foreground_mask, background_mask, attenuation_mask, "
-      "mask_threshold, before_capture_id, before_alignment, extra_json) "
-      "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)", what);
+      "mask_threshold, before_capture_id, before_alignment, extra_json, footprint_density) "
+      "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)", what);
   a.bind(1, id);
   bindAnnotation(a, 2, e.annotation, row);
   a.run();
@@ -205,9 +209,9 @@ void Library::updateAnnotation(std::int64_t exemplar_id, const Annotation& a) {
       "UPDATE annotations SET region_x = ?, region_y = ?, region_w = ?, region_h = ?, spine = ?, "
       "background_spine = ?, mask = ?, foreground_mask = ?, background_mask = ?, "
       "attenuation_mask = ?, mask_threshold = ?, before_capture_id = ?, before_alignment = ?, "
-      "extra_json = ? WHERE exemplar_id = ?", what);
+      "extra_json = ?, footprint_density = ? WHERE exemplar_id = ?", what);
   bindAnnotation(s, 1, a, row);
-  s.bind(15, exemplar_id);
+  s.bind(16, exemplar_id);
   s.run();
   if (sqlite3_changes(impl_->conn.get()) != 1) impl_->fail(what, "has no annotation row");
   // What was derived from the old marks no longer matches them: back to "annotated", to be

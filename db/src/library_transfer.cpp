@@ -148,7 +148,7 @@ std::int64_t copyMedium(const LibraryState& src, std::int64_t medium_id, Library
     copyRows(src, dst, "annotations",
              {"exemplar_id", "region_x", "region_y", "region_w", "region_h", "spine",
               "background_spine", "mask", "foreground_mask", "background_mask", "attenuation_mask",
-              "mask_threshold", "before_capture_id", "before_alignment", "extra_json"},
+              "mask_threshold", "before_capture_id", "before_alignment", "extra_json", "footprint_density"},
              "WHERE exemplar_id = ?", old_ex,
              {"mask", "foreground_mask", "background_mask", "attenuation_mask"}, ex, fix_annotation);
     copyRows(src, dst, "derived", {"exemplar_id", "name", "image", "json"}, "WHERE exemplar_id = ?",

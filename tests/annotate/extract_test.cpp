@@ -282,6 +282,34 @@ TEST(ExtractPair, SmudgeFootprintIsTheFingersBandInsidePaintAndItsTrailBelow) {
   }
 }
 
+TEST(ExtractPair, TheAnnotationsFootprintDensityMovesTheTrailsEndAndNothingElse) {
+  db::Annotation a;
+  cv::Mat before, truth;
+  const cv::Mat after = test::smudgePair(false, &before, &truth, a);
+  auto footprint = [&](std::optional<double> density) {
+    a.footprint_density = density;
+    const annotate::PairResult r = annotate::extractPair(after, before, a, db::Role::Smudge);
+    cv::Mat mine = cv::Mat::zeros(after.size(), CV_8UC1);
+    r.foreground.mask.copyTo(mine(r.crop));
+    return mine;
+  };
+  auto trailEnd = [](const cv::Mat& m) {
+    int last = 0;
+    for (int y = 0; y < m.rows; ++y)
+      if (m.at<uchar>(y, 300)) last = y;
+    return last;
+  };
+  const cv::Mat standard = footprint(std::nullopt), shorter = footprint(0.2), longer = footprint(0.04);
+  EXPECT_EQ(cv::countNonZero(standard != footprint(annotate::ExtractParams{}.footprint_density)), 0)
+      << "unset means the extraction default";
+  EXPECT_LT(trailEnd(shorter), trailEnd(standard) - 15) << "a higher density ends the trail sooner";
+  EXPECT_GT(trailEnd(longer), trailEnd(standard) + 15) << "a lower density runs it on";
+  // Inside the blue stroke the band is the finger's width whatever the trail's end.
+  const int row = 160;
+  EXPECT_NEAR(cv::countNonZero(shorter.row(row)), cv::countNonZero(standard.row(row)), 2);
+  EXPECT_NEAR(cv::countNonZero(longer.row(row)), cv::countNonZero(standard.row(row)), 2);
+}
+
 TEST(ExtractPair, SmudgeWithoutATrailIsRefusedNamingWhy) {
   db::Annotation a;
   cv::Mat before, truth;

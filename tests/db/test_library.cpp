@@ -242,6 +242,7 @@ TEST(Library, ExemplarAndAnnotationRoundTripEveryField) {
   a.background_mask = mask(30, 20, 3);
   a.attenuation_mask = mask(30, 20, 4);
   a.mask_threshold = 62.5;
+  a.footprint_density = 0.065;
   a.before_capture_id = before_id;
   a.before_alignment = std::array<double, 9>{1, 0, 2, 0, 1, -3, 0, 0, 1};
   a.extra_json = R"({"tool":"studio"})";
@@ -263,6 +264,7 @@ TEST(Library, ExemplarAndAnnotationRoundTripEveryField) {
   EXPECT_TRUE(sameMat(b.background_mask, a.background_mask));
   EXPECT_TRUE(sameMat(b.attenuation_mask, a.attenuation_mask));
   EXPECT_EQ(b.mask_threshold, a.mask_threshold);
+  EXPECT_EQ(b.footprint_density, a.footprint_density);
   EXPECT_EQ(b.before_capture_id, before_id);
   EXPECT_EQ(b.before_alignment, a.before_alignment);
   EXPECT_EQ(b.extra_json, a.extra_json);
@@ -278,6 +280,7 @@ TEST(Library, ExemplarAndAnnotationRoundTripEveryField) {
   changed.before_capture_id.reset();
   changed.before_alignment.reset();
   changed.mask_threshold.reset();
+  changed.footprint_density.reset();
   lib.updateAnnotation(id, changed);
   Exemplar u = lib.exemplar(id);
   EXPECT_EQ(u.annotation.spine, changed.spine);
@@ -285,6 +288,7 @@ TEST(Library, ExemplarAndAnnotationRoundTripEveryField) {
   EXPECT_FALSE(u.annotation.before_capture_id);
   EXPECT_FALSE(u.annotation.before_alignment);
   EXPECT_FALSE(u.annotation.mask_threshold);
+  EXPECT_FALSE(u.annotation.footprint_density);
 
   lib.deleteExemplar(id);
   EXPECT_FALSE(lib.findExemplar(s.medium, "smudge-07"));
@@ -315,6 +319,9 @@ TEST(Library, ExemplarConstraintViolationsNameTheRecord) {
   e.annotation.spine = {{std::nanf(""), 1}};
   EXPECT_ERROR_HAS(lib.addExemplar(e), "not finite");
   e.annotation.spine = {};
+  e.annotation.footprint_density = 0.9;
+  EXPECT_ERROR_HAS(lib.addExemplar(e), "exemplar 'oil-02': annotation: footprint_density must be within 0.01..0.5");
+  e.annotation.footprint_density.reset();
   e.role = static_cast<Role>(7);
   EXPECT_ERROR_HAS(lib.addExemplar(e), "invalid Role value 7");
   EXPECT_EQ(lib.exemplars(s.medium).size(), 1u);

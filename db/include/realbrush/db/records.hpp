@@ -79,6 +79,9 @@ struct Annotation {
   cv::Mat foreground_mask, background_mask;    ///< F and B overrides for pairs
   cv::Mat attenuation_mask;                    ///< user-given blending attenuation mask
   std::optional<double> mask_threshold;        ///< lightness threshold override, 0..100
+  /// Smudge pairs: where the finger's trail ends, as pigment density over the background
+  /// stroke's full density (extraction's ExtractParams::footprint_density when unset), 0.01..0.5.
+  std::optional<double> footprint_density;
   std::optional<std::int64_t> before_capture_id;     ///< "before" photo of the background
   std::optional<std::array<double, 9>> before_alignment;  ///< before -> capture homography
   std::string extra_json = "{}";
