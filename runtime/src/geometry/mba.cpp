@@ -97,6 +97,13 @@ Surface Surface::refined() const {
   return f;
 }
 
+Surface Surface::cropped(int m, int n) const {
+  Surface c(origin_, cell_, std::clamp(m, 1, m_), std::clamp(n, 1, n_));
+  for (int j = -1; j <= c.n_ + 1; ++j)
+    for (int i = -1; i <= c.m_ + 1; ++i) c.phi(i, j) = phi(i, j);
+  return c;
+}
+
 void Surface::add(const Surface& o) {
   if (o.m_ != m_ || o.n_ != n_) throw std::invalid_argument("mba::Surface::add: lattice mismatch");
   for (size_t i = 0; i < phi_.size(); ++i) phi_[i] += o.phi_[i];
@@ -121,10 +128,19 @@ Surface approximate(const std::vector<ScatteredPoint>& pts, cv::Rect2f domain, c
   const int m0 = std::max(1, static_cast<int>(std::ceil(domain.width / coarse - 1e-4f)));
   const int n0 = std::max(1, static_cast<int>(std::ceil(domain.height / coarse - 1e-4f)));
 
+  // Each refinement doubles the lattice both ways; a long thin domain needs only the cells
+  // over it (plus a few px: the caller reads a ring just outside), not the square the
+  // coarsest cell spans. Inside, the surface is the same: control points beyond touch only
+  // the cells beyond.
+  auto overDomain = [&](const Surface& s) {
+    const int m = static_cast<int>(std::ceil((domain.width + 4) / s.cell())) + 1;
+    const int n = static_cast<int>(std::ceil((domain.height + 4) / s.cell())) + 1;
+    return m < s.m() || n < s.n() ? s.cropped(m, n) : s;
+  };
   std::vector<ScatteredPoint> residual = pts;
   Surface total(domain.tl(), coarse, m0, n0);
   for (int level = 0; level < levels; ++level) {
-    if (level > 0) total = total.refined();
+    if (level > 0) total = overDomain(total.refined());
     Surface s(domain.tl(), total.cell(), total.m(), total.n());
     s.fit(residual);
     for (auto& q : residual) q.z -= s(q.x, q.y);

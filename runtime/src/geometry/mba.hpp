@@ -28,6 +28,8 @@ class Surface {
   float phi(int i, int j) const { return phi_[static_cast<size_t>(j + 1) * (m_ + 3) + (i + 1)]; }
   /// Same surface on a lattice of half the cell size (exact: B-spline subdivision).
   Surface refined() const;
+  /// The same surface over its first m x n cells only (fewer control points; identical values there).
+  Surface cropped(int m, int n) const;
   /// Adds another surface's control points (same lattice).
   void add(const Surface& o);
   /// One B-spline approximation (BA) pass: control points fitted to the points.

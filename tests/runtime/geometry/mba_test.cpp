@@ -56,3 +56,38 @@ TEST(Mba, MoreLevelsFitScatteredDataCloser) {
   EXPECT_LT(e8, e2);
   EXPECT_LT(e8, 0.02f);
 }
+
+TEST(Mba, CroppedSurfaceKeepsItsValuesOverTheKeptCells) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> d(-1, 1);
+  Surface s({10, 20}, 4.0f, 8, 8);
+  for (int j = -1; j <= 9; ++j)
+    for (int i = -1; i <= 9; ++i) s.phi(i, j) = d(rng);
+  const Surface c = s.cropped(8, 3);
+  EXPECT_EQ(c.m(), 8);
+  EXPECT_EQ(c.n(), 3);
+  for (float x = 10; x < 42; x += 0.9f)
+    for (float y = 20; y < 32; y += 0.7f) EXPECT_EQ(c(x, y), s(x, y)) << x << "," << y;
+}
+
+TEST(Mba, ALongThinDomainGetsALatticeOnlyOverItself) {
+  // 2000 x 100 px: the coarsest cell spans 2000 px both ways; refined square, the finest
+  // lattice would be ~1024 x 1024 cells, of which 95% lie off the domain.
+  std::vector<ScatteredPoint> pts;
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> dx(0, 2000), dy(0, 100);
+  for (int i = 0; i < 4000; ++i) {
+    const float x = dx(rng), y = dy(rng);
+    pts.push_back({x, y, std::sin(x / 50.0f) + y / 100.0f});
+  }
+  Params p;
+  p.levels = 3;
+  p.max_fine_cell = 2.0f;
+  const Surface s = approximate(pts, {0, 0, 2000, 100}, p);
+  EXPECT_LE(s.cell(), 2.0f);
+  EXPECT_GE(s.n() * s.cell(), 100.0f) << "the lattice covers the domain";
+  EXPECT_LE(s.n() * s.cell(), 100.0f + 4 + 2 * s.cell()) << "and not the square around it";
+  float e = 0;
+  for (const auto& q : pts) e = std::max(e, std::abs(s(q.x, q.y) - q.z));
+  EXPECT_LT(e, 0.05f);
+}
