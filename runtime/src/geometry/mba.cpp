@@ -16,52 +16,72 @@ inline void basis(float t, float b[4]) {
 }
 }  // namespace
 
+Surface::Tap Surface::tap(float x, float y) const {
+  const float gx = std::clamp((x - origin_.x) / cell_, 0.0f, m_ - 1e-4f);
+  const float gy = std::clamp((y - origin_.y) / cell_, 0.0f, n_ - 1e-4f);
+  Tap t;
+  t.i = static_cast<int>(gx);
+  t.j = static_cast<int>(gy);
+  basis(gx - t.i, t.bs);
+  basis(gy - t.j, t.bt);
+  return t;
+}
+
+float Surface::at(const Tap& t) const {
+  float f = 0;
+  for (int l = 0; l < 4; ++l) {
+    const float* row = &phi_[static_cast<size_t>(t.j + l) * (m_ + 3) + t.i];
+    f += t.bt[l] * (t.bs[0] * row[0] + t.bs[1] * row[1] + t.bs[2] * row[2] + t.bs[3] * row[3]);
+  }
+  return f;
+}
+
 Surface::Surface(cv::Point2f origin, float cell, int m, int n)
     : origin_(origin), cell_(cell), m_(m), n_(n),
       phi_(static_cast<size_t>(m + 3) * (n + 3), 0.0f) {
   if (m < 1 || n < 1 || !(cell > 0)) throw std::invalid_argument("mba::Surface: bad lattice");
 }
 
-float Surface::operator()(float x, float y) const {
-  float gx = std::clamp((x - origin_.x) / cell_, 0.0f, m_ - 1e-4f);
-  float gy = std::clamp((y - origin_.y) / cell_, 0.0f, n_ - 1e-4f);
-  const int i = static_cast<int>(gx), j = static_cast<int>(gy);
-  float bs[4], bt[4];
-  basis(gx - i, bs);
-  basis(gy - j, bt);
-  float f = 0;
-  for (int l = 0; l < 4; ++l) {
-    const float* row = &phi_[static_cast<size_t>(j + l) * (m_ + 3) + i];
-    f += bt[l] * (bs[0] * row[0] + bs[1] * row[1] + bs[2] * row[2] + bs[3] * row[3]);
-  }
-  return f;
-}
+float Surface::operator()(float x, float y) const { return at(tap(x, y)); }
 
 void Surface::fit(const std::vector<ScatteredPoint>& pts) {
-  std::vector<float> num(phi_.size(), 0.0f), den(phi_.size(), 0.0f);
-  for (const auto& p : pts) {
-    float gx = std::clamp((p.x - origin_.x) / cell_, 0.0f, m_ - 1e-4f);
-    float gy = std::clamp((p.y - origin_.y) / cell_, 0.0f, n_ - 1e-4f);
-    const int i = static_cast<int>(gx), j = static_cast<int>(gy);
-    float bs[4], bt[4];
-    basis(gx - i, bs);
-    basis(gy - j, bt);
+  std::vector<cv::Point2f> at(pts.size());
+  std::vector<float> z(pts.size());
+  for (size_t k = 0; k < pts.size(); ++k) {
+    at[k] = {pts[k].x, pts[k].y};
+    z[k] = pts[k].z;
+  }
+  std::vector<Surface*> one{this};
+  fitChannels(one, at, {&z});
+}
+
+void fitChannels(const std::vector<Surface*>& s, const std::vector<cv::Point2f>& at,
+                 const std::vector<const std::vector<float>*>& z) {
+  const Surface& lattice = *s.front();
+  const size_t size = lattice.phi_.size(), channels = s.size();
+  std::vector<std::vector<float>> num(channels, std::vector<float>(size, 0.0f));
+  std::vector<float> den(size, 0.0f);
+  for (size_t k = 0; k < at.size(); ++k) {
+    const Surface::Tap t = lattice.tap(at[k].x, at[k].y);
     float w[16], sum2 = 0;
     for (int l = 0; l < 4; ++l)
-      for (int k = 0; k < 4; ++k) {
-        w[l * 4 + k] = bs[k] * bt[l];
-        sum2 += w[l * 4 + k] * w[l * 4 + k];
+      for (int c = 0; c < 4; ++c) {
+        w[l * 4 + c] = t.bs[c] * t.bt[l];
+        sum2 += w[l * 4 + c] * w[l * 4 + c];
       }
     for (int l = 0; l < 4; ++l)
-      for (int k = 0; k < 4; ++k) {
-        const float wk = w[l * 4 + k];
-        const float phic = wk * p.z / sum2;
-        const size_t idx = static_cast<size_t>(j + l) * (m_ + 3) + (i + k);
-        num[idx] += wk * wk * phic;
+      for (int c = 0; c < 4; ++c) {
+        const float wk = w[l * 4 + c];
+        const size_t idx = static_cast<size_t>(t.j + l) * (lattice.m_ + 3) + (t.i + c);
+        for (size_t ch = 0; ch < channels; ++ch) {
+          const float phic = wk * (*z[ch])[k] / sum2;
+          num[ch][idx] += wk * wk * phic;
+        }
         den[idx] += wk * wk;
       }
   }
-  for (size_t idx = 0; idx < phi_.size(); ++idx) phi_[idx] = den[idx] > 0 ? num[idx] / den[idx] : 0.0f;
+  for (size_t ch = 0; ch < channels; ++ch)
+    for (size_t idx = 0; idx < size; ++idx) s[ch]->phi_[idx] = den[idx] > 0 ? num[ch][idx] / den[idx] : 0.0f;
 }
 
 Surface Surface::refined() const {
@@ -119,6 +139,19 @@ cv::Mat Surface::evaluateGrid(cv::Point2f tl, cv::Size size) const {
 }
 
 Surface approximate(const std::vector<ScatteredPoint>& pts, cv::Rect2f domain, const Params& p) {
+  std::vector<cv::Point2f> at(pts.size());
+  std::vector<float> z(pts.size());
+  for (size_t k = 0; k < pts.size(); ++k) {
+    at[k] = {pts[k].x, pts[k].y};
+    z[k] = pts[k].z;
+  }
+  return approximate(at, {z}, domain, p).front();
+}
+
+std::vector<Surface> approximate(const std::vector<cv::Point2f>& at, const std::vector<std::vector<float>>& values,
+                                 cv::Rect2f domain, const Params& p) {
+  for (const auto& v : values)
+    if (v.size() != at.size()) throw std::invalid_argument("mba::approximate: a channel's size differs from the points'");
   float side = std::max({domain.width, domain.height, 1.0f});
   if (p.max_coarse_cell > 0) side = std::min(side, p.max_coarse_cell);
   int levels = std::max(1, p.levels);
@@ -137,14 +170,26 @@ Surface approximate(const std::vector<ScatteredPoint>& pts, cv::Rect2f domain, c
     const int n = static_cast<int>(std::ceil((domain.height + 4) / s.cell())) + 1;
     return m < s.m() || n < s.n() ? s.cropped(m, n) : s;
   };
-  std::vector<ScatteredPoint> residual = pts;
-  Surface total(domain.tl(), coarse, m0, n0);
+  const size_t channels = values.size();
+  std::vector<std::vector<float>> residual = values;
+  std::vector<Surface> total(channels, Surface(domain.tl(), coarse, m0, n0));
   for (int level = 0; level < levels; ++level) {
-    if (level > 0) total = overDomain(total.refined());
-    Surface s(domain.tl(), total.cell(), total.m(), total.n());
-    s.fit(residual);
-    for (auto& q : residual) q.z -= s(q.x, q.y);
-    total.add(s);
+    if (level > 0)
+      for (auto& t : total) t = overDomain(t.refined());
+    // Every channel's lattice at this level, fitted at once: the points' weights are shared.
+    std::vector<Surface> s(channels, Surface(domain.tl(), total.front().cell(), total.front().m(), total.front().n()));
+    std::vector<Surface*> sp;
+    std::vector<const std::vector<float>*> zp;
+    for (size_t ch = 0; ch < channels; ++ch) {
+      sp.push_back(&s[ch]);
+      zp.push_back(&residual[ch]);
+    }
+    fitChannels(sp, at, zp);
+    for (size_t k = 0; k < at.size(); ++k) {
+      const Surface::Tap t = s.front().tap(at[k].x, at[k].y);
+      for (size_t ch = 0; ch < channels; ++ch) residual[ch][k] -= s[ch].at(t);
+    }
+    for (size_t ch = 0; ch < channels; ++ch) total[ch].add(s[ch]);
   }
   return total;
 }

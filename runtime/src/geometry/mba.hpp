@@ -14,6 +14,12 @@ struct ScatteredPoint {
   float x, y, z;
 };
 
+class Surface;
+/// One B-spline approximation pass for several value channels at the same points: each
+/// surface (all on one lattice) is fitted to its channel; the points' weights are computed once.
+void fitChannels(const std::vector<Surface*>& surfaces, const std::vector<cv::Point2f>& at,
+                 const std::vector<const std::vector<float>*>& values);
+
 /// A bicubic B-spline surface over the rectangle [origin, origin + (m, n) * cell].
 class Surface {
  public:
@@ -37,7 +43,17 @@ class Surface {
   /// Evaluates at every pixel centre (x0 + c, y0 + r) of a size, CV_32FC1.
   cv::Mat evaluateGrid(cv::Point2f tl, cv::Size size) const;
 
+  /// A point's lattice cell and B-spline weights: shared by surfaces on the same lattice.
+  struct Tap {
+    int i = 0, j = 0;
+    float bs[4], bt[4];
+  };
+  Tap tap(float x, float y) const;
+  float at(const Tap& t) const;
+
  private:
+  friend void fitChannels(const std::vector<Surface*>&, const std::vector<cv::Point2f>&,
+                          const std::vector<const std::vector<float>*>&);
   cv::Point2f origin_{0, 0};
   float cell_ = 1;
   int m_ = 0, n_ = 0;
@@ -52,5 +68,9 @@ struct Params {
 
 /// Fits the points over the rectangle `domain` (in the points' coordinates).
 Surface approximate(const std::vector<ScatteredPoint>& pts, cv::Rect2f domain, const Params& p);
+/// The same for several value channels at the same points (e.g. u and v): one surface per
+/// channel, each equal to approximating that channel alone, for about the cost of one.
+std::vector<Surface> approximate(const std::vector<cv::Point2f>& at, const std::vector<std::vector<float>>& values,
+                                 cv::Rect2f domain, const Params& p);
 
 }  // namespace realbrush::runtime::mba

@@ -182,8 +182,17 @@ cv::Mat computeUV(const Vectorization& vec, const cv::Mat& domain, const UVParam
   mba::Params mp;
   mp.levels = params.levels;
   mp.max_fine_cell = params.max_fine_cell;
-  const mba::Surface su = mba::approximate(pu, dom, mp);
-  const mba::Surface sv = mba::approximate(pv, dom, mp);
+  // u and v share their points: one fit of both channels.
+  std::vector<cv::Point2f> at(pu.size());
+  std::vector<std::vector<float>> uvz(2, std::vector<float>(pu.size()));
+  for (size_t k = 0; k < pu.size(); ++k) {
+    at[k] = {pu[k].x, pu[k].y};
+    uvz[0][k] = pu[k].z;
+    uvz[1][k] = pv[k].z;
+  }
+  const std::vector<mba::Surface> fit = mba::approximate(at, uvz, dom, mp);
+  const mba::Surface& su = fit[0];
+  const mba::Surface& sv = fit[1];
 
   const float nan = std::numeric_limits<float>::quiet_NaN();
   // The fit is also read on a ring just outside the domain: a repair patch reaching the

@@ -91,3 +91,33 @@ TEST(Mba, ALongThinDomainGetsALatticeOnlyOverItself) {
   for (const auto& q : pts) e = std::max(e, std::abs(s(q.x, q.y) - q.z));
   EXPECT_LT(e, 0.05f);
 }
+
+TEST(Mba, ChannelsFittedTogetherEqualEachFittedAlone) {
+  std::vector<ScatteredPoint> a, b;
+  std::vector<cv::Point2f> at;
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<float> dx(0, 300), dy(0, 40);
+  for (int i = 0; i < 2000; ++i) {
+    const float x = dx(rng), y = dy(rng);
+    at.push_back({x, y});
+    a.push_back({x, y, x / 300.0f});
+    b.push_back({x, y, std::cos(y / 7.0f)});
+  }
+  std::vector<std::vector<float>> z(2);
+  for (int i = 0; i < 2000; ++i) {
+    z[0].push_back(a[i].z);
+    z[1].push_back(b[i].z);
+  }
+  Params p;
+  const cv::Rect2f dom(0, 0, 300, 40);
+  const std::vector<Surface> both = approximate(at, z, dom, p);
+  ASSERT_EQ(both.size(), 2u);
+  const Surface sa = approximate(a, dom, p), sb = approximate(b, dom, p);
+  for (float x = 0; x < 300; x += 3.1f)
+    for (float y = 0; y < 40; y += 1.7f) {
+      EXPECT_EQ(both[0](x, y), sa(x, y));
+      EXPECT_EQ(both[1](x, y), sb(x, y));
+    }
+  z[1].pop_back();
+  EXPECT_THROW(approximate(at, z, dom, p), std::invalid_argument) << "a channel of the wrong size";
+}
