@@ -33,7 +33,8 @@ bool Marks::operator==(const Marks& o) const {
   return region == o.region && spine == o.spine && background_spine == o.background_spine &&
          mask_threshold == o.mask_threshold && sameMask(mask, o.mask) &&
          sameMask(foreground_mask, o.foreground_mask) && sameMask(background_mask, o.background_mask) &&
-         sameMask(attenuation_mask, o.attenuation_mask) && before_alignment == o.before_alignment;
+         sameMask(attenuation_mask, o.attenuation_mask) && before_alignment == o.before_alignment &&
+         footprint_density == o.footprint_density;
 }
 
 namespace {
@@ -52,7 +53,7 @@ cv::Mat as8(const cv::Mat& m, bool grey) {
 Marks marksOf(const db::Annotation& a) {
   Marks m{a.region, a.spine, a.background_spine, a.mask_threshold, as8(a.mask, false),
           as8(a.foreground_mask, false), as8(a.background_mask, false), as8(a.attenuation_mask, true),
-          a.before_alignment};
+          a.before_alignment, a.footprint_density};
   return m;
 }
 
@@ -66,6 +67,7 @@ db::Annotation withMarks(db::Annotation a, const Marks& m) {
   a.background_mask = m.background_mask;
   a.attenuation_mask = m.attenuation_mask;
   a.before_alignment = m.before_alignment;
+  a.footprint_density = m.footprint_density;
   return a;
 }
 

@@ -11,6 +11,7 @@
 #include <QCheckBox>
 #include <QCloseEvent>
 #include <QComboBox>
+#include <QDoubleSpinBox>
 #include <QElapsedTimer>
 #include <QFileDialog>
 #include <QFileInfo>
@@ -76,6 +77,11 @@ cv::Rect displayArea(const cv::Rect& region, cv::Size photo) {
 }
 
 constexpr int kSliderSteps = 2;  // slider units per L*
+
+// The footprint density's range (db refuses values outside it) and its slider: log scale,
+// so 0.03..0.2, where the sample media's trails end, gets half the slider's travel.
+constexpr double kFootprintMin = 0.01, kFootprintMax = 0.5;
+constexpr int kFootprintSteps = 400;
 
 /// A derived image of the exemplar as an 8-bit mask (attenuation: 0..1 as 0..255), or empty.
 cv::Mat derivedMask8(const db::Library& lib, std::int64_t id, const char* name) {
@@ -203,6 +209,7 @@ class MarksCommand : public QUndoCommand {
 };
 constexpr int kThresholdCommand = 1;
 constexpr int kNudgeCommand = 2;  // arrow-key nudges of the before photo
+constexpr int kFootprintCommand = 3;  // footprint density moves (slider drag, spin box steps)
 
 // --- window -------------------------------------------------------------------------------
 
@@ -323,6 +330,52 @@ void StudioWindow::buildUi() {
   ml->addWidget(threshold_label_);
   ml->addWidget(mask_box_);
   pl->addWidget(mask_group);
+
+  // Smudge pairs only: where the automatic F's trail ends (Annotation::footprint_density).
+  footprint_group_ = new QGroupBox(tr("Footprint (trail end)"));
+  const QString fp_tip =
+      tr("Smudge pairs: where the finger's trail ends. Past the background stroke B, the automatic "
+         "foreground F is where the pigment the finger laid down is denser than this fraction of B's "
+         "full density. Higher ends the trail sooner; lower runs it on (too high leaves no trail and "
+         "extraction fails saying so). Inside B, F is the band the finger swept whatever this value. "
+         "Not used when F is painted (a painted F override wins). Extract to see the trail.");
+  footprint_group_->setToolTip(fp_tip);
+  auto* fl = new QVBoxLayout(footprint_group_);
+  footprint_auto_box_ = new QCheckBox(tr("Automatic (default %1)").arg(defaultFootprintDensity(), 0, 'f', 2));
+  footprint_auto_box_->setChecked(true);
+  footprint_auto_box_->setToolTip(tr("Unset: extraction uses its default, ExtractParams::footprint_density = %1")
+                                      .arg(defaultFootprintDensity(), 0, 'f', 2));
+  connect(footprint_auto_box_, &QCheckBox::toggled, this, [this](bool on) {
+    if (on) setFootprintDensity(std::nullopt);
+    else setFootprintDensity(footprintDensity());
+  });
+  footprint_slider_ = new QSlider(Qt::Horizontal);
+  footprint_slider_->setRange(0, kFootprintSteps);
+  footprint_slider_->setToolTip(fp_tip);
+  connect(footprint_slider_, &QSlider::valueChanged, this, [this](int v) {
+    if (!current_ || v == footprintSliderValue(footprintDensity())) return;  // echo of updateControls
+    setFootprintDensity(footprintOfSlider(v));
+  });
+  footprint_spin_ = new QDoubleSpinBox;
+  footprint_spin_->setRange(kFootprintMin, kFootprintMax);
+  footprint_spin_->setDecimals(3);
+  footprint_spin_->setSingleStep(0.005);
+  footprint_spin_->setKeyboardTracking(false);  // typing "0.15" is one value, not 0.1 then 0.15
+  footprint_spin_->setPrefix(tr("density "));
+  footprint_spin_->setToolTip(fp_tip);
+  connect(footprint_spin_, &QDoubleSpinBox::valueChanged, this, [this](double v) {
+    if (!current_ || std::abs(v - footprintDensity()) < 0.5e-3) return;  // echo of updateControls
+    setFootprintDensity(v);
+  });
+  footprint_label_ = new QLabel;
+  footprint_label_->setWordWrap(true);
+  footprint_label_->setTextFormat(Qt::PlainText);
+  footprint_label_->setToolTip(fp_tip);
+  fl->addWidget(footprint_auto_box_);
+  fl->addWidget(footprint_slider_);
+  fl->addWidget(footprint_spin_);
+  fl->addWidget(footprint_label_);
+  pl->addWidget(footprint_group_);
 
   auto* brush_group = new QGroupBox(tr("Mask override (brush, B)"));
   auto* bl = new QVBoxLayout(brush_group);
@@ -928,6 +981,22 @@ void StudioWindow::resetBeforeAlignment() {
 
 double StudioWindow::threshold() const { return marks_.mask_threshold.value_or(auto_threshold_); }
 
+double StudioWindow::defaultFootprintDensity() { return annotate::ExtractParams{}.footprint_density; }
+
+double StudioWindow::footprintDensity() const { return marks_.footprint_density.value_or(defaultFootprintDensity()); }
+
+int StudioWindow::footprintSliderValue(double d) {
+  d = std::clamp(d, kFootprintMin, kFootprintMax);
+  return static_cast<int>(std::lround(kFootprintSteps * std::log(d / kFootprintMin) / std::log(kFootprintMax / kFootprintMin)));
+}
+
+double StudioWindow::footprintOfSlider(int v) {
+  const double d = kFootprintMin * std::pow(kFootprintMax / kFootprintMin, double(v) / kFootprintSteps);
+  return std::clamp(std::round(d * 1000) / 1000, kFootprintMin, kFootprintMax);  // the spin box's 0.001
+}
+
+QString StudioWindow::footprintText() const { return footprint_label_->text(); }
+
 bool StudioWindow::dirty() const { return current_ && !undo_->isClean(); }
 
 const QImage& StudioWindow::overlay() const { return overlay_->image(); }
@@ -976,6 +1045,17 @@ void StudioWindow::setThreshold(std::optional<double> l_star) {
   if (l_star) l_star = std::clamp(*l_star, 0.0, 100.0);
   m.mask_threshold = l_star;
   editMarks(m, l_star ? tr("Set threshold") : tr("Automatic threshold"));
+}
+
+void StudioWindow::setFootprintDensity(std::optional<double> d) {
+  if (!current_ || current_->role != db::Role::Smudge) return;
+  Marks m = marks_;
+  if (d) d = std::clamp(*d, kFootprintMin, kFootprintMax);
+  m.footprint_density = d;
+  // A drag merges into one step; going back to automatic is a step of its own, so undo after
+  // it restores the value that was set.
+  if (d) editMarks(m, tr("Set footprint density"), kFootprintCommand);
+  else editMarks(m, tr("Automatic footprint density"));
 }
 
 void StudioWindow::reverseSpine() {
@@ -1139,6 +1219,32 @@ void StudioWindow::updateControls() {
   auto_box_->setEnabled(idle);
   threshold_slider_->setEnabled(idle);
   const bool smudge = have && current_->role == db::Role::Smudge;
+  footprint_group_->setVisible(smudge);
+  footprint_group_->setEnabled(idle && smudge);
+  {
+    const QSignalBlocker b1(footprint_slider_), b2(footprint_spin_), b3(footprint_auto_box_);
+    footprint_slider_->setValue(footprintSliderValue(footprintDensity()));
+    footprint_spin_->setValue(footprintDensity());
+    footprint_auto_box_->setChecked(!marks_.footprint_density.has_value());
+  }
+  if (smudge) {
+    const double def = defaultFootprintDensity();
+    QString t = marks_.footprint_density
+                    ? tr("Trail: where the finger laid more than %1 of B's full density (set; default %2).")
+                          .arg(footprintDensity(), 0, 'f', 3).arg(def, 0, 'f', 2)
+                    : tr("Trail: where the finger laid more than %1 of B's full density (automatic).").arg(def, 0, 'f', 2);
+    if (!marks_.foreground_mask.empty()) {
+      t += tr("\nNot used: the painted F overrides it.");
+    } else if (!derived_f_.empty() && current_->state == db::ExemplarState::Extracted) {
+      // The F shown is what the last extraction derived, with the library's value.
+      const double shown = current_->annotation.footprint_density.value_or(def);
+      if (std::abs(shown - footprintDensity()) > 1e-9)
+        t += tr("\nThe F shown was extracted at %1: Extract to see this value's trail.").arg(shown, 0, 'f', 3);
+    }
+    footprint_label_->setText(t);
+  } else {
+    footprint_label_->clear();
+  }
   if (auto* model = qobject_cast<QStandardItemModel*>(layer_combo_->model())) {
     model->item(0)->setEnabled(!pair);
     model->item(1)->setEnabled(pair);

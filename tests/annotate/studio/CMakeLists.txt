@@ -6,10 +6,12 @@ if(TARGET realbrush_studio AND Qt6Test_FOUND)
   add_library(studio_test_support STATIC studio_test_support.cpp studio_test_main.cpp)
   target_compile_definitions(studio_test_support PUBLIC REALBRUSH_STUDIO_SHOTS_DIR="${CMAKE_CURRENT_BINARY_DIR}/shots"
                              REALBRUSH_STUDIO_TMP_DIR="${CMAKE_CURRENT_BINARY_DIR}/tmp")
-  target_link_libraries(studio_test_support PUBLIC realbrush::studio Qt6::Test GTest::gtest opencv_imgproc)
+  # realbrush_test_smudge (tests/annotate): the synthetic smudge pair with a known trail.
+  target_link_libraries(studio_test_support PUBLIC realbrush::studio Qt6::Test GTest::gtest opencv_imgproc
+                        realbrush_test_smudge)
 
   # A tiny library built in the test from a synthetic photo: needs no fixture.
-  add_executable(studio_tests studio_synthetic_test.cpp)
+  add_executable(studio_tests studio_synthetic_test.cpp studio_footprint_test.cpp)
   target_link_libraries(studio_tests PRIVATE studio_test_support)
   gtest_discover_tests(studio_tests TEST_PREFIX "studio." DISCOVERY_MODE PRE_TEST
                        PROPERTIES ENVIRONMENT QT_QPA_PLATFORM=offscreen TIMEOUT 300)

@@ -1,12 +1,15 @@
 // rb-annotate-studio on a copy of the sample library (fixture sample_library): a shape
 // exemplar's spine drawn, saved and read back, extracted from the studio; a spine off the
-// stroke fails with its reason; a smear pair's background spine. Screenshots in the build tree.
+// stroke fails with its reason; a smear pair's background spine; a smudge's footprint density.
+// Screenshots in the build tree.
 #include <cmath>
 #include <cstdlib>
 
 #include <QApplication>
 #include <QCheckBox>
+#include <QDoubleSpinBox>
 #include <QElapsedTimer>
+#include <QGroupBox>
 #include <QMouseEvent>
 #include <QPushButton>
 #include <QSignalSpy>
@@ -14,6 +17,7 @@
 
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "realbrush/db/library.hpp"
 #include "realbrush/runtime/exemplar_data.hpp"
@@ -243,4 +247,52 @@ TEST(StudioOnSampleLibrary, PairForegroundPaintedOutAndBeforePhotoAlignedByHand)
   QTest::mouseClick(reset, Qt::LeftButton);
   ASSERT_TRUE(win.save());
   EXPECT_FALSE(db::Library::open(file, db::OpenMode::ReadOnly).exemplar(id).annotation.before_alignment.has_value());
+}
+
+// A sample smudge: the footprint control's value moves where the extracted F's trail ends
+// (a higher density, a shorter trail: fewer F pixels, none outside the default's F grown).
+TEST(StudioOnSampleLibrary, SmudgeFootprintDensityShortensTheExtractedTrail) {
+  const fs::path src = samplesLibrary();
+  ASSERT_TRUE(fs::exists(src)) << "REALBRUSH_SAMPLES_DIR/samples.rblib (fixture sample_library) missing: " << src;
+  const fs::path file = test::copyLibrary(src, "samples_copy_smudge");
+  StudioWindow win;
+  win.resize(1500, 950);
+  win.show();
+  ASSERT_TRUE(QTest::qWaitForWindowExposed(&win));
+  ASSERT_TRUE(win.openLibrary(q(file))) << win.lastMessage().toStdString();
+  const std::int64_t id = show(win, "oil", "oil-smudge-00");
+  ASSERT_NE(id, 0) << win.lastMessage().toStdString();
+  ASSERT_TRUE(win.footprintGroup()->isVisible());
+  ASSERT_TRUE(win.footprintGroup()->isEnabled());
+  ASSERT_FALSE(win.marks().footprint_density.has_value()) << "the sample leaves it to extraction";
+  const auto derivedF = [&] {
+    return db::Library::open(file, db::OpenMode::ReadOnly).derivedImage(id, runtime::derived::kForegroundMask);
+  };
+  ASSERT_TRUE(extract(win)) << win.resultText().toStdString();
+  const cv::Mat standard = derivedF();
+
+  const double high = 2 * StudioWindow::defaultFootprintDensity();
+  win.footprintSpinBox()->setValue(high);
+  ASSERT_TRUE(extract(win)) << win.resultText().toStdString();
+  EXPECT_DOUBLE_EQ(*db::Library::open(file, db::OpenMode::ReadOnly).exemplar(id).annotation.footprint_density, high);
+  const cv::Mat shorter = derivedF();
+  ASSERT_EQ(shorter.size(), standard.size());
+  const int n_standard = cv::countNonZero(standard), n_shorter = cv::countNonZero(shorter);
+  std::printf("[studio] oil-smudge-00 F: %d px at the default %.2f, %d px at %.2f (%.1f%%)\n", n_standard,
+              StudioWindow::defaultFootprintDensity(), n_shorter, high, 100.0 * n_shorter / n_standard);
+  EXPECT_LT(n_shorter, 0.97 * n_standard) << "a higher density ends the trail sooner";
+  EXPECT_GT(n_shorter, 0.5 * n_standard) << "the band inside B stays";
+  // Shorter, not elsewhere: the new F lies within the default's (grown by the 3 px closing).
+  cv::Mat grown;
+  cv::dilate(standard, grown, cv::Mat::ones(7, 7, CV_8U));
+  EXPECT_LT(cv::countNonZero(shorter & ~grown), 0.01 * n_shorter);
+  test::saveShot(&win, "sample_smudge_footprint");
+  {
+    // The README's picture: the marks view (F red, B blue) and the controls, 256 colours.
+    studio::MarkView* v = win.markView();
+    const QPoint at = v->mapTo(&win, QPoint(0, 0));
+    const QRect part(at.x(), at.y(), win.width() - at.x(), v->height());
+    const QImage img = win.grab(part).toImage().convertToFormat(QImage::Format_Indexed8, Qt::DiffuseDither);
+    img.save(QString::fromStdString(test::shotsDir() + "/annotate-studio-footprint.png"));
+  }
 }

@@ -15,6 +15,7 @@
 
 #include "realbrush/db/library.hpp"
 #include "realbrush/studio/studio_window.hpp"
+#include "synthetic_smudge.hpp"
 
 namespace fs = std::filesystem;
 
@@ -155,6 +156,23 @@ std::int64_t addPairWithBefore(const SyntheticLibrary& s, cv::Point before_shift
   e.annotation.spine = {{100, 120}, {300, 110}};
   e.annotation.background_spine = {{200, 40}, {200, 190}};
   e.annotation.before_capture_id = bid;
+  return lib.addExemplar(e);
+}
+
+std::int64_t addSmudgePair(const SyntheticLibrary& s) {
+  db::Library lib = db::Library::open(s.file);
+  const db::Exemplar first = lib.exemplar(s.first);
+  cv::Mat before, truth;
+  db::Annotation a;
+  const cv::Mat after = smudgePair(false, &before, &truth, a);
+  const std::int64_t medium = first.medium_id;
+  db::Exemplar e;
+  e.medium_id = medium;
+  e.capture_id = addPngCapture(lib, medium, after, "smudge-after.png");
+  e.role = db::Role::Smudge;
+  e.name = "smudge-1";
+  e.annotation = a;
+  e.annotation.before_capture_id = addPngCapture(lib, medium, before, "smudge-before.png");
   return lib.addExemplar(e);
 }
 

@@ -53,6 +53,10 @@ SyntheticLibrary makeSyntheticLibrary(const std::string& name);
 /// Adds a smudge pair "pair-1" on the same photo with a "before" photo (the photo moved by
 /// before_shift px) to the library; returns its id.
 std::int64_t addPairWithBefore(const SyntheticLibrary& s, cv::Point before_shift);
+/// Adds a smudge pair "smudge-1" on its own before/after photos (test::smudgePair, 600x480,
+/// opaque pigment: a finger dragged down x 300 through a blue stroke at rows 120..200 leaves
+/// a trail below it) with its spines, region and identity alignment; returns its id.
+std::int64_t addSmudgePair(const SyntheticLibrary& s);
 
 /// Largest distance from p to the polyline (a single point: to it), px.
 double distanceTo(cv::Point2f p, const runtime::Polyline& line);

@@ -32,6 +32,9 @@ struct Marks {
   cv::Mat mask, foreground_mask, background_mask, attenuation_mask;
   /// The "before" photo's alignment, before -> capture px, row-major; empty = automatic.
   std::optional<std::array<double, 9>> before_alignment;
+  /// Smudge pairs: where the automatic F's trail ends, as pigment density over B's full
+  /// density (Annotation::footprint_density, 0.01..0.5); empty = extraction's default.
+  std::optional<double> footprint_density;
 
   runtime::Polyline& of(SpineTarget t) { return t == SpineTarget::Foreground ? spine : background_spine; }
   const runtime::Polyline& of(SpineTarget t) const {

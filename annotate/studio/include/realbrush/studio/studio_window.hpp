@@ -68,6 +68,10 @@ class StudioWindow : public QMainWindow {
   /// Lightness threshold in use (the override or the automatic one).
   double threshold() const;
   double autoThreshold() const { return auto_threshold_; }
+  /// A smudge's footprint density in use: the marks' value, else extraction's default
+  /// (annotate::ExtractParams{}.footprint_density).
+  double footprintDensity() const;
+  static double defaultFootprintDensity();
   /// Time the last extraction took in the worker (save + extract + overlay), s.
   double lastExtractSeconds() const { return last_extract_s_; }
   const QImage& overlay() const;
@@ -88,6 +92,15 @@ class StudioWindow : public QMainWindow {
   /// The before photo's offset in use (translation part of before_alignment; 0 when automatic).
   cv::Point2f beforeOffset() const;
   QSpinBox* brushRadiusBox() const { return radius_box_; }
+  /// The "Footprint (trail end)" controls: shown and enabled for smudge pairs only.
+  QGroupBox* footprintGroup() const { return footprint_group_; }
+  QCheckBox* footprintAutoBox() const { return footprint_auto_box_; }
+  /// Log scale over 0.01..0.5 (footprintSliderValue / footprintOfSlider convert).
+  QSlider* footprintSlider() const { return footprint_slider_; }
+  QDoubleSpinBox* footprintSpinBox() const { return footprint_spin_; }
+  QString footprintText() const;
+  static int footprintSliderValue(double density);
+  static double footprintOfSlider(int value);
 
  public slots:
   bool save();
@@ -98,6 +111,9 @@ class StudioWindow : public QMainWindow {
   void setTarget(realbrush::studio::SpineTarget t);
   /// nullopt: automatic.
   void setThreshold(std::optional<double> l_star);
+  /// A smudge's trail end (Annotation::footprint_density), clamped to 0.01..0.5; nullopt:
+  /// extraction's default. Consecutive values merge into one undo step; automatic does not.
+  void setFootprintDensity(std::optional<double> density);
   void setTool(realbrush::studio::MarkTool t);
   /// Which mask override the brush edits (layers the role lacks fall back to its first).
   void setMaskLayer(realbrush::studio::MaskLayer l);
@@ -176,6 +192,11 @@ class StudioWindow : public QMainWindow {
   QCheckBox* auto_box_ = nullptr;
   QSlider* threshold_slider_ = nullptr;
   QLabel* threshold_label_ = nullptr;
+  QGroupBox* footprint_group_ = nullptr;
+  QCheckBox* footprint_auto_box_ = nullptr;
+  QSlider* footprint_slider_ = nullptr;
+  QDoubleSpinBox* footprint_spin_ = nullptr;
+  QLabel* footprint_label_ = nullptr;
   QCheckBox* mask_box_ = nullptr;
   QComboBox* layer_combo_ = nullptr;
   QRadioButton* paint_button_ = nullptr;
