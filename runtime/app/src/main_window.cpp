@@ -74,6 +74,7 @@ void MainWindow::buildUi() {
   scroll_->setBackgroundRole(QPalette::Dark);
   setCentralWidget(scroll_);
   connect(view_, &CanvasView::strokeDrawn, this, &MainWindow::onStroke);
+  connect(view_, &CanvasView::zoomChanged, this, &MainWindow::showZoom);
 
   // Actions.
   auto* open_lib = new QAction(tr("Open &library..."), this);
@@ -132,9 +133,28 @@ void MainWindow::buildUi() {
   edit->addSeparator();
   edit->addAction(dry_action_);
   edit->addAction(clear_action_);
+  // View: zoom (Ctrl+wheel and a trackpad pinch zoom about the cursor; CanvasView).
+  auto* zoom_in = new QAction(tr("Zoom &in"), this);
+  zoom_in->setShortcuts({QKeySequence(tr("Ctrl++")), QKeySequence(tr("Ctrl+="))});
+  connect(zoom_in, &QAction::triggered, view_, &CanvasView::zoomIn);
+  auto* zoom_out = new QAction(tr("Zoom &out"), this);
+  zoom_out->setShortcut(QKeySequence(tr("Ctrl+-")));
+  connect(zoom_out, &QAction::triggered, view_, &CanvasView::zoomOut);
+  auto* actual = new QAction(tr("&Actual size"), this);
+  actual->setShortcut(QKeySequence(tr("Ctrl+0")));
+  connect(actual, &QAction::triggered, view_, &CanvasView::actualSize);
+  auto* fit = new QAction(tr("&Fit to window"), this);
+  fit->setShortcut(QKeySequence(tr("Ctrl+9")));
+  connect(fit, &QAction::triggered, view_, &CanvasView::fitToWindow);
   QMenu* tool_menu = menuBar()->addMenu(tr("&Tools"));
   tool_menu->addAction(paint_action_);
   tool_menu->addAction(smudge_action_);
+  QMenu* view_menu = menuBar()->addMenu(tr("&View"));
+  for (QAction* a : {zoom_in, zoom_out, actual, fit}) {
+    a->setShortcutContext(Qt::WindowShortcut);
+    view_menu->addAction(a);
+    addAction(a);  // shortcuts work with the menu bar hidden too
+  }
 
   // Tool bar: tool, medium, colour, width, smear.
   QToolBar* bar = addToolBar(tr("Brush"));
@@ -181,6 +201,11 @@ void MainWindow::buildUi() {
   bar->addAction(dry_action_);
   bar->addAction(clear_action_);
 
+  zoom_label_ = new QLabel;
+  zoom_label_->setObjectName("zoom");
+  zoom_label_->setToolTip(tr("Zoom: Ctrl+wheel, Ctrl++ / Ctrl+-, Ctrl+0 actual size, Ctrl+9 fit to window"));
+  statusBar()->addPermanentWidget(zoom_label_);
+  showZoom(view_->zoom());
   library_label_ = new QLabel(tr("no library"));
   statusBar()->addPermanentWidget(library_label_);
   progress_ = new QProgressBar;
@@ -227,7 +252,14 @@ void MainWindow::refreshRect(const cv::Rect& r0) {
       if (c[x]) std::copy(src + 3 * x, src + 3 * x + 3, dst + 3 * x);
     }
   }
-  view_->update(QRect(r.x, r.y, r.width, r.height));
+  view_->canvasChanged(QRect(r.x, r.y, r.width, r.height), true);  // now: the latency counts the repaint
+}
+
+void MainWindow::showZoom(double zoom) {
+  const double pct = zoom * 100;
+  // 33.3%, 12.5%; whole numbers without a decimal.
+  zoom_label_->setText(std::abs(pct - std::round(pct)) < 0.05 ? tr("%1%").arg(std::lround(pct))
+                                                              : tr("%1%").arg(pct, 0, 'f', 1));
 }
 
 void MainWindow::updateControls() {
@@ -295,8 +327,6 @@ void MainWindow::onStroke(const QVector<QPointF>& points, const QVector<float>& 
   last_outcome_ = session_->paint(in);
   if (last_outcome_.ok) {
     refreshRect(last_outcome_.rect);
-    view_->repaint(QRect(last_outcome_.rect.x, last_outcome_.rect.y, last_outcome_.rect.width,
-                         last_outcome_.rect.height));
   }
   QApplication::restoreOverrideCursor();
   last_latency_ms_ = static_cast<double>(timer.nsecsElapsed()) / 1e6;

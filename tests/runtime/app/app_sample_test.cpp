@@ -2,6 +2,7 @@
 // the GUI thread, mouse and tablet strokes paint, smear and smudge, and rb-paint re-renders
 // the saved session to the same pixels as the app's canvas.
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -192,4 +193,38 @@ TEST(AppOnSampleMedia, PaintsSmearsSmudgesAndRbPaintReRendersTheSession) {
   // Undo of the smudge gives back the exact canvas before it.
   win.undo();
   EXPECT_EQ(test::maxAbsDiff(win.session().canvas().toBgr(), before_smudge), 0);
+
+  // At 200%, about where the oil crosses the washes, a charcoal stroke lands on the canvas
+  // points under the pointer: (viewport + scroll + 0.5) / 2 - 0.5.
+  auto* cv_view = win.canvasView();
+  cv_view->zoomAt(2.0, cv_view->toView(QPointF(215, 110)));
+  QApplication::processEvents();
+  ASSERT_EQ(cv_view->zoom(), 2.0);
+  ASSERT_LT(cv_view->pos().x(), 0);
+  ASSERT_LT(cv_view->pos().y(), 0);
+  ASSERT_TRUE(win.setMedium("charcoal"));
+  win.setColour(QColor(0x20, 0x20, 0x20));
+  win.setBrushWidth(10);
+  const QPoint origin = cv_view->pos();
+  std::vector<QPoint> at_view;
+  std::vector<QPointF> want;
+  for (const QPoint& vp : segment({120, 60}, {560, 240})) {
+    at_view.push_back(vp - origin);
+    want.emplace_back((vp.x() - origin.x() + 0.5) / 2 - 0.5, (vp.y() - origin.y() + 0.5) / 2 - 0.5);
+  }
+  const std::size_t n_before = win.session().strokeCount();
+  mouseDrag(view, at_view);
+  ASSERT_TRUE(win.lastOutcome().ok) << win.lastMessage().toStdString();
+  ASSERT_EQ(win.session().strokeCount(), n_before + 1);
+  const nlohmann::json script_now = win.session().script();
+  const auto& pts = script_now["strokes"].back()["points"];
+  ASSERT_EQ(pts.size(), want.size());
+  double worst = 0;
+  for (std::size_t i = 0; i < want.size(); ++i)
+    worst = std::max(worst, std::hypot(pts[i][0].get<double>() - want[i].x(), pts[i][1].get<double>() - want[i].y()));
+  EXPECT_LE(worst, 0.0075);
+  QTest::qWait(50);
+  std::cout << "[app] screenshot at 200% " << test::saveShot(&win, "sample-painting-200") << "\n";
+  cv_view->actualSize();
+  EXPECT_EQ(cv_view->size(), QSize(640, 440));
 }

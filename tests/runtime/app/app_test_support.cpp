@@ -25,12 +25,16 @@ void mouseDrag(QWidget* w, const std::vector<QPoint>& points) {
 }
 
 void tabletDrag(QWidget* w, const std::vector<QPoint>& points, const std::vector<double>& pressure) {
+  tabletDrag(w, std::vector<QPointF>(points.begin(), points.end()), pressure);
+}
+
+void tabletDrag(QWidget* w, const std::vector<QPointF>& points, const std::vector<double>& pressure) {
   // A pen that reports pressure, as a Wacom tablet's stylus does.
   static const QPointingDevice pen(QStringLiteral("test pen"), 4242, QInputDevice::DeviceType::Stylus,
                                    QPointingDevice::PointerType::Pen,
                                    QInputDevice::Capability::Position | QInputDevice::Capability::Pressure, 1, 2);
   const auto send = [&](QEvent::Type type, std::size_t i, Qt::MouseButton button, Qt::MouseButtons buttons) {
-    const QPointF pos(points[i]);
+    const QPointF pos = points[i];
     QTabletEvent ev(type, &pen, pos, w->mapToGlobal(pos), pressure[i], 0.f, 0.f, 0.f, 0.0, 0.f, Qt::NoModifier,
                     button, buttons);
     QApplication::sendEvent(w, &ev);

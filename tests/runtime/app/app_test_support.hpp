@@ -6,6 +6,7 @@
 #include <vector>
 
 #include <QPoint>
+#include <QPointF>
 #include <QString>
 
 #include <opencv2/core/mat.hpp>
@@ -22,6 +23,8 @@ namespace realbrush::test {
 void mouseDrag(QWidget* w, const std::vector<QPoint>& points);
 /// The same with synthetic QTabletEvents from a pen device, pressure one per point.
 void tabletDrag(QWidget* w, const std::vector<QPoint>& points, const std::vector<double>& pressure);
+/// The same at sub-pixel positions (a tablet reports fractions of a pixel).
+void tabletDrag(QWidget* w, const std::vector<QPointF>& points, const std::vector<double>& pressure);
 /// Points every `step` px on the segment a -> b (both ends included).
 std::vector<QPoint> segment(QPoint a, QPoint b, int step = 6);
 

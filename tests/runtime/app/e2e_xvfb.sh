@@ -5,6 +5,7 @@
 # Usage: e2e_xvfb.sh RB_PAINT_APP RB_PAINT LIBRARY WORKDIR
 set -euo pipefail
 app=$1 rbpaint=$2 library=$3 work=$4
+export QT_QPA_PLATFORM=xcb  # a real X server, even when the caller set offscreen for the other tests
 rm -rf "$work" && mkdir -p "$work" && cd "$work"
 "$app" "$library" --size 600x400 > app.log 2>&1 &
 pid=$!

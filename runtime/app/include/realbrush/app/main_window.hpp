@@ -89,6 +89,7 @@ class MainWindow : public QMainWindow {
   void onStroke(const QVector<QPointF>& points, const QVector<float>& pressure);
   void onLibraryLoaded();
   void onProgress(int done, int total, const QString& medium);
+  void showZoom(double zoom);
 
  private:
   void buildUi();
@@ -117,6 +118,7 @@ class MainWindow : public QMainWindow {
   QCheckBox* smear_box_ = nullptr;
   QProgressBar* progress_ = nullptr;
   QLabel* library_label_ = nullptr;
+  QLabel* zoom_label_ = nullptr;
   QAction* paint_action_ = nullptr;
   QAction* smudge_action_ = nullptr;
   QAction* undo_action_ = nullptr;
