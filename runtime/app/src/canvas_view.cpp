@@ -136,9 +136,7 @@ void CanvasView::zoomAt(double z, const QPointF& anchor) {
   QPointF c = toCanvas(anchor);
   // Repeated steps about one cursor position keep the first canvas point, so the integer
   // scroll positions do not let it drift step by step.
-  if (area && in_viewport == anchor_viewport_ &&
-      QPoint(area->horizontalScrollBar()->value(), area->verticalScrollBar()->value()) == anchor_scroll_)
-    c = anchor_canvas_;
+  if (area && in_viewport == anchor_viewport_ && pos() == anchor_pos_) c = anchor_canvas_;
   zoom_ = z;
   setFixedSize(displaySize());  // the scroll area updates its ranges on the resize
   if (area) {
@@ -158,7 +156,7 @@ void CanvasView::zoomAt(double z, const QPointF& anchor) {
     area->verticalScrollBar()->setValue(static_cast<int>(std::lround(u.y() - in_viewport.y())));
     anchor_viewport_ = in_viewport;
     anchor_canvas_ = c;
-    anchor_scroll_ = QPoint(area->horizontalScrollBar()->value(), area->verticalScrollBar()->value());
+    anchor_pos_ = pos();  // moves with scrolling, and with centring when the window resizes
   }
   update();
   emit zoomChanged(zoom_);

@@ -123,10 +123,10 @@ class CanvasView : public QWidget {
   bool panning_ = false;
   QPointF pan_from_;      // global position where the pan started
   QPoint pan_scroll_;     // scroll bar values then
-  // The last zoomAt's anchor (viewport px), its canvas point and the scroll it left.
+  // The last zoomAt's anchor (viewport px), its canvas point and where it left the view.
   QPointF anchor_viewport_{-1e9, -1e9};
   QPointF anchor_canvas_;
-  QPoint anchor_scroll_;
+  QPoint anchor_pos_;
 };
 
 }  // namespace realbrush::app
