@@ -190,6 +190,10 @@ double autoMaskThreshold(const cv::Mat& lightness, const ExtractParams& p) {
   return detail::lightnessLevels(lightness, p).threshold;
 }
 
+cv::Mat strokeMask(const cv::Mat& raw, const runtime::Polyline& spine, const ExtractParams& p) {
+  return detail::selectStroke(raw, spine, p, "stroke");
+}
+
 cv::Mat flatField(const cv::Mat& photo, const cv::Rect& area_in, const ExtractParams& p) {
   const cv::Mat bgr = detail::toBgr8(photo);
   const cv::Rect area = area_in & cv::Rect(0, 0, bgr.cols, bgr.rows);

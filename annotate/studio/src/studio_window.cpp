@@ -867,7 +867,7 @@ cv::Mat StudioWindow::layerMask(MaskLayer l) const {
   if (lightness_.empty() || lightness_region_ != (region & cv::Rect(0, 0, photo_.cols, photo_.rows))) return {};
   const cv::Mat paint = thresholdMask(lightness_, threshold());
   switch (l) {
-    case MaskLayer::Shape: return refitMask(paint, lightness_region_, region);
+    case MaskLayer::Shape: return refitMask(shapePreview(nullptr), lightness_region_, region);
     case MaskLayer::Foreground:
     case MaskLayer::Background: {
       const cv::Mat& d = l == MaskLayer::Foreground ? derived_f_ : derived_b_;
@@ -885,6 +885,21 @@ cv::Mat StudioWindow::layerMask(MaskLayer l) const {
   return {};
 }
 
+cv::Mat StudioWindow::shapePreview(QString* problem) const {
+  // What extraction will keep of the threshold mask (the stroke under the spine, specks
+  // dropped, close pieces joined), so the mask shown is the mask extracted. Where extraction
+  // would refuse it, the raw threshold mask and the reason.
+  const cv::Mat paint = thresholdMask(lightness_, threshold());
+  runtime::Polyline local = marks_.spine;
+  for (auto& p : local) p -= cv::Point2f(lightness_region_.tl());
+  try {
+    return annotate::strokeMask(paint, local);
+  } catch (const annotate::ExtractError& e) {
+    if (problem) *problem = QString::fromStdString(e.what());
+    return paint;
+  }
+}
+
 void StudioWindow::refreshMask() {
   const bool ready = !lightness_.empty() && lightness_region_ == (marks_.region & cv::Rect(0, 0, photo_.cols, photo_.rows));
   const bool pair = current_ && current_->role != db::Role::Shape;
@@ -896,8 +911,9 @@ void StudioWindow::refreshMask() {
     view_->setMask(cv::Mat(), {0, 0});
   } else if (!pair) {
     // A shape's override replaces the threshold mask entirely (extraction ignores the threshold).
+    shape_mask_problem_.clear();
     if (!marks_.mask.empty()) view_->setMask(marks_.mask, at);
-    else view_->setMask(thresholdMask(lightness_, threshold()), lightness_region_.tl());
+    else view_->setMask(shapePreview(&shape_mask_problem_), lightness_region_.tl());
   } else {
     // F and B as far as known: painted, else extracted, else (being painted) the start.
     for (MaskLayer l : {MaskLayer::Background, MaskLayer::Foreground}) {
@@ -996,6 +1012,8 @@ double StudioWindow::footprintOfSlider(int v) {
 }
 
 QString StudioWindow::footprintText() const { return footprint_label_->text(); }
+
+QString StudioWindow::thresholdText() const { return threshold_label_->text(); }
 
 bool StudioWindow::dirty() const { return current_ && !undo_->isClean(); }
 
@@ -1293,7 +1311,10 @@ void StudioWindow::updateControls() {
                                        .arg(threshold(), 0, 'f', 1)
                                        .arg(marks_.mask_threshold ? tr("set") : tr("automatic"))
                                        .arg(auto_threshold_, 0, 'f', 1) +
-                                       (!pair && !marks_.mask.empty() ? tr("\nnot used: the painted mask overrides it") : QString())
+                                       (!pair && !marks_.mask.empty() ? tr("\nnot used: the painted mask overrides it") : QString()) +
+                                       (!pair && marks_.mask.empty() && !shape_mask_problem_.isEmpty()
+                                            ? tr("\nextraction would refuse this mask: %1").arg(shape_mask_problem_)
+                                            : QString())
                                  : QString());
   if (have) {
     const cv::Rect& r = marks_.region;

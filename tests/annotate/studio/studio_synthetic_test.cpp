@@ -14,8 +14,10 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "realbrush/db/library.hpp"
+#include "realbrush/runtime/exemplar_data.hpp"
 #include "realbrush/studio/studio_window.hpp"
 #include "studio_test_support.hpp"
 
@@ -196,6 +198,57 @@ TEST_F(StudioOnSyntheticLibrary, ThresholdSliderChangesTheMaskShownAndUndoRestor
   EXPECT_FALSE(win_->marks().mask_threshold.has_value());
   EXPECT_EQ(cv::countNonZero(win_->markView()->mask()), auto_pixels);
   EXPECT_FALSE(win_->dirty());
+}
+
+TEST_F(StudioOnSyntheticLibrary, ShapeMaskShownIsWhatExtractionKeepsAndARefusalIsSaid) {
+  lib_ = test::makeSyntheticLibrary("preview");
+  std::int64_t id = 0;
+  {
+    db::Library lib = db::Library::open(lib_.file);
+    db::Exemplar e = lib.exemplar(lib_.first);
+    cv::Mat img = lib.decodeCapture(e.capture_id);
+    // A blot of the same paint apart from the stroke: the threshold takes it, extraction not.
+    cv::rectangle(img, cv::Rect(40, 160, 30, 25), cv::Scalar(120, 60, 30), cv::FILLED);
+    db::Capture c;
+    c.medium_id = e.medium_id;
+    c.bytes = db::encodePng(img);
+    c.format = "png";
+    c.width = img.cols;
+    c.height = img.rows;
+    c.source = "fake";
+    c.original_name = "blotted.png";
+    e.capture_id = lib.addCapture(c);
+    e.name = "blotted";
+    e.annotation.spine = {lib_.true_spine.front(), lib_.true_spine[50], lib_.true_spine.back()};
+    id = lib.addExemplar(e);
+  }
+  showExemplar(id);
+  const cv::Point origin(20, 20);  // the region's corner: the mask is in region px
+  const cv::Mat shown = win_->markView()->mask();
+  ASSERT_FALSE(shown.empty());
+  EXPECT_EQ(shown.at<uchar>(cv::Point(55, 172) - origin), 0) << "the blot is not part of the stroke";
+  EXPECT_NE(shown.at<uchar>(cv::Point(cvRound(lib_.true_spine[50].x), cvRound(lib_.true_spine[50].y)) - origin), 0);
+  EXPECT_FALSE(win_->thresholdText().contains("refuse")) << win_->thresholdText().toStdString();
+
+  // Extraction keeps the same: its crop (the stroke plus a margin) stops short of the blot.
+  QSignalSpy done(win_.get(), &StudioWindow::extractionFinished);
+  QTest::mouseClick(button(*win_, "Extract"), Qt::LeftButton);
+  ASSERT_TRUE(done.wait(60000));
+  ASSERT_EQ(stored(id).state, db::ExemplarState::Extracted) << stored(id).failure_reason;
+  bool have_crop = false;
+  for (const auto& d : db::Library::open(lib_.file, db::OpenMode::ReadOnly).derived(id))
+    if (d.name == runtime::derived::kCrop) {
+      const auto j = nlohmann::json::parse(d.json);
+      EXPECT_LT(j["y"].get<int>() + j["h"].get<int>(), 160) << d.json;
+      have_crop = true;
+    }
+  EXPECT_TRUE(have_crop);
+
+  // A threshold darker than any paint: nothing is left, and the panel says extraction would refuse it.
+  win_->thresholdSlider()->setValue(2);
+  EXPECT_EQ(cv::countNonZero(win_->markView()->mask()), 0);
+  EXPECT_TRUE(win_->thresholdText().contains("extraction would refuse this mask")) << win_->thresholdText().toStdString();
+  EXPECT_TRUE(win_->thresholdText().contains("empty")) << win_->thresholdText().toStdString();
 }
 
 TEST_F(StudioOnSyntheticLibrary, UndoRestoresThePreviousSpine) {

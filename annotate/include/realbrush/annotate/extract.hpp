@@ -113,6 +113,12 @@ runtime::Polyline suggestSpine(const cv::Mat& mask, std::optional<cv::Point2f> s
 /// levels from an Otsu split, then mask_contrast_fraction of the way from paper to stroke.
 double autoMaskThreshold(const cv::Mat& lightness, const ExtractParams& p = {});
 
+/// The stroke extraction keeps from a raw binary mask (nonzero = paint): specks opened away,
+/// the component the spine runs through (without a spine, the largest), and components
+/// within join_distance px of it. CV_8UC1 0/255, raw's size. Throws ExtractError when
+/// nothing is left. (The studio previews a shape's mask with it.)
+cv::Mat strokeMask(const cv::Mat& raw, const runtime::Polyline& spine, const ExtractParams& p = {});
+
 /// Flat-fielded colour of an area of a photo: paper white becomes 1 in every channel.
 /// CV_32FC3 BGR, the area's size.
 cv::Mat flatField(const cv::Mat& photo, const cv::Rect& area, const ExtractParams& p = {});

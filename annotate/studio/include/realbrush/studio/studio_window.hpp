@@ -99,6 +99,8 @@ class StudioWindow : public QMainWindow {
   QSlider* footprintSlider() const { return footprint_slider_; }
   QDoubleSpinBox* footprintSpinBox() const { return footprint_spin_; }
   QString footprintText() const;
+  /// The mask panel's text (threshold, and why extraction would refuse the mask, if it would).
+  QString thresholdText() const;
   static int footprintSliderValue(double density);
   static double footprintOfSlider(int value);
 
@@ -147,6 +149,8 @@ class StudioWindow : public QMainWindow {
   void onPrepared();
   void onExtracted();
   void refreshMask();
+  /// A shape's mask as extraction will keep it from the threshold mask (see refreshMask).
+  cv::Mat shapePreview(QString* problem) const;
   void onMaskPainted(const cv::Mat& mask, bool erased);
   void onBeforeMoved(cv::Point2f offset, bool nudged);
   void updateControls();
@@ -164,6 +168,7 @@ class StudioWindow : public QMainWindow {
   cv::Rect lightness_region_;
   cv::Mat lightness_;       // smoothed L* of lightness_region_
   double auto_threshold_ = 50;
+  QString shape_mask_problem_;  ///< why extraction would refuse the shape's threshold mask, if it would
   std::int64_t before_capture_ = -1;
   cv::Mat before_photo_;    // whole decoded "before" capture, BGR
   std::optional<cv::Point2f> auto_before_offset_;  // the automatic registration, when it found one
