@@ -90,6 +90,7 @@ Library::~Library() = default;
 
 const std::filesystem::path& Library::file() const { return impl_->file; }
 int Library::userVersion() const { return impl_->version; }
+int Library::openedVersion() const { return impl_->opened_version; }
 
 Library Library::open(const std::filesystem::path& file, OpenMode mode, BlobLimits limits) {
   auto impl = std::make_unique<Impl>();
@@ -112,6 +113,7 @@ Library Library::open(const std::filesystem::path& file, OpenMode mode, BlobLimi
     throw Error(label + " is not a RealBrush library (application_id " + hex + ")");
   }
   int version = static_cast<int>(pragmaInt(c, "user_version", label));
+  impl->opened_version = version;
   const int current = schemaVersion();
   if (version > current)
     throw Error(label + ": schema version " + std::to_string(version) +
@@ -121,7 +123,8 @@ Library Library::open(const std::filesystem::path& file, OpenMode mode, BlobLimi
                                std::to_string(version) + ")");
   if (mode == OpenMode::ReadOnly && version < current)
     throw Error(label + ": schema version " + std::to_string(version) + " is older than " +
-                std::to_string(current) + "; open it read-write once to migrate it");
+                std::to_string(current) + "; run 'rb-media upgrade " + file.string() +
+                "' once to migrate it (a backup copy is kept)");
   detail::validateSchema(c, version, label);
   quickCheck(c, label);
 

@@ -23,6 +23,7 @@ struct LibraryState {
   BlobLimits limits;
   OpenMode mode = OpenMode::ReadWrite;
   int version = 0;
+  int opened_version = 0;  ///< the file's schema version before this open migrated it
   int txn_depth = 0;
 
   /// "lib.rblib: <record>" for messages.

@@ -192,6 +192,11 @@ int main(int argc, char** argv) {
                                           "problems on stdout; exit 1 if there are any.");
   chk->add_option("FILE", file, "library file")->required();
 
+  auto* upg = app.add_subcommand("upgrade", "Migrate FILE to this program's schema version, keeping a "
+                                            "FILE.vN-backup copy first (read-only tools such as rb-paint "
+                                            "refuse an older file). Nothing else changes.");
+  upg->add_option("FILE", file, "library file")->required();
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -207,6 +212,16 @@ int main(int argc, char** argv) {
     if (*list) return cmdList(file);
     if (*info) return cmdInfo(file, medium);
     if (*chk) return cmdCheck(file);
+    if (*upg) {
+      auto lib = db::Library::open(file);
+      if (lib.openedVersion() == lib.userVersion()) {
+        std::cout << file << ": already at schema version " << lib.userVersion() << "\n";
+      } else {
+        std::cout << file << ": upgraded from schema version " << lib.openedVersion() << " to " << lib.userVersion()
+                  << " (the old file is kept as " << file << ".v" << lib.openedVersion() << "-backup)\n";
+      }
+      return 0;
+    }
     if (*ren) {
       auto lib = db::Library::open(file);
       lib.renameMedium(mediumByName(lib, medium).id, new_name);

@@ -16,7 +16,7 @@ gtest_discover_tests(db_tests TEST_PREFIX "db." DISCOVERY_TIMEOUT 60)
 
 # rb-media CLI smoke tests: exit codes and output of each subcommand on fixture libraries.
 add_executable(db_make_cli_fixture make_cli_fixture.cpp test_main_helpers.cpp)
-target_include_directories(db_make_cli_fixture PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(db_make_cli_fixture PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/../../db/src)
 target_link_libraries(db_make_cli_fixture PRIVATE realbrush::db SQLite::SQLite3 opencv_imgcodecs)
 set(RB_CLI_DIR ${CMAKE_CURRENT_BINARY_DIR}/cli)
 add_test(NAME db.cli.fixture COMMAND db_make_cli_fixture ${RB_CLI_DIR})
@@ -57,6 +57,17 @@ rb_media_test(export_writes_new_file 0 export ${RB_CLI_DIR}/good.rblib oil ${RB_
 set_tests_properties(db.cli.export_writes_new_file PROPERTIES DEPENDS "db.cli.delete_without_yes_refuses")
 rb_media_test(export_to_existing_fails 1 export ${RB_CLI_DIR}/good.rblib oil ${RB_CLI_DIR}/other.rblib
               ERR "already exists")
+# An older file: read-only tools name the upgrade; upgrade migrates it once, then says so.
+rb_media_test(list_of_older_library_names_the_upgrade 1 list ${RB_CLI_DIR}/old.rblib
+              ERR "old.rblib: schema version [0-9]+ is older than [0-9]+. run 'rb-media upgrade .*old.rblib' once")
+rb_media_test(upgrade_migrates_an_older_library 0 upgrade ${RB_CLI_DIR}/old.rblib
+              OUT "old.rblib: upgraded from schema version [0-9]+ to [0-9]+ \\(the old file is kept as .*old.rblib.v[0-9]+-backup\\)")
+set_tests_properties(db.cli.upgrade_migrates_an_older_library PROPERTIES DEPENDS db.cli.list_of_older_library_names_the_upgrade)
+rb_media_test(upgrade_twice_says_it_is_current 0 upgrade ${RB_CLI_DIR}/old.rblib OUT "already at schema version [0-9]+")
+set_tests_properties(db.cli.upgrade_twice_says_it_is_current PROPERTIES DEPENDS db.cli.upgrade_migrates_an_older_library)
+rb_media_test(list_after_upgrade_works 0 list ${RB_CLI_DIR}/old.rblib)
+set_tests_properties(db.cli.list_after_upgrade_works PROPERTIES DEPENDS db.cli.upgrade_twice_says_it_is_current)
+
 # Mutating commands run on a copy made by the fixture step, in order.
 rb_media_test(import_with_rename_merges 0 import ${RB_CLI_DIR}/good.rblib ${RB_CLI_DIR}/other.rblib --rename
               OUT "imported 'oil \\(2\\)'")

@@ -1,8 +1,10 @@
 // Writes the libraries the rb-media CLI tests run against: good.rblib (two media with known
-// counts) and broken.rblib (one derived image blob that does not decode).
+// counts), broken.rblib (one derived image blob that does not decode) and old.rblib (empty,
+// one schema version behind, as the previous release's SQL made it).
 #include <iostream>
 
 #include "helpers.hpp"
+#include "migrations.hpp"
 #include "realbrush/db/library.hpp"
 
 using namespace realbrush::db;
@@ -14,8 +16,9 @@ int main(int argc, char** argv) {
   }
   std::filesystem::path dir = argv[1];
   std::filesystem::create_directories(dir);
-  for (const char* f : {"good.rblib", "broken.rblib", "out.rblib", "other.rblib", "new.rblib"})
+  for (const char* f : {"good.rblib", "broken.rblib", "out.rblib", "other.rblib", "new.rblib", "old.rblib"})
     for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(dir / (std::string(f) + suffix));
+  for (int v = 1; v < schemaVersion(); ++v) std::filesystem::remove(dir / ("old.rblib.v" + std::to_string(v) + "-backup"));
   try {
     for (const char* name : {"good.rblib", "broken.rblib"}) {
       auto lib = Library::create(dir / name);
@@ -46,5 +49,11 @@ int main(int argc, char** argv) {
     hex += h;
   }
   rbtest::rawExec(dir / "broken.rblib", "UPDATE derived SET image = x'" + hex + "' WHERE exemplar_id = 2");
+  // The previous schema version, made with that version's SQL.
+  std::string sql = "PRAGMA application_id = 1380086348;";  // 0x5242724C, "RBrL"
+  const int old_version = schemaVersion() - 1;
+  for (int v = 1; v <= old_version; ++v) sql += detail::migrations()[static_cast<std::size_t>(v - 1)].sql;
+  sql += "PRAGMA user_version = " + std::to_string(old_version) + ";";
+  rbtest::rawExec(dir / "old.rblib", sql);
   return 0;
 }

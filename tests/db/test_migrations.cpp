@@ -110,7 +110,21 @@ TEST(Migrations, ReadOnlyOpenOfAnOlderFileAsksForAMigration) {
     FAIL() << "opened";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("v1.rblib: schema version 1 is older than"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("run 'rb-media upgrade "), std::string::npos) << "names the way out: " << e.what();
   }
+}
+
+TEST(Migrations, OpenedVersionSaysWhatTheFileWasBeforeThisOpenMigratedIt) {
+  TempDir dir;
+  makeOldLibrary(dir / "old.rblib", 1);
+  {
+    Library lib = Library::open(dir / "old.rblib");
+    EXPECT_EQ(lib.openedVersion(), 1);
+    EXPECT_EQ(lib.userVersion(), schemaVersion());
+  }
+  Library again = Library::open(dir / "old.rblib", OpenMode::ReadOnly);
+  EXPECT_EQ(again.openedVersion(), schemaVersion());
+  EXPECT_EQ(again.userVersion(), schemaVersion());
 }
 
 TEST(Migrations, ANewerFileIsRefusedNamingTheFileAndBothVersions) {

@@ -61,6 +61,9 @@ class Library {
 
   const std::filesystem::path& file() const;
   int userVersion() const;
+  /// The file's schema version when it was opened: below userVersion() when this open
+  /// migrated it (read-write opens migrate older files, after a FILE.vN-backup copy).
+  int openedVersion() const;
 
   /// Runs fn inside one transaction (BEGIN IMMEDIATE ... COMMIT, ROLLBACK on exception).
   /// Every mutating call below opens its own transaction unless already inside one, so a
