@@ -105,15 +105,14 @@ cv::Point2f translationOf(const std::array<double, 9>& h) {
   return {static_cast<float>(h[2] / w), static_cast<float>(h[5] / w)};
 }
 
-cv::Mat smoothedLightness(const cv::Mat& photo, const cv::Rect& area) {
+cv::Mat smoothedLightness(const cv::Mat& photo, const cv::Rect& area, double* auto_threshold) {
   const cv::Mat L = annotate::lightnessOf(annotate::flatField(photo, area));
+  // As extraction does: the automatic threshold from the unsmoothed lightness, the mask
+  // from the smoothed one.
+  if (auto_threshold) *auto_threshold = L.empty() ? 50 : annotate::autoMaskThreshold(L);
   cv::Mat Ls;
   cv::GaussianBlur(L, Ls, cv::Size(0, 0), 0.8);
   return Ls;
-}
-
-double autoThreshold(const cv::Mat& lightness) {
-  return lightness.empty() ? 50 : annotate::autoMaskThreshold(lightness);
 }
 
 cv::Mat thresholdMask(const cv::Mat& lightness, double threshold) {

@@ -810,8 +810,7 @@ void StudioWindow::startPrepare(bool with_overlay) {
         }
       }
       if (in->region.width >= 8 && in->region.height >= 8) {
-        in->lightness = smoothedLightness(in->photo, in->region);
-        in->auto_threshold = studio::autoThreshold(in->lightness);
+        in->lightness = smoothedLightness(in->photo, in->region, &in->auto_threshold);
       }
       if (with_overlay) in->overlay = annotate::renderOverlay(*lib, ex_id);
     } catch (const std::exception& e) {

@@ -16,6 +16,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "realbrush/annotate/extract.hpp"
 #include "realbrush/db/library.hpp"
 #include "realbrush/runtime/exemplar_data.hpp"
 #include "realbrush/studio/studio_window.hpp"
@@ -183,6 +184,14 @@ TEST_F(StudioOnSyntheticLibrary, ThresholdSliderChangesTheMaskShownAndUndoRestor
   EXPECT_FALSE(win_->marks().mask_threshold.has_value());
   QSlider* s = win_->thresholdSlider();
   EXPECT_NEAR(s->value() / 2.0, win_->autoThreshold(), 0.5);
+  {
+    // The automatic threshold shown is the one extraction uses.
+    db::Library lib = db::Library::open(lib_.file, db::OpenMode::ReadOnly);
+    const db::Exemplar e = lib.exemplar(lib_.first);
+    db::Annotation a = e.annotation;
+    a.spine = {lib_.true_spine.front(), lib_.true_spine[50], lib_.true_spine.back()};
+    EXPECT_DOUBLE_EQ(win_->autoThreshold(), annotate::extractShape(lib.decodeCapture(e.capture_id), a).threshold);
+  }
 
   s->setValue(10 * 2);  // L* 10: darker than the stroke
   ASSERT_TRUE(win_->marks().mask_threshold.has_value());

@@ -62,12 +62,10 @@ Marks marksOf(const db::Annotation& a);
 db::Annotation withMarks(db::Annotation a, const Marks& m);
 
 /// The lightness the mask is thresholded on, as extraction computes it: flat-fielded L*
-/// of `area` of the photo, smoothed by the same 0.8 px blur (annotate/src/shape.cpp).
-cv::Mat smoothedLightness(const cv::Mat& photo, const cv::Rect& area);
-/// The automatic threshold extraction uses when the annotation sets none
-/// (annotate::autoMaskThreshold), 50 for an empty image. Extraction computes it on the
-/// unsmoothed lightness, which this differs from by a blur (< 0.5 L* on the samples).
-double autoThreshold(const cv::Mat& lightness);
+/// of `area` of the photo, smoothed by the same 0.8 px blur (annotate/src/shape.cpp); and
+/// into *auto_threshold the automatic threshold extraction uses when the annotation sets
+/// none (annotate::autoMaskThreshold of the unsmoothed lightness, as extraction).
+cv::Mat smoothedLightness(const cv::Mat& photo, const cv::Rect& area, double* auto_threshold = nullptr);
 /// Pixels darker than the threshold (CV_8UC1 0/255): the raw mask before component selection.
 cv::Mat thresholdMask(const cv::Mat& lightness, double threshold);
 /// The connected component of the mask (after a 3x3 opening, as extraction does) that most of
