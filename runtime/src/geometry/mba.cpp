@@ -44,17 +44,6 @@ Surface::Surface(cv::Point2f origin, float cell, int m, int n)
 
 float Surface::operator()(float x, float y) const { return at(tap(x, y)); }
 
-void Surface::fit(const std::vector<ScatteredPoint>& pts) {
-  std::vector<cv::Point2f> at(pts.size());
-  std::vector<float> z(pts.size());
-  for (size_t k = 0; k < pts.size(); ++k) {
-    at[k] = {pts[k].x, pts[k].y};
-    z[k] = pts[k].z;
-  }
-  std::vector<Surface*> one{this};
-  fitChannels(one, at, {&z});
-}
-
 void fitChannels(const std::vector<Surface*>& s, const std::vector<cv::Point2f>& at,
                  const std::vector<const std::vector<float>*>& z) {
   const Surface& lattice = *s.front();

@@ -38,8 +38,6 @@ class Surface {
   Surface cropped(int m, int n) const;
   /// Adds another surface's control points (same lattice).
   void add(const Surface& o);
-  /// One B-spline approximation (BA) pass: control points fitted to the points.
-  void fit(const std::vector<ScatteredPoint>& pts);
   /// Evaluates at every pixel centre (x0 + c, y0 + r) of a size, CV_32FC1.
   cv::Mat evaluateGrid(cv::Point2f tl, cv::Size size) const;
 

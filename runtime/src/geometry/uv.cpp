@@ -24,14 +24,25 @@ struct OutlinePoint {
   int cap;
 };
 
+/// Constraint points for the u,v fit: u and v are fitted at the same points (one MBA fit of
+/// both channels), so they are kept as one list of points with two values each.
+struct Constraints {
+  std::vector<cv::Point2f> at;
+  std::vector<std::vector<float>> value{{}, {}};  ///< [0] u, [1] v
+  void add(cv::Point2f p, float u, float v) {
+    at.push_back(p);
+    value[0].push_back(u);
+    value[1].push_back(v);
+  }
+};
+
 /// Constraints for the domain pixels the sample quads do not cover (a ragged outline bulges
 /// between rib ends, a footprint runs on past an end rib): without them the B-spline fit
 /// drifts where it has no data and folds. Each such pixel takes the nearest quad-border
 /// point's u,v, pushed beyond the border (|v| > 1 past the outline, u past 0 or 1 past an
 /// end rib), so that the clamped output is flat there and the fit stays monotone across.
 void addBeyondOutline(const Vectorization& vec, const cv::Mat& domain, const cv::Rect& bbox,
-                      std::vector<OutlinePoint>& outline, std::vector<mba::ScatteredPoint>& pu,
-                      std::vector<mba::ScatteredPoint>& pv) {
+                      std::vector<OutlinePoint>& outline, Constraints& pts) {
   if (bbox.empty()) return;
   const size_t n = vec.samples.size();
   const double length = std::max(1.0, vec.length());
@@ -81,9 +92,7 @@ void addBeyondOutline(const Vectorization& vec, const cv::Mat& domain, const cv:
       float u = o.u, v = o.v;
       if (o.cap != 0) u += static_cast<float>(o.cap * ds[x] / length);
       else v = o.v * (1.0f + ds[x] / std::max(o.rib, 2.0f));
-      const float px = float(x + bbox.x), py = float(y + bbox.y);
-      pu.push_back({px, py, u});
-      pv.push_back({px, py, v});
+      pts.add({float(x + bbox.x), float(y + bbox.y)}, u, v);
     }
   }
 }
@@ -96,12 +105,8 @@ cv::Mat computeUV(const Vectorization& vec, const cv::Mat& domain, const UVParam
   const float step = params.rib_step > 0.1f ? params.rib_step : 0.1f;
 
   // Constraint points: spine (v = 0), along each rib (v linear), outline (v = -1 / +1).
-  std::vector<mba::ScatteredPoint> pu, pv;
+  Constraints pts;
   std::vector<OutlinePoint> outline;
-  auto add = [&](cv::Point2f p, float u, float v) {
-    pu.push_back({p.x, p.y, u});
-    pv.push_back({p.x, p.y, v});
-  };
   // Constraint ribs: the samples' own ribs plus ribs interpolated between neighbours (the
   // bilinear quad between two samples), one every `step` px, so that the fit is pinned down
   // everywhere the ribs reach, including the fans at the tips.
@@ -114,9 +119,9 @@ cv::Mat computeUV(const Vectorization& vec, const cv::Mat& domain, const UVParam
     for (int j = 1; j <= k; ++j) {
       const float t = j * step / len;
       if (t >= 1.0f) break;
-      add(x + t * (end - x), u, sign * t);
+      pts.add(x + t * (end - x), u, sign * t);
     }
-    add(end, u, sign);
+    pts.add(end, u, sign);
     outline.push_back({end, u, sign, len, 0});
   };
   const size_t n = vec.samples.size();
@@ -130,7 +135,7 @@ cv::Mat computeUV(const Vectorization& vec, const cv::Mat& domain, const UVParam
       const float s = float(k) / ns;
       const cv::Point2f x = (1 - s) * a.x + s * b.x;
       const float u = (1 - s) * vec.u[i] + s * vec.u[i + 1];
-      add(x, u, 0.0f);
+      pts.add(x, u, 0.0f);
       addRib(x, (1 - s) * a.l + s * b.l, u, -1.0f);
       addRib(x, (1 - s) * a.r + s * b.r, u, 1.0f);
     }
@@ -163,34 +168,26 @@ cv::Mat computeUV(const Vectorization& vec, const cv::Mat& domain, const UVParam
         if (along < step) continue;
         const float v = std::clamp(side / std::max(side > 0 ? hr : hl, 0.5f), -1.0f, 1.0f);
         const float u = vec.u[i] + static_cast<float>((end == 0 ? -along : along) / length);
-        add(p, u, v);
+        pts.add(p, u, v);
       }
     }
   }
 
   cv::Rect bbox = cv::boundingRect(domain);
-  addBeyondOutline(vec, domain, bbox, outline, pu, pv);
+  addBeyondOutline(vec, domain, bbox, outline, pts);
   cv::Rect2f dom(bbox.x, bbox.y, bbox.width, bbox.height);
-  for (const auto& p : pu) {
+  for (const auto& p : pts.at) {
     dom.x = std::min(dom.x, p.x); dom.y = std::min(dom.y, p.y);
   }
   float x1 = bbox.x + bbox.width, y1 = bbox.y + bbox.height;
-  for (const auto& p : pu) { x1 = std::max(x1, p.x + 1); y1 = std::max(y1, p.y + 1); }
+  for (const auto& p : pts.at) { x1 = std::max(x1, p.x + 1); y1 = std::max(y1, p.y + 1); }
   dom.width = x1 - dom.x;
   dom.height = y1 - dom.y;
 
   mba::Params mp;
   mp.levels = params.levels;
   mp.max_fine_cell = params.max_fine_cell;
-  // u and v share their points: one fit of both channels.
-  std::vector<cv::Point2f> at(pu.size());
-  std::vector<std::vector<float>> uvz(2, std::vector<float>(pu.size()));
-  for (size_t k = 0; k < pu.size(); ++k) {
-    at[k] = {pu[k].x, pu[k].y};
-    uvz[0][k] = pu[k].z;
-    uvz[1][k] = pv[k].z;
-  }
-  const std::vector<mba::Surface> fit = mba::approximate(at, uvz, dom, mp);
+  const std::vector<mba::Surface> fit = mba::approximate(pts.at, pts.value, dom, mp);
   const mba::Surface& su = fit[0];
   const mba::Surface& sv = fit[1];
 
