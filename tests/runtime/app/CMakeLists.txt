@@ -8,7 +8,7 @@ if(TARGET realbrush_app AND Qt6Test_FOUND)
   target_link_libraries(app_test_support PUBLIC realbrush::app Qt6::Test GTest::gtest opencv_imgproc)
 
   # On the synthetic test media, in memory: needs no fixture.
-  add_executable(app_tests app_synthetic_test.cpp app_zoom_test.cpp ${PROJECT_SOURCE_DIR}/tests/runtime/synthesis/synthetic_media.cpp)
+  add_executable(app_tests app_synthetic_test.cpp app_zoom_test.cpp synthetic_library.cpp ${PROJECT_SOURCE_DIR}/tests/runtime/synthesis/synthetic_media.cpp)
   target_include_directories(app_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/runtime/synthesis
                              ${PROJECT_SOURCE_DIR}/runtime/src/synthesis)
   target_link_libraries(app_tests PRIVATE app_test_support opencv_imgcodecs)

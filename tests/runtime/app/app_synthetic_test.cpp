@@ -17,7 +17,7 @@
 #include "app_test_support.hpp"
 #include "realbrush/app/canvas_view.hpp"
 #include "realbrush/app/main_window.hpp"
-#include "synthetic_media.hpp"
+#include "synthetic_library.hpp"
 
 namespace fs = std::filesystem;
 using namespace realbrush;
@@ -27,17 +27,10 @@ using test::segment;
 
 namespace {
 
-std::shared_ptr<runtime::LibraryIndex> syntheticLibrary() {
-  // Indexed once: the synthetic set takes a moment to vectorize.
-  static const runtime::MediumIndex medium = test::indexOf(test::syntheticSet(), "synthetic");
-  std::vector<runtime::MediumIndex> media{medium};
-  return std::make_shared<runtime::LibraryIndex>(std::move(media));
-}
-
 struct Window {
   MainWindow win{cv::Size(480, 320)};
   Window() {
-    win.setLibrary(app::describeLibrary(syntheticLibrary(), "synthetic (in memory)"));
+    win.setLibrary(app::describeLibrary(test::syntheticLibrary(), "synthetic (in memory)"));
     win.show();
     EXPECT_TRUE(QTest::qWaitForWindowExposed(&win));
   }

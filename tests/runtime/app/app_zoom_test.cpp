@@ -31,7 +31,7 @@
 #include "app_test_support.hpp"
 #include "realbrush/app/canvas_view.hpp"
 #include "realbrush/app/main_window.hpp"
-#include "synthetic_media.hpp"
+#include "synthetic_library.hpp"
 
 using namespace realbrush;
 using app::CanvasView;
@@ -40,18 +40,12 @@ using test::segment;
 
 namespace {
 
-std::shared_ptr<runtime::LibraryIndex> syntheticLibrary() {
-  static const runtime::MediumIndex medium = test::indexOf(test::syntheticSet(), "synthetic");
-  std::vector<runtime::MediumIndex> media{medium};
-  return std::make_shared<runtime::LibraryIndex>(std::move(media));
-}
-
 struct Zoomed {
   MainWindow win;
   CanvasView* view;
   QScrollArea* area;
   Zoomed(cv::Size canvas, QSize window) : win(canvas) {
-    win.setLibrary(app::describeLibrary(syntheticLibrary(), "synthetic (in memory)"));
+    win.setLibrary(app::describeLibrary(test::syntheticLibrary(), "synthetic (in memory)"));
     win.resize(window);
     win.show();
     EXPECT_TRUE(QTest::qWaitForWindowExposed(&win));
