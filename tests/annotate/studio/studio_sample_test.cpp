@@ -55,21 +55,29 @@ bool extract(StudioWindow& w) {
   return done.wait(120000) && done.takeFirst().at(0).toBool();
 }
 
+/// Each test works on its own copy of the sample library, open in a shown window.
+class StudioOnSampleLibrary : public ::testing::Test {
+ protected:
+  void openCopy(const std::string& copy_name) {
+    const fs::path src = samplesLibrary();
+    ASSERT_TRUE(fs::exists(src)) << "REALBRUSH_SAMPLES_DIR/samples.rblib (fixture sample_library) missing: " << src;
+    file = test::copyLibrary(src, copy_name);
+    win.resize(1500, 950);
+    win.show();
+    ASSERT_TRUE(QTest::qWaitForWindowExposed(&win));
+    QElapsedTimer t;
+    t.start();
+    ASSERT_TRUE(win.openLibrary(q(file))) << win.lastMessage().toStdString();
+    std::printf("[studio] opened %s in %lld ms\n", src.filename().c_str(), static_cast<long long>(t.elapsed()));
+  }
+  StudioWindow win;
+  fs::path file;
+};
+
 }  // namespace
 
-TEST(StudioOnSampleLibrary, ShapeSpineDrawnSavedExtractedAndAPairsBackgroundSpine) {
-  const fs::path src = samplesLibrary();
-  ASSERT_TRUE(fs::exists(src)) << "REALBRUSH_SAMPLES_DIR/samples.rblib (fixture sample_library) missing: " << src;
-  const fs::path file = test::copyLibrary(src, "samples_copy");
-
-  StudioWindow win;
-  win.resize(1500, 950);
-  win.show();
-  ASSERT_TRUE(QTest::qWaitForWindowExposed(&win));
-  QElapsedTimer t;
-  t.start();
-  ASSERT_TRUE(win.openLibrary(q(file))) << win.lastMessage().toStdString();
-  std::printf("[studio] opened %s in %lld ms\n", src.filename().c_str(), static_cast<long long>(t.elapsed()));
+TEST_F(StudioOnSampleLibrary, ShapeSpineDrawnSavedExtractedAndAPairsBackgroundSpine) {
+  ASSERT_NO_FATAL_FAILURE(openCopy("samples_copy"));
 
   // A shape: redraw its spine through the sample's own rough spine, 12 px apart.
   const std::int64_t shape = show(win, "oil", "oil-shape-00");
@@ -130,15 +138,8 @@ TEST(StudioOnSampleLibrary, ShapeSpineDrawnSavedExtractedAndAPairsBackgroundSpin
 // A smear pair: F painted out in a spot after extraction (the brush starts from the
 // extracted F), the before photo dragged and nudged into a manual alignment, which the next
 // extraction uses; Reset goes back to automatic.
-TEST(StudioOnSampleLibrary, PairForegroundPaintedOutAndBeforePhotoAlignedByHand) {
-  const fs::path src = samplesLibrary();
-  ASSERT_TRUE(fs::exists(src)) << "REALBRUSH_SAMPLES_DIR/samples.rblib (fixture sample_library) missing: " << src;
-  const fs::path file = test::copyLibrary(src, "samples_copy_pair");
-  StudioWindow win;
-  win.resize(1500, 950);
-  win.show();
-  ASSERT_TRUE(QTest::qWaitForWindowExposed(&win));
-  ASSERT_TRUE(win.openLibrary(q(file))) << win.lastMessage().toStdString();
+TEST_F(StudioOnSampleLibrary, PairForegroundPaintedOutAndBeforePhotoAlignedByHand) {
+  ASSERT_NO_FATAL_FAILURE(openCopy("samples_copy_pair"));
   const std::int64_t id = show(win, "oil", "oil-smear-00");
   ASSERT_NE(id, 0) << win.lastMessage().toStdString();
   ASSERT_TRUE(extract(win)) << win.resultText().toStdString();
@@ -251,15 +252,8 @@ TEST(StudioOnSampleLibrary, PairForegroundPaintedOutAndBeforePhotoAlignedByHand)
 
 // A sample smudge: the footprint control's value moves where the extracted F's trail ends
 // (a higher density, a shorter trail: fewer F pixels, none outside the default's F grown).
-TEST(StudioOnSampleLibrary, SmudgeFootprintDensityShortensTheExtractedTrail) {
-  const fs::path src = samplesLibrary();
-  ASSERT_TRUE(fs::exists(src)) << "REALBRUSH_SAMPLES_DIR/samples.rblib (fixture sample_library) missing: " << src;
-  const fs::path file = test::copyLibrary(src, "samples_copy_smudge");
-  StudioWindow win;
-  win.resize(1500, 950);
-  win.show();
-  ASSERT_TRUE(QTest::qWaitForWindowExposed(&win));
-  ASSERT_TRUE(win.openLibrary(q(file))) << win.lastMessage().toStdString();
+TEST_F(StudioOnSampleLibrary, SmudgeFootprintDensityShortensTheExtractedTrail) {
+  ASSERT_NO_FATAL_FAILURE(openCopy("samples_copy_smudge"));
   const std::int64_t id = show(win, "oil", "oil-smudge-00");
   ASSERT_NE(id, 0) << win.lastMessage().toStdString();
   ASSERT_TRUE(win.footprintGroup()->isVisible());
