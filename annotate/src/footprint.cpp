@@ -14,20 +14,13 @@
 
 namespace realbrush::annotate::detail {
 
-namespace {
-
 cv::Vec3f opticalDensity(const cv::Vec3f& c) {
   cv::Vec3f od;
   for (int k = 0; k < 3; ++k) od[k] = -std::log(std::clamp(c[k], 0.02f, 1.5f));
   return od;
 }
 
-cv::Vec3f drop(const cv::Vec3f& c) { return cv::Vec3f(1, 1, 1) - c; }
-
-float cosine(const cv::Vec3f& a, const cv::Vec3f& b) {
-  const float n = std::sqrt(a.dot(a) * b.dot(b));
-  return n > 1e-9f ? a.dot(b) / n : 1.0f;
-}
+namespace {
 
 float percentile(std::vector<float> v, double q) {
   if (v.empty()) return 0;
@@ -36,9 +29,9 @@ float percentile(std::vector<float> v, double q) {
   return v[k];
 }
 
-/// Per channel, the q-quantile of f(colour) over the pixels of `mask`.
-template <class F>
-cv::Vec3f quantileOver(const cv::Mat& colour, const cv::Mat& mask, double q, F f) {
+}  // namespace
+
+cv::Vec3f quantileOver(const cv::Mat& colour, const cv::Mat& mask, double q, cv::Vec3f (*f)(const cv::Vec3f&)) {
   std::vector<float> ch[3];
   for (int y = 0; y < colour.rows; ++y) {
     const cv::Vec3f* c = colour.ptr<cv::Vec3f>(y);
@@ -50,6 +43,15 @@ cv::Vec3f quantileOver(const cv::Mat& colour, const cv::Mat& mask, double q, F f
       }
   }
   return cv::Vec3f(percentile(ch[0], q), percentile(ch[1], q), percentile(ch[2], q));
+}
+
+namespace {
+
+cv::Vec3f drop(const cv::Vec3f& c) { return cv::Vec3f(1, 1, 1) - c; }
+
+float cosine(const cv::Vec3f& a, const cv::Vec3f& b) {
+  const float n = std::sqrt(a.dot(a) * b.dot(b));
+  return n > 1e-9f ? a.dot(b) / n : 1.0f;
 }
 
 /// Pigment density relative to B's full density under the medium's mixing law.

@@ -43,6 +43,12 @@ runtime::Polyline clipToSize(const runtime::Polyline& p, cv::Size size);
 std::string rectJson(const cv::Rect& r);
 cv::Mat toMask8(const cv::Mat& m);  ///< 0/255
 
+/// Optical density -ln(c) of a flat-fielded colour, per channel (c clamped to 0.02..1.5).
+cv::Vec3f opticalDensity(const cv::Vec3f& c);
+/// Per channel, the q-quantile of f(colour) over the pixels of `mask` (CV_32FC3 colour;
+/// 0 for an empty mask).
+cv::Vec3f quantileOver(const cv::Mat& colour, const cv::Mat& mask, double q, cv::Vec3f (*f)(const cv::Vec3f&));
+
 /// How a medium's pigment mixes with the paper, judged on light tints (footprint.cpp).
 struct PigmentLaw {
   bool subtractive = false;  ///< transparent (densities add) rather than opaque (covers paper)

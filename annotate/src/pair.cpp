@@ -46,24 +46,6 @@ void unmix(const cv::Mat& colour, const cv::Vec3f& kf, const cv::Vec3f& kb, cv::
   }
 }
 
-cv::Vec3f medianOD(const cv::Mat& colour, const cv::Mat& sel) {
-  std::vector<float> ch[3];
-  for (int y = 0; y < colour.rows; ++y) {
-    const cv::Vec3f* c = colour.ptr<cv::Vec3f>(y);
-    const uchar* s = sel.ptr<uchar>(y);
-    for (int x = 0; x < colour.cols; ++x)
-      if (s[x])
-        for (int k = 0; k < 3; ++k) ch[k].push_back(-std::log(std::max(c[x][k], 0.02f)));
-  }
-  cv::Vec3f out(0, 0, 0);
-  for (int k = 0; k < 3; ++k) {
-    if (ch[k].empty()) continue;
-    std::nth_element(ch[k].begin(), ch[k].begin() + static_cast<long>(ch[k].size() / 2), ch[k].end());
-    out[k] = ch[k][ch[k].size() / 2];
-  }
-  return out;
-}
-
 double medianOf(const cv::Mat& img, const cv::Mat& sel) {
   std::vector<float> v;
   for (int y = 0; y < img.rows; ++y) {
@@ -290,7 +272,8 @@ PairResult extractPair(const cv::Mat& photo_in, const cv::Mat& before_in, const 
     const cv::Mat red = paint & (redness > 0.4f), blue = paint & (redness < -0.4f);
     if (cv::countNonZero(red) < 20 || cv::countNonZero(blue) < 20)
       throw ExtractError("smear exemplar needs a red foreground over a blue background stroke");
-    const cv::Vec3f kf = medianOD(colour, red), kb = medianOD(colour, blue);
+    const cv::Vec3f kf = detail::quantileOver(colour, red, 0.5, detail::opticalDensity),
+                    kb = detail::quantileOver(colour, blue, 0.5, detail::opticalDensity);
     cv::Mat dfg, dbg;
     unmix(colour, kf, kb, dfg, dbg);
     cv::GaussianBlur(dfg, dfg, cv::Size(0, 0), 0.8);
