@@ -864,9 +864,9 @@ cv::Mat StudioWindow::layerMask(MaskLayer l) const {
   if (!over.empty()) return over;
   const cv::Rect& region = marks_.region;
   if (lightness_.empty() || lightness_region_ != (region & cv::Rect(0, 0, photo_.cols, photo_.rows))) return {};
-  const cv::Mat paint = thresholdMask(lightness_, threshold());
   switch (l) {
-    case MaskLayer::Shape: return refitMask(shapePreview(nullptr), lightness_region_, region);
+    case MaskLayer::Shape:
+      return refitMask(shapePreview(thresholdMask(lightness_, threshold()), nullptr), lightness_region_, region);
     case MaskLayer::Foreground:
     case MaskLayer::Background: {
       const cv::Mat& d = l == MaskLayer::Foreground ? derived_f_ : derived_b_;
@@ -874,7 +874,7 @@ cv::Mat StudioWindow::layerMask(MaskLayer l) const {
       // Not extracted: the thresholded paint the spine runs through (both strokes where they touch).
       runtime::Polyline local = marks_.of(l == MaskLayer::Foreground ? SpineTarget::Foreground : SpineTarget::Background);
       for (auto& p : local) p -= cv::Point2f(lightness_region_.tl());
-      return refitMask(strokeUnder(paint, local), lightness_region_, region);
+      return refitMask(strokeUnder(thresholdMask(lightness_, threshold()), local), lightness_region_, region);
     }
     case MaskLayer::Attenuation:
       if (!derived_att_.empty() && derived_att_.size() == derived_region_.size())
@@ -884,11 +884,10 @@ cv::Mat StudioWindow::layerMask(MaskLayer l) const {
   return {};
 }
 
-cv::Mat StudioWindow::shapePreview(QString* problem) const {
+cv::Mat StudioWindow::shapePreview(const cv::Mat& paint, QString* problem) const {
   // What extraction will keep of the threshold mask (the stroke under the spine, specks
   // dropped, close pieces joined), so the mask shown is the mask extracted. Where extraction
   // would refuse it, the raw threshold mask and the reason.
-  const cv::Mat paint = thresholdMask(lightness_, threshold());
   runtime::Polyline local = marks_.spine;
   for (auto& p : local) p -= cv::Point2f(lightness_region_.tl());
   try {
@@ -906,13 +905,17 @@ void StudioWindow::refreshMask() {
   const cv::Point at = marks_.region.tl();
   std::vector<Tint> tints;
   cv::Mat cyan;
+  cv::Mat shape_preview;  // a shape's mask as shown, also the brush's start (computed once)
   if (!current_ || !ready) {
     view_->setMask(cv::Mat(), {0, 0});
   } else if (!pair) {
     // A shape's override replaces the threshold mask entirely (extraction ignores the threshold).
     shape_mask_problem_.clear();
     if (!marks_.mask.empty()) view_->setMask(marks_.mask, at);
-    else view_->setMask(shapePreview(&shape_mask_problem_), lightness_region_.tl());
+    else {
+      shape_preview = shapePreview(thresholdMask(lightness_, threshold()), &shape_mask_problem_);
+      view_->setMask(shape_preview, lightness_region_.tl());
+    }
   } else {
     // F and B as far as known: painted, else extracted, else (being painted) the start.
     for (MaskLayer l : {MaskLayer::Background, MaskLayer::Foreground}) {
@@ -928,8 +931,14 @@ void StudioWindow::refreshMask() {
     else view_->setMask(cv::Mat(), {0, 0});
   }
   view_->setTints(std::move(tints));
-  if (ready) view_->setBrushMask(layerMask(mask_layer_), at, tintOf(mask_layer_), mask_layer_ == MaskLayer::Attenuation);
-  else view_->setBrushMask(cv::Mat(), at, tintOf(mask_layer_), false);
+  if (ready) {
+    const cv::Mat brush = mask_layer_ == MaskLayer::Shape && !shape_preview.empty()
+                              ? refitMask(shape_preview, lightness_region_, marks_.region)
+                              : layerMask(mask_layer_);
+    view_->setBrushMask(brush, at, tintOf(mask_layer_), mask_layer_ == MaskLayer::Attenuation);
+  } else {
+    view_->setBrushMask(cv::Mat(), at, tintOf(mask_layer_), false);
+  }
   view_->setBeforeOffset(beforeOffset());
 }
 

@@ -149,8 +149,9 @@ class StudioWindow : public QMainWindow {
   void onPrepared();
   void onExtracted();
   void refreshMask();
-  /// A shape's mask as extraction will keep it from the threshold mask (see refreshMask).
-  cv::Mat shapePreview(QString* problem) const;
+  /// A shape's mask as extraction will keep it of the threshold mask `paint` (lightness
+  /// region px); where extraction would refuse it, `paint` and the reason in *problem.
+  cv::Mat shapePreview(const cv::Mat& paint, QString* problem) const;
   void onMaskPainted(const cv::Mat& mask, bool erased);
   void onBeforeMoved(cv::Point2f offset, bool nudged);
   void updateControls();
