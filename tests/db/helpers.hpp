@@ -46,6 +46,9 @@ std::vector<std::uint8_t> readFile(const std::filesystem::path& p);
 void writeFile(const std::filesystem::path& p, const std::vector<std::uint8_t>& bytes);
 /// Runs sqlite SQL directly on a file (no RealBrush checks): for building hostile fixtures.
 void rawExec(const std::filesystem::path& file, const std::string& sql);
+/// A library file at schema `version`, made with the SQL of steps 1..version as an older
+/// build did (empty; application_id set).
+void makeOldLibrary(const std::filesystem::path& file, int version);
 /// A small library: one medium "oil" with one capture and a shape exemplar.
 struct Small {
   std::int64_t medium = 0, capture = 0, exemplar = 0;

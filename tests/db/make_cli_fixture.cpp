@@ -4,7 +4,6 @@
 #include <iostream>
 
 #include "helpers.hpp"
-#include "migrations.hpp"
 #include "realbrush/db/library.hpp"
 
 using namespace realbrush::db;
@@ -50,10 +49,6 @@ int main(int argc, char** argv) {
   }
   rbtest::rawExec(dir / "broken.rblib", "UPDATE derived SET image = x'" + hex + "' WHERE exemplar_id = 2");
   // The previous schema version, made with that version's SQL.
-  std::string sql = "PRAGMA application_id = 1380086348;";  // 0x5242724C, "RBrL"
-  const int old_version = schemaVersion() - 1;
-  for (int v = 1; v <= old_version; ++v) sql += detail::migrations()[static_cast<std::size_t>(v - 1)].sql;
-  sql += "PRAGMA user_version = " + std::to_string(old_version) + ";";
-  rbtest::rawExec(dir / "old.rblib", sql);
+  rbtest::makeOldLibrary(dir / "old.rblib", schemaVersion() - 1);
   return 0;
 }

@@ -8,6 +8,9 @@
 #include <sqlite3.h>
 #include <stdlib.h>
 
+#include "library_impl.hpp"
+#include "migrations.hpp"
+
 namespace rbtest {
 
 TempDir::TempDir() {
@@ -54,6 +57,14 @@ void rawExec(const std::filesystem::path& file, const std::string& sql) {
   sqlite3_free(err);
   sqlite3_close(db);
   if (rc != SQLITE_OK) throw std::runtime_error("rawExec: " + msg);
+}
+
+void makeOldLibrary(const std::filesystem::path& file, int version) {
+  namespace detail = realbrush::db::detail;
+  std::string sql = "PRAGMA application_id = " + std::to_string(realbrush::db::kApplicationId) + ";";
+  for (int v = 1; v <= version; ++v) sql += detail::migrations()[static_cast<std::size_t>(v - 1)].sql;
+  sql += "PRAGMA user_version = " + std::to_string(version) + ";";
+  rawExec(file, sql);
 }
 
 Small fillSmall(realbrush::db::Library& lib, const std::string& medium, std::uint64_t seed) {

@@ -16,16 +16,6 @@ using rbtest::TempDir;
 
 namespace {
 
-constexpr int kAppId = 0x5242724C;
-
-/// A file at schema `version`, made with the SQL of steps 1..version as an older build did.
-void makeOldLibrary(const std::filesystem::path& file, int version) {
-  std::string sql = "PRAGMA application_id = " + std::to_string(kAppId) + ";";
-  for (int v = 1; v <= version; ++v) sql += detail::migrations()[static_cast<std::size_t>(v - 1)].sql;
-  sql += "PRAGMA user_version = " + std::to_string(version) + ";";
-  rbtest::rawExec(file, sql);
-}
-
 std::vector<std::string> schemaRows(const std::filesystem::path& file) {
   sqlite3* db = nullptr;
   EXPECT_EQ(sqlite3_open_v2(file.c_str(), &db, SQLITE_OPEN_READONLY, nullptr), SQLITE_OK);
@@ -71,7 +61,7 @@ TEST(Migrations, EveryEarlierVersionMigratesToTheFreshSchemaKeepingItsData) {
   for (int v = 1; v < schemaVersion(); ++v) {
     SCOPED_TRACE("from version " + std::to_string(v));
     auto old = dir / ("v" + std::to_string(v) + ".rblib");
-    makeOldLibrary(old, v);
+    rbtest::makeOldLibrary(old, v);
     // Data as the old version wrote it (columns every version has).
     rbtest::rawExec(old,
                     "INSERT INTO media (id, name, description, created_at) VALUES (1, 'oil', 'd', 't');"
@@ -104,7 +94,7 @@ TEST(Migrations, EveryEarlierVersionMigratesToTheFreshSchemaKeepingItsData) {
 
 TEST(Migrations, ReadOnlyOpenOfAnOlderFileAsksForAMigration) {
   TempDir dir;
-  makeOldLibrary(dir / "v1.rblib", 1);
+  rbtest::makeOldLibrary(dir / "v1.rblib", 1);
   try {
     Library::open(dir / "v1.rblib", OpenMode::ReadOnly);
     FAIL() << "opened";
@@ -116,7 +106,7 @@ TEST(Migrations, ReadOnlyOpenOfAnOlderFileAsksForAMigration) {
 
 TEST(Migrations, OpenedVersionSaysWhatTheFileWasBeforeThisOpenMigratedIt) {
   TempDir dir;
-  makeOldLibrary(dir / "old.rblib", 1);
+  rbtest::makeOldLibrary(dir / "old.rblib", 1);
   {
     Library lib = Library::open(dir / "old.rblib");
     EXPECT_EQ(lib.openedVersion(), 1);
@@ -146,7 +136,7 @@ TEST(Migrations, ANewerFileIsRefusedNamingTheFileAndBothVersions) {
 TEST(Migrations, AFailedStepRollsBackWholeAndLeavesThePreviousVersion) {
   TempDir dir;
   auto path = dir / "v1.rblib";
-  makeOldLibrary(path, 1);
+  rbtest::makeOldLibrary(path, 1);
   // Step 2 adds columns, then creates this index: a clashing name makes it fail part way.
   rbtest::rawExec(path, "CREATE TABLE captures_by_calibration (x)");
   {
@@ -176,7 +166,7 @@ TEST(Migrations, AFailedStepRollsBackWholeAndLeavesThePreviousVersion) {
 TEST(Migrations, ImportFromAnOlderFileMigratesAPrivateCopyAndLeavesTheFileAlone) {
   TempDir dir;
   auto old = dir / "v1.rblib";
-  makeOldLibrary(old, 1);
+  rbtest::makeOldLibrary(old, 1);
   rbtest::rawExec(old,
                   "INSERT INTO media (id, name, description, created_at) VALUES (1, 'oil', 'd', 't');"
                   "INSERT INTO captures (id, medium_id, bytes, sha256, format, width, height) VALUES "
