@@ -12,9 +12,15 @@
 
 namespace realbrush::runtime::detail {
 
-/// Shape features of a sample, rotation invariant: turning angle over a window, width,
-/// distances to the start and end (saturated). Scaled so one unit ~ one px of width error.
+/// Shape features of a sample, rotation invariant and scale free: turning angle over a
+/// window, width relative to the stroke's own median, distances to the start and end in
+/// samples (saturated). Samples are spaced a tenth of the stroke's rib width apart, so one
+/// step along an exemplar and one along a query cover the same share of a width.
 inline constexpr int kFeatureDims = 4;
+inline constexpr double kSamplesPerWidth = 10.0;
+/// The exemplar is sampled this far past its ribs (v beyond +-1): ragged edges and bristle
+/// trails outside the rib ends come along with the piece.
+inline constexpr float kVMargin = 1.25f;
 using Feature = std::array<float, kFeatureDims>;
 
 /// Matching samples of a stroke at fixed spacing, with ribs (x, l, r).
@@ -26,6 +32,8 @@ struct Samples {
   /// `length` is the unextended spine length. Endpoint features are measured from these.
   std::vector<float> arc;
   float length = 0;
+  float spacing = 4;     ///< px between samples
+  float ref_width = 1;   ///< the width that features are relative to (median paint width)
 };
 
 struct IndexedExemplar {
@@ -41,6 +49,13 @@ struct IndexedExemplar {
   float paint_fraction = 1.f;
   /// Per sample: paint extent |v| on the left and right (0.2..1); samples.width is paint width.
   std::vector<float> fraction_left, fraction_right;
+  /// Per sample: rib half lengths |l - x| and |r - x|, px. A query built from this piece
+  /// takes these (scaled), so the stroke keeps the exemplar's outline and taper.
+  std::vector<float> rib_left, rib_right;
+  /// The same over about half a width on either side: the outline's course, without its
+  /// raggedness (a query with explicit widths keeps only the raggedness, rib / course).
+  std::vector<float> course_left, course_right;
+  float median_rib_width = 1;  ///< px, |l - x| + |r - x|
 };
 
 struct KdTree;  // nanoflann, in library_index.cpp
@@ -57,14 +72,19 @@ struct IndexData {
   std::vector<std::pair<int, int>> points;
   std::vector<Feature> point_features;
   std::shared_ptr<KdTree> tree;
-  float endpoint_saturation = 40;  ///< px beyond which distance to an end stops mattering
+  float endpoint_saturation = 24;  ///< samples beyond which distance to an end stops mattering
+  /// Median relative paint width over the exemplars at j samples from the start / the end
+  /// (j = 0 is the first sample of the extension): the taper a query's end features see.
+  std::vector<float> taper_start, taper_end;
   /// k nearest tree points to f (indices into points).
   void knn(const Feature& f, int k, std::vector<std::uint32_t>& idx, std::vector<float>& d2) const;
 };
 
 /// Resamples a vectorization's samples to `spacing` px along the spine, extended at both
-/// ends by about a half width (the brush tip beyond the first and last rib).
-Samples resampleSamples(const std::vector<Sample>& in, double spacing, bool extend_ends);
+/// ends by `extension` px (the brush tip beyond the first and last rib).
+Samples resampleSamples(const std::vector<Sample>& in, double spacing, double extension);
+/// Sample spacing for a stroke whose median rib width is `rib_width` px.
+double spacingFor(double rib_width);
 /// An exemplar from decoded images (lightness L* CV_32FC1, mask CV_8UC1, crop frame).
 /// Throws GeometryError naming what is unusable.
 IndexedExemplar prepareFromImages(std::int64_t id, const std::string& name, const Vectorization& vec,
@@ -73,6 +93,9 @@ IndexedExemplar prepareFromImages(std::int64_t id, const std::string& name, cons
 std::shared_ptr<IndexData> finishIndex(std::shared_ptr<IndexData> d);
 
 /// Features of samples (fills feature); `saturation` as IndexData::endpoint_saturation.
-void computeFeatures(Samples& s, double spacing, float saturation, std::vector<float>* turning);
+/// Uses s.spacing and s.ref_width; `width_scale` (one per sample, or empty) multiplies the
+/// relative width (a query's end taper).
+void computeFeatures(Samples& s, float saturation, std::vector<float>* turning,
+                     const std::vector<float>& width_scale = {});
 
 }  // namespace realbrush::runtime::detail

@@ -52,19 +52,18 @@ cv::Point2f unit(cv::Point2f d) {
   const float n = std::hypot(d.x, d.y);
   return n > 1e-6f ? d * (1.f / n) : cv::Point2f(1, 0);
 }
-float halfWidth(const Sample& s) {
-  return 0.5f * (float(cv::norm(s.l - s.x)) + float(cv::norm(s.r - s.x)));
-}
 }  // namespace
 
-Samples resampleSamples(const std::vector<Sample>& in, double spacing, bool extend_ends) {
+double spacingFor(double rib_width) { return std::clamp(rib_width / kSamplesPerWidth, 1.5, 32.0); }
+
+Samples resampleSamples(const std::vector<Sample>& in, double spacing, double extension) {
   Samples out;
+  out.spacing = float(spacing);
   if (in.size() < 2) return out;
   std::vector<double> arc(in.size(), 0.0);
   for (std::size_t i = 1; i < in.size(); ++i) arc[i] = arc[i - 1] + cv::norm(in[i].x - in[i - 1].x);
   const double L = arc.back();
   if (L <= 1e-6) return out;
-  // Direction at each end over about two samples: a sample spacing of noise must not tilt it.
   const auto pointAt = [&](double s) {
     const auto it = std::upper_bound(arc.begin(), arc.end(), s);
     std::size_t k = static_cast<std::size_t>(std::max<std::ptrdiff_t>(0, (it - arc.begin()) - 1));
@@ -73,25 +72,21 @@ Samples resampleSamples(const std::vector<Sample>& in, double spacing, bool exte
     const float t = seg > 1e-9 ? float(std::clamp((s - arc[k]) / seg, 0.0, 1.0)) : 0.f;
     return Sample{lerp(in[k].x, in[k + 1].x, t), lerp(in[k].l, in[k + 1].l, t), lerp(in[k].r, in[k + 1].r, t)};
   };
+  // Direction at each end over about two samples: a sample spacing of noise must not tilt it.
   const double probe = std::min(L, 2.0 * spacing);
   const cv::Point2f t0 = unit(pointAt(probe).x - in.front().x);
   const cv::Point2f t1 = unit(in.back().x - pointAt(L - probe).x);
-  double e0 = 0, e1 = 0;
-  if (extend_ends) {
-    // The median half width, not the end ribs': exemplar tips taper, queries need not, and
-    // both must extend alike for their end features to agree.
-    std::vector<float> hw;
-    for (const Sample& s : in) hw.push_back(halfWidth(s));
-    std::nth_element(hw.begin(), hw.begin() + hw.size() / 2, hw.end());
-    e0 = e1 = std::clamp(double(hw[hw.size() / 2]), 2.0, 60.0);
-  }
-  const double total = L + e0 + e1;
-  const int n = std::max(2, static_cast<int>(std::lround(total / spacing)) + 1);
-  const double step = total / (n - 1);
+  // Extensions of a whole number of samples, the same for every stroke at one relative
+  // spacing, so that exemplar and query ends line up sample for sample.
+  const int ne = std::max(0, static_cast<int>(std::lround(extension / spacing)));
+  const double e = ne * spacing;
+  const int nm = std::max(1, static_cast<int>(std::lround(L / spacing)));
+  const int n = nm + 1 + 2 * ne;
+  const double step = L / nm;
   out.length = float(L);
   out.t.reserve(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i) {
-    const double s = -e0 + i * step;
+    const double s = i < ne ? -e + i * spacing : (i > ne + nm ? L + (i - ne - nm) * spacing : (i - ne) * step);
     Sample smp;
     if (s < 0) {
       const cv::Point2f off = t0 * float(s);
@@ -109,13 +104,17 @@ Samples resampleSamples(const std::vector<Sample>& in, double spacing, bool exte
   return out;
 }
 
-void computeFeatures(Samples& s, double /*spacing*/, float saturation, std::vector<float>* turning) {
+void computeFeatures(Samples& s, float saturation, std::vector<float>* turning,
+                     const std::vector<float>& width_scale) {
   const int n = static_cast<int>(s.t.size());
   constexpr int kWindow = 2;
-  constexpr float kTurnScale = 25.f;  // 0.2 rad over the window weighs like 5 px of width
-  constexpr float kEndScale = 0.5f;
+  constexpr float kTurnScale = 10.f;   // 0.2 rad over the window weighs like 2 units
+  constexpr float kWidthScale = 8.f;   // a quarter width off weighs 2 units
+  constexpr float kEndScale = 0.5f;    // per sample from an end
   s.feature.resize(static_cast<std::size_t>(n));
   if (turning) turning->resize(static_cast<std::size_t>(n));
+  const float inv_w = 1.f / std::max(1e-3f, s.ref_width);
+  const float inv_s = 1.f / std::max(1e-3f, s.spacing);
   for (int i = 0; i < n; ++i) {
     const cv::Point2f a = s.t[std::max(0, i - kWindow)].x, b = s.t[i].x,
                       c = s.t[std::min(n - 1, i + kWindow)].x;
@@ -123,10 +122,11 @@ void computeFeatures(Samples& s, double /*spacing*/, float saturation, std::vect
     float ang = 0;
     if (cv::norm(d1) > 1e-4 && cv::norm(d2) > 1e-4)
       ang = std::atan2(d1.x * d2.y - d1.y * d2.x, d1.x * d2.x + d1.y * d2.y);
-    // From the first and last rib, so extensions of different lengths still line up.
-    const float ds = std::clamp(s.arc[i], -saturation, saturation);
-    const float de = std::clamp(s.length - s.arc[i], -saturation, saturation);
-    s.feature[i] = {ang * kTurnScale, s.width[i], ds * kEndScale, de * kEndScale};
+    // From the first and last rib, in samples, so every stroke's ends line up.
+    const float ds = std::clamp(s.arc[i] * inv_s, -saturation, saturation);
+    const float de = std::clamp((s.length - s.arc[i]) * inv_s, -saturation, saturation);
+    const float w = s.width[i] * inv_w * (width_scale.empty() ? 1.f : width_scale[i]);
+    s.feature[i] = {ang * kTurnScale, w * kWidthScale, ds * kEndScale, de * kEndScale};
     if (turning) (*turning)[i] = ang;
   }
 }
@@ -204,20 +204,36 @@ IndexedExemplar prepareFromImages(std::int64_t id, const std::string& name, cons
                             std::to_string(L.cols) + "x" + std::to_string(L.rows) + " crop");
     }
   }
-  if (vec.length() < 3 * p.sample_spacing) throw GeometryError("spine shorter than three samples");
+  std::vector<float> rw = vec.widths();
+  std::nth_element(rw.begin(), rw.begin() + rw.size() / 2, rw.end());
+  const float rib_med = rw[rw.size() / 2];
+  if (rib_med < 1.f) throw GeometryError("median width under 1 px");
+  const double spacing = std::max(p.sample_spacing, spacingFor(rib_med));
+  if (vec.length() < 3 * spacing) throw GeometryError("spine shorter than three samples");
 
   IndexedExemplar x;
   x.summary.id = id;
   x.summary.name = name;
   x.summary.length = vec.length();
-  x.samples = resampleSamples(vec.samples, p.sample_spacing, true);
+  x.median_rib_width = rib_med;
+  x.samples = resampleSamples(vec.samples, spacing, 0.5 * rib_med);
   const int n = static_cast<int>(x.samples.t.size());
   if (n < 4) throw GeometryError("fewer than four matching samples");
-  std::vector<float> w = x.samples.width;
-  std::nth_element(w.begin(), w.begin() + w.size() / 2, w.end());
-  x.summary.median_width = w[w.size() / 2];
-  if (x.summary.median_width < 1.f) throw GeometryError("median width under 1 px");
-  if (x.summary.median_width > 400.f) throw GeometryError("median width over 400 px");
+  for (const Sample& t : x.samples.t) {
+    x.rib_left.push_back(float(cv::norm(t.l - t.x)));
+    x.rib_right.push_back(float(cv::norm(t.r - t.x)));
+  }
+  const int h = static_cast<int>(kSamplesPerWidth / 2);
+  for (const auto* rib : {&x.rib_left, &x.rib_right}) {
+    std::vector<float>& c = rib == &x.rib_left ? x.course_left : x.course_right;
+    c.resize(static_cast<std::size_t>(n));
+    for (int k = 0; k < n; ++k) {
+      double acc = 0;
+      int cnt = 0;
+      for (int j = std::max(0, k - h); j <= std::min(n - 1, k + h); ++j) acc += (*rib)[j], ++cnt;
+      c[k] = std::max(0.5f, float(acc / cnt));
+    }
+  }
 
   // Paper white and ink from the lightness statistics: paper = median outside the mask,
   // ink = 2nd percentile inside. Opacity 1 at the ink, 0 at the paper minus its noise.
@@ -242,13 +258,13 @@ IndexedExemplar prepareFromImages(std::int64_t id, const std::string& name, cons
   x.summary.ink_lightness = Li;
   const float white = Lp - float(std::min(2.0 * noise, 0.3 * (Lp - Li)));
 
-  // Inverse map: a grid over (sample index, v) holding the exemplar's pixels there.
-  const int R = std::max(1, static_cast<int>(std::lround(p.sample_spacing)));
+  // Inverse map: a grid over (sample index, v), v in -kVMargin..kVMargin, holding the
+  // exemplar's pixels there, about one texel per exemplar px so a 1-2 px dry gap survives.
+  const int R = std::clamp(static_cast<int>(std::lround(spacing)), 1, 32);
   x.texels_per_sample = R;
   float max_hw = 0;
-  for (const Sample& s : x.samples.t)
-    max_hw = std::max({max_hw, float(cv::norm(s.l - s.x)), float(cv::norm(s.r - s.x))});
-  const int rows = std::clamp(2 * static_cast<int>(std::ceil(max_hw)) + 1, 9, 129);
+  for (int k = 0; k < n; ++k) max_hw = std::max({max_hw, x.rib_left[k], x.rib_right[k]});
+  const int rows = std::clamp(2 * static_cast<int>(std::ceil(max_hw * kVMargin)) + 1, 9, 513);
   const int cols = (n - 1) * R + 1;
   cv::Mat mx(rows, cols, CV_32F), my(rows, cols, CV_32F);
   for (int c = 0; c < cols; ++c) {
@@ -258,15 +274,17 @@ IndexedExemplar prepareFromImages(std::int64_t id, const std::string& name, cons
     const Sample& b = x.samples.t[k + 1];
     const cv::Point2f px = lerp(a.x, b.x, s), pl = lerp(a.l, b.l, s), pr = lerp(a.r, b.r, s);
     for (int r = 0; r < rows; ++r) {
-      const float v = -1.f + 2.f * r / (rows - 1);
+      const float v = kVMargin * (-1.f + 2.f * r / (rows - 1));
       const cv::Point2f q = v < 0 ? px + (pl - px) * (-v) : px + (pr - px) * v;
       mx.at<float>(r, c) = q.x;
       my.at<float>(r, c) = q.y;
     }
   }
-  cv::Mat Lw, mf, mw;
+  cv::Mat Lw, mf, mw, md;
   cv::remap(L, Lw, mx, my, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(Lp));
-  mask.convertTo(mf, CV_32F, 1.0 / 255.0);
+  // The mask's own anti-aliased edge is paint too: a 2 px ring keeps it.
+  cv::dilate(mask, md, cv::getStructuringElement(cv::MORPH_ELLIPSE, {5, 5}));
+  md.convertTo(mf, CV_32F, 1.0 / 255.0);
   cv::remap(mf, mw, mx, my, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(0));
   x.opacity.create(rows, cols, CV_32F);
   for (int r = 0; r < rows; ++r) {
@@ -275,19 +293,23 @@ IndexedExemplar prepareFromImages(std::int64_t id, const std::string& name, cons
       x.opacity.at<float>(r, c) = a * std::clamp(mw.at<float>(r, c), 0.f, 1.f);
     }
   }
-  // Appearance: mean opacity in bins across the width at each sample.
+  const auto rowOf = [&](float v) {
+    return std::clamp(static_cast<int>(std::lround((v / kVMargin + 1.f) * 0.5f * (rows - 1))), 0, rows - 1);
+  };
+  const int r_lo = rowOf(-1.f), r_hi = rowOf(1.f);
+  // Appearance: mean opacity in bins across the ribs (v -1..1) at each sample.
   const int B = std::max(1, p.appearance_bins);
+  const int span = r_hi - r_lo + 1;
   x.appearance.assign(static_cast<std::size_t>(n), std::vector<float>(static_cast<std::size_t>(B), 0.f));
   for (int k = 0; k < n; ++k) {
     const int c = k * R;
-    for (int r = 0; r < rows; ++r) {
-      const int b = std::min(B - 1, r * B / rows);
-      x.appearance[k][b] += x.opacity.at<float>(r, c) * B / rows;
+    for (int r = r_lo; r <= r_hi; ++r) {
+      const int b = std::min(B - 1, (r - r_lo) * B / span);
+      x.appearance[k][b] += x.opacity.at<float>(r, c) * B / span;
     }
   }
   // Paint extent across v, where the opacity profile stays above half its peak: over the
-  // whole exemplar (paint_fraction) and per sample on each side, since ribs reach past the
-  // paint by a margin that varies along the stroke.
+  // whole exemplar (paint_fraction) and per sample on each side.
   const auto extent = [&](int c0, int c1, float& left, float& right) {
     std::vector<double> prof(static_cast<std::size_t>(rows), 0.0);
     for (int r = 0; r < rows; ++r) prof[r] = cv::mean(x.opacity.row(r).colRange(c0, c1 + 1))[0];
@@ -296,8 +318,8 @@ IndexedExemplar prepareFromImages(std::int64_t id, const std::string& name, cons
     int lo = 0, hi = rows - 1;
     while (lo < rows - 1 && prof[lo] < 0.5 * peak) ++lo;
     while (hi > 0 && prof[hi] < 0.5 * peak) --hi;
-    left = std::clamp(1.f - 2.f * lo / (rows - 1), 0.2f, 1.f);
-    right = std::clamp(2.f * hi / (rows - 1) - 1.f, 0.2f, 1.f);
+    left = std::clamp(kVMargin * (1.f - 2.f * lo / (rows - 1)), 0.2f, kVMargin);
+    right = std::clamp(kVMargin * (2.f * hi / (rows - 1) - 1.f), 0.2f, kVMargin);
     return true;
   };
   {
@@ -312,14 +334,15 @@ IndexedExemplar prepareFromImages(std::int64_t id, const std::string& name, cons
         x.fraction_left[k] = kl;
         x.fraction_right[k] = kr;
       }
-      const Sample& t = x.samples.t[k];
       // Matching compares paint widths, not rib widths.
-      x.samples.width[k] = float(cv::norm(t.l - t.x)) * x.fraction_left[k] +
-                           float(cv::norm(t.r - t.x)) * x.fraction_right[k];
+      x.samples.width[k] = x.rib_left[k] * x.fraction_left[k] + x.rib_right[k] * x.fraction_right[k];
     }
     std::vector<float> pw = x.samples.width;
     std::nth_element(pw.begin(), pw.begin() + pw.size() / 2, pw.end());
     x.summary.median_width = pw[pw.size() / 2];
+    if (x.summary.median_width < 1.f) throw GeometryError("median width under 1 px");
+    if (x.summary.median_width > 600.f) throw GeometryError("median width over 600 px");
+    x.samples.ref_width = x.summary.median_width;
   }
   x.summary.samples = n;
   return x;
@@ -348,12 +371,12 @@ std::shared_ptr<IndexData> finishIndex(std::shared_ptr<IndexData> d) {
   d->paint_fraction = fractions[fractions.size() / 2];
   d->typical_width = widths[widths.size() / 2];
   d->ink_lightness = inks[inks.size() / 2];
-  d->endpoint_saturation = std::max(20.f, 2.f * d->typical_width);
+  d->endpoint_saturation = float(2.4 * kSamplesPerWidth);
   d->points.clear();
   d->point_features.clear();
   for (std::size_t e = 0; e < d->exemplars.size(); ++e) {
     auto& x = d->exemplars[e];
-    computeFeatures(x.samples, d->params.sample_spacing, d->endpoint_saturation, &x.turning);
+    computeFeatures(x.samples, d->endpoint_saturation, &x.turning);
     double turn = 0;
     for (float a : x.turning) turn += std::abs(a);
     // The windowed angle spans two samples' turning: halve the sum for the total.
@@ -364,6 +387,25 @@ std::shared_ptr<IndexData> finishIndex(std::shared_ptr<IndexData> d) {
     }
   }
   d->tree = std::make_shared<KdTree>(&d->point_features);
+  // The ends' taper, as relative width by samples from each end, median over exemplars:
+  // a query's end features see it, so its ends match exemplar ends, not their middles.
+  const int zone = static_cast<int>(2 * kSamplesPerWidth);
+  d->taper_start.assign(static_cast<std::size_t>(zone), 1.f);
+  d->taper_end.assign(static_cast<std::size_t>(zone), 1.f);
+  for (int j = 0; j < zone; ++j) {
+    std::vector<float> a, b;
+    for (const auto& x : d->exemplars) {
+      const int n = static_cast<int>(x.samples.width.size());
+      if (j >= n / 2) continue;
+      a.push_back(x.samples.width[j] / x.samples.ref_width);
+      b.push_back(x.samples.width[n - 1 - j] / x.samples.ref_width);
+    }
+    if (a.empty()) break;
+    std::nth_element(a.begin(), a.begin() + a.size() / 2, a.end());
+    std::nth_element(b.begin(), b.begin() + b.size() / 2, b.end());
+    d->taper_start[j] = std::min(1.f, a[a.size() / 2]);
+    d->taper_end[j] = std::min(1.f, b[b.size() / 2]);
+  }
   return d;
 }
 

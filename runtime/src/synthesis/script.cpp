@@ -108,10 +108,7 @@ ScriptStroke parseStroke(const json& s, int index, Polyline* svg_points) {
     if (svg_points) *svg_points = paths[0];
   }
   if (st.points.empty()) fail(where, "is empty (no points)");
-  if (st.points.size() == 1) fail(where, "has one point; a stroke needs at least two");
-  double len = 0;
-  for (std::size_t i = 1; i < st.points.size(); ++i) len += cv::norm(st.points[i] - st.points[i - 1]);
-  if (len < 1.0) fail(where, "has zero length (all points within 1 px)");
+  // One point, or points within a pixel, is a tap: synthesis paints a dab.
   return st;
 }
 

@@ -50,10 +50,25 @@ void resampleWithWidths(const Polyline& pts, const std::vector<float>& w, double
   }
 }
 
-// The query's rough 2D shape: smoothed spine, widths, ribs, matching samples.
-Samples prepareQuery(const IndexData& d, const StrokeQuery& q, const SynthesisParams& p) {
+// The query's path: a smoothed spine at 2 px with a paint width per point. A path shorter
+// than about half its width is a dab: a short straight mark about it.
+struct QueryPath {
+  Polyline spine;
+  std::vector<float> width;
+  float ref_width = 1;  // median paint width: what the query's relative widths refer to
+  bool dab = false;
+  bool explicit_widths = false;  // widths given per point: they are the outline's course
+};
+
+float median(std::vector<float> v) {
+  if (v.empty()) return 0.f;
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
+
+QueryPath preparePath(const IndexData& d, const StrokeQuery& q, const SynthesisParams& p) {
   const std::size_t n = q.points.size();
-  if (n < 2) throw GeometryError(n == 0 ? "stroke is empty" : "stroke has one point; it needs two");
+  if (n == 0) throw GeometryError("stroke is empty");
   for (std::size_t i = 0; i < n; ++i)
     if (!std::isfinite(q.points[i].x) || !std::isfinite(q.points[i].y))
       throw GeometryError("point " + std::to_string(i) + " has a non-finite coordinate");
@@ -65,7 +80,6 @@ Samples prepareQuery(const IndexData& d, const StrokeQuery& q, const SynthesisPa
                         std::to_string(n) + " points");
   const float base = q.width.value_or(d.typical_width) * q.brush_size;
   if (!std::isfinite(base) || base <= 0.f || base > 2000.f) throw GeometryError("brush width out of range");
-  std::vector<float> w(n);
   Polyline pts;
   std::vector<float> pw;
   for (std::size_t i = 0; i < n; ++i) {
@@ -81,27 +95,58 @@ Samples prepareQuery(const IndexData& d, const StrokeQuery& q, const SynthesisPa
     }
     if (!std::isfinite(wi) || wi < 0.f || wi > 2000.f)
       throw GeometryError("width at point " + std::to_string(i) + " is out of range");
-    if (!pts.empty() && cv::norm(q.points[i] - pts.back()) < 1e-3) continue;
+    if (!pts.empty() && cv::norm(q.points[i] - pts.back()) < 1e-3) {
+      pw.back() = std::max(pw.back(), std::max(1.f, wi));
+      continue;
+    }
     pts.push_back(q.points[i]);
     pw.push_back(std::max(1.f, wi));
   }
-  if (pts.size() < 2 || polylineLength(pts) < 1.0) throw GeometryError("stroke has zero length");
+  QueryPath out;
+  out.explicit_widths = !q.widths.empty();
+  const float wmed = median(pw);
+  const double len = pts.size() >= 2 ? polylineLength(pts) : 0.0;
+  if (len < 1.0 * wmed) {
+    // A dab: centred on the points, along their direction (rightwards for a tap).
+    cv::Point2f c(0, 0);
+    for (const cv::Point2f& x : pts) c += x;
+    c *= 1.f / float(pts.size());
+    cv::Point2f dir = pts.back() - pts.front();
+    const float dn = std::hypot(dir.x, dir.y);
+    dir = dn > 1e-3f ? dir * (1.f / dn) : cv::Point2f(1, 0);
+    const float half = 0.5f * std::max(float(len), 0.8f * wmed);
+    pts = {c - dir * half, c + dir * half};
+    pw = {wmed, wmed};
+    out.dab = true;
+  }
+  resampleWithWidths(pts, pw, 2.0, out.spine, out.width);
+  if (!out.dab && p.smooth_iterations > 0) out.spine = smoothPolyline(out.spine, p.smooth_iterations);
+  out.ref_width = std::max(1.f, median(out.width));
+  return out;
+}
 
-  Polyline fine;
-  std::vector<float> fine_w;
-  resampleWithWidths(pts, pw, 2.0, fine, fine_w);
-  if (p.smooth_iterations > 0) fine = smoothPolyline(fine, p.smooth_iterations);
+// Matching samples of a query path: spacing a tenth of its rib width, ribs = paint half
+// width / the medium's paint fraction, extended at the ends as exemplars are.
+Samples querySamples(const IndexData& d, const QueryPath& path) {
+  const double rib = path.ref_width / d.paint_fraction;
+  const double spacing = std::max(d.params.sample_spacing, detail::spacingFor(rib));
   Polyline spine;
   std::vector<float> sw;
-  resampleWithWidths(fine, fine_w, d.params.sample_spacing, spine, sw);
-  // Requested widths are paint widths; ribs reach the outline margin beyond, as exemplars'.
+  resampleWithWidths(path.spine, path.width, spacing, spine, sw);
   for (float& x : sw) x *= 0.5f / d.paint_fraction;
   const Vectorization vec = vectorizeFromWidths(spine, sw);
   if (vec.samples.size() < 2) throw GeometryError("stroke too short to vectorize");
-  Samples s = detail::resampleSamples(vec.samples, d.params.sample_spacing, true);
+  Samples s = detail::resampleSamples(vec.samples, spacing, 0.5 * rib);
   if (s.t.size() < 2) throw GeometryError("stroke has zero length");
   for (float& w : s.width) w *= d.paint_fraction;  // paint width, as exemplars' features
-  detail::computeFeatures(s, d.params.sample_spacing, d.endpoint_saturation, nullptr);
+  s.ref_width = path.ref_width;
+  const int n = static_cast<int>(s.t.size());
+  std::vector<float> taper(static_cast<std::size_t>(n), 1.f);
+  for (int i = 0; i < n; ++i) {
+    if (i < static_cast<int>(d.taper_start.size())) taper[i] *= d.taper_start[i];
+    if (n - 1 - i < static_cast<int>(d.taper_end.size())) taper[i] *= d.taper_end[n - 1 - i];
+  }
+  detail::computeFeatures(s, d.endpoint_saturation, nullptr, taper);
   return s;
 }
 
@@ -109,16 +154,28 @@ struct Segment {
   int exemplar = 0;
   int first = 0, last = 0;  // query samples
   float ex_first = 0;       // exemplar sample at `first`
-  float scale = 1;          // exemplar samples per query sample
+  float step = 1;           // exemplar samples per query sample
+  float scale = 1;          // query px per exemplar px
   // Cross-dissolve at the left and right joins: centre and half-width in query samples.
   float left_p = -1e9f, left_h = 0, right_p = 1e9f, right_h = 0;
   // Seam merge: per v row, the query sample where the join's seam runs (empty: dissolve).
   std::vector<float> left_seam, right_seam;
   static constexpr float kFeather = 0.35f;  // samples each side of a seam
   static float seamAt(const std::vector<float>& seam, float v) {
-    const int r = std::clamp(static_cast<int>((v + 1.f) * 0.5f * (seam.size() - 1) + 0.5f), 0,
-                             static_cast<int>(seam.size()) - 1);
+    const float t = (std::clamp(v, -1.f, 1.f) + 1.f) * 0.5f;
+    const int r = std::clamp(static_cast<int>(t * (seam.size() - 1) + 0.5f), 0, static_cast<int>(seam.size()) - 1);
     return seam[static_cast<std::size_t>(r)];
+  }
+  // A non-linear map from query to exemplar samples (a dab), as (k, exemplar sample)
+  // knots; empty: linear, ex_first + (k - first) * step.
+  std::vector<cv::Point2f> knots;
+  float exemplarAt(float k) const {
+    if (knots.empty()) return ex_first + (k - first) * step;
+    std::size_t i = 1;
+    while (i + 1 < knots.size() && knots[i].x < k) ++i;
+    const cv::Point2f a = knots[i - 1], b = knots[i];
+    const float t = b.x > a.x ? std::clamp((k - a.x) / (b.x - a.x), 0.f, 1.f) : 0.f;
+    return a.y + (b.y - a.y) * t;
   }
   float weight(float k, float v) const {
     float w = 1.f;
@@ -144,79 +201,135 @@ float appearanceJump(const std::vector<float>& a, const std::vector<float>& b) {
   return s;
 }
 
-// Viterbi over the query samples: each state is an exemplar sample; staying on the same
-// exemplar at the next sample is free, any other move pays switch + appearance jump.
+// Viterbi over the query samples: each state is an exemplar sample. Staying on the same
+// exemplar at the next sample is free; another move pays switch + appearance jump and is
+// allowed only after min_piece samples. The first sample must be an exemplar's start and
+// the last an exemplar's end, so the stroke's ends are photographed ends. Each state
+// remembers its path's pieces, so repeating a range already used costs reuse_cost a sample.
 std::vector<Segment> matchPiecewise(const IndexData& d, const Samples& q, const SynthesisParams& p,
                                     std::uint64_t seed, double& total_cost) {
   const int N = static_cast<int>(q.t.size());
-  SplitMix rng{seed};
-  std::vector<float> bias(d.exemplars.size());
-  for (float& b : bias) b = static_cast<float>(rng.uniform()) * p.tie_jitter;
+  const int E = static_cast<int>(d.exemplars.size());
+  SplitMix rng{seed * 0x2545F4914F6CDD1Dull + 0x1234567ull};
+  std::vector<float> bias(static_cast<std::size_t>(E));
+  for (float& b : bias) b = static_cast<float>(rng.uniform()) * p.variety;
+  const int min_piece = std::clamp(N / 2 - 1, 1, std::max(1, p.min_piece));
+  constexpr int kEndSlack = 1;  // samples an end state may sit from the exemplar's very end
 
+  struct Piece {
+    int e, i_start, parent, parent_end;
+  };
+  std::vector<Piece> pieces;
   struct State {
     int e, i;
     float cost;
-    int back;
+    int back, run, piece;
   };
   std::vector<std::vector<State>> states(static_cast<std::size_t>(N));
   std::vector<std::uint32_t> idx;
   std::vector<float> d2;
   const int K = std::max(1, std::min<int>(p.candidates, static_cast<int>(d.points.size())));
+  const auto nsamples = [&](int e) { return d.exemplars[e].summary.samples; };
+  // Whether (e, i) lies in (or next to) a range that the path through piece `piece`,
+  // now at sample `end` of it, already used; `current` includes that piece itself.
+  const auto used = [&](int piece, int end, int e, int i, bool current) {
+    for (int j = piece; j >= 0; end = pieces[j].parent_end, j = pieces[j].parent) {
+      if (j == piece && !current) continue;
+      if (pieces[j].e == e && i >= pieces[j].i_start - 1 && i <= end + 1) return true;
+    }
+    return false;
+  };
   for (int k = 0; k < N; ++k) {
     std::vector<State>& cur = states[k];
     std::unordered_map<std::uint64_t, int> seen;
     const auto add = [&](int e, int i) {
+      if (i < 0 || i >= nsamples(e)) return;
       const std::uint64_t key = (std::uint64_t(e) << 32) | std::uint32_t(i);
-      if (seen.emplace(key, static_cast<int>(cur.size())).second) cur.push_back({e, i, 0.f, -1});
+      if (seen.emplace(key, static_cast<int>(cur.size())).second) cur.push_back({e, i, 0.f, -1, 0, -1});
     };
-    d.knn(q.feature[k], K, idx, d2);
-    for (std::uint32_t id : idx) add(d.points[id].first, d.points[id].second);
-    if (k > 0) {
-      // Continuations of the best states so a segment can run on past its kNN set.
-      std::vector<int> order(states[k - 1].size());
-      for (std::size_t j = 0; j < order.size(); ++j) order[j] = static_cast<int>(j);
+    if (k == 0) {
+      for (int e = 0; e < E; ++e) add(e, 0);
+    } else {
+      d.knn(q.feature[k], K, idx, d2);
+      for (std::uint32_t id : idx) add(d.points[id].first, d.points[id].second);
       const auto& prev = states[k - 1];
-      const int M = std::min<int>(p.successors, static_cast<int>(order.size()));
+      std::vector<int> order(prev.size());
+      for (std::size_t j = 0; j < order.size(); ++j) order[j] = static_cast<int>(j);
+      // Continuations: of every state while pieces are young, else of the best.
+      const int M = k < 2 * min_piece + 2 ? static_cast<int>(order.size())
+                                          : std::min<int>(p.successors, static_cast<int>(order.size()));
       std::partial_sort(order.begin(), order.begin() + M, order.end(),
                         [&](int a, int b) { return prev[a].cost < prev[b].cost; });
-      for (int j = 0; j < M; ++j) {
-        const State& s = prev[order[j]];
-        if (s.i + 1 < d.exemplars[s.e].summary.samples) add(s.e, s.i + 1);
-      }
+      for (int j = 0; j < M; ++j)
+        if (std::isfinite(prev[order[j]].cost)) add(prev[order[j]].e, prev[order[j]].i + 1);
+      // Near the end, every exemplar's end aligned with the query's.
+      if (N - 1 - k <= min_piece + 2)
+        for (int e = 0; e < E; ++e) add(e, nsamples(e) - 1 - (N - 1 - k));
     }
     for (State& s : cur) {
       const IndexedExemplar& x = d.exemplars[s.e];
       const float unary = dist2(q.feature[k], x.samples.feature[s.i]) + bias[s.e];
       if (k == 0) {
         s.cost = unary;
+        s.run = 1;
+        s.piece = static_cast<int>(pieces.size());
+        pieces.push_back({s.e, s.i, -1, 0});
         continue;
       }
+      const auto& prev = states[k - 1];
       float best = std::numeric_limits<float>::infinity();
       int best_j = -1;
-      const auto& prev = states[k - 1];
-      for (std::size_t j = 0; j < prev.size(); ++j) {
-        const State& r = prev[j];
-        float c = r.cost;
-        if (r.e == s.e && r.i + 1 == s.i) {
-          // continuing the segment: free
-        } else {
-          const IndexedExemplar& rx = d.exemplars[r.e];
-          const int next = std::min(r.i + 1, rx.summary.samples - 1);
-          c += p.switch_cost + p.appearance_weight * appearanceJump(rx.appearance[next], x.appearance[s.i]);
-        }
-        if (c < best) {
-          best = c;
-          best_j = static_cast<int>(j);
+      bool best_cont = false;
+      for (int pass = 0; pass < 2 && best_j < 0; ++pass) {
+        for (std::size_t j = 0; j < prev.size(); ++j) {
+          const State& r = prev[j];
+          if (!std::isfinite(r.cost)) continue;
+          float c = r.cost;
+          const bool cont = r.e == s.e && r.i + 1 == s.i;
+          if (!cont) {
+            // A switch only out of a piece long enough (second pass: any, if none is).
+            if (pass == 0 && r.run < min_piece) continue;
+            const IndexedExemplar& rx = d.exemplars[r.e];
+            const int next = std::min(r.i + 1, rx.summary.samples - 1);
+            c += p.switch_cost + p.appearance_weight * appearanceJump(rx.appearance[next], x.appearance[s.i]);
+            if (used(r.piece, r.i, s.e, s.i, true)) c += p.reuse_cost;
+          } else if (used(r.piece, r.i, s.e, s.i, false)) {
+            c += p.reuse_cost;
+          }
+          if (c < best) {
+            best = c;
+            best_j = static_cast<int>(j);
+            best_cont = cont;
+          }
         }
       }
       s.cost = unary + best;
       s.back = best_j;
+      if (best_j < 0) continue;
+      const State& r = prev[best_j];
+      if (best_cont) {
+        s.run = r.run + 1;
+        s.piece = r.piece;
+      } else {
+        s.run = 1;
+        s.piece = static_cast<int>(pieces.size());
+        pieces.push_back({s.e, s.i, r.piece, r.i});
+      }
     }
   }
-  // Backtrack.
-  int j = 0;
-  for (std::size_t t = 1; t < states[N - 1].size(); ++t)
-    if (states[N - 1][t].cost < states[N - 1][j].cost) j = static_cast<int>(t);
+  // The best end state: an exemplar's end, after a piece long enough when one is.
+  int j = -1;
+  for (int pass = 0; pass < 3 && j < 0; ++pass) {
+    const auto& last = states[N - 1];
+    for (std::size_t t = 0; t < last.size(); ++t) {
+      const State& s = last[t];
+      if (!std::isfinite(s.cost)) continue;
+      if (pass < 2 && s.i < nsamples(s.e) - 1 - kEndSlack) continue;
+      if (pass < 1 && s.run < min_piece) continue;
+      if (j < 0 || s.cost < last[j].cost) j = static_cast<int>(t);
+    }
+  }
+  if (j < 0) throw GeometryError("no exemplar piece fits the stroke");
   total_cost = states[N - 1][j].cost;
   std::vector<std::pair<int, int>> path(static_cast<std::size_t>(N));
   for (int k = N - 1; k >= 0; --k) {
@@ -255,7 +368,29 @@ std::vector<Segment> matchNaive(const IndexData& d, int N, std::uint64_t seed) {
   s.first = 0;
   s.last = N - 1;
   s.ex_first = 0;
-  s.scale = N > 1 ? float(d.exemplars[e].summary.samples - 1) / float(N - 1) : 1.f;
+  s.step = N > 1 ? float(d.exemplars[e].summary.samples - 1) / float(N - 1) : 1.f;
+  return {s};
+}
+
+// A dab: one whole exemplar, among the three stubbiest (seeded): its start and its end at
+// their own scale, its body pressed along to fit between them, scaled to the brush across.
+std::vector<Segment> matchDab(const IndexData& d, int N, std::uint64_t seed) {
+  std::vector<int> order(d.exemplars.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
+  const auto aspect = [&](int e) { return d.exemplars[e].summary.length / d.exemplars[e].summary.median_width; };
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return aspect(a) < aspect(b); });
+  SplitMix rng{seed * 0x9E3779B97F4A7C15ull + 7};
+  const int e = order[static_cast<std::size_t>(rng.next() % std::min<std::size_t>(3, order.size()))];
+  Segment s;
+  s.exemplar = e;
+  s.first = 0;
+  s.last = N - 1;
+  const int n = d.exemplars[e].summary.samples;
+  s.step = N > 1 ? float(n - 1) / float(N - 1) : 1.f;
+  // The ends: the extension and two samples more, unless the dab is too short for them.
+  const int m = std::min({(N - 1) / 2, (n - 1) / 2, static_cast<int>(0.5 * detail::kSamplesPerWidth) + 2});
+  if (m > 0 && N - 1 - m > m)
+    s.knots = {{0.f, 0.f}, {float(m), float(m)}, {float(N - 1 - m), float(n - 1 - m)}, {float(N - 1), float(n - 1)}};
   return {s};
 }
 
@@ -264,22 +399,20 @@ void planJoins(const IndexData& d, std::vector<Segment>& segs, int overlap) {
     Segment& a = segs[s];
     Segment& b = segs[s + 1];
     const float p = a.last + 0.5f;
-    const float a_max = a.first + (d.exemplars[a.exemplar].summary.samples - 1 - a.ex_first) / a.scale;
-    const float b_min = b.first - b.ex_first / b.scale;
+    const float a_max = a.first + (d.exemplars[a.exemplar].summary.samples - 1 - a.ex_first) / a.step;
+    const float b_min = b.first - b.ex_first / b.step;
     const float h = std::max(0.f, std::min({float(overlap), a_max - p, p - b_min}));
     a.right_p = b.left_p = p;
     a.right_h = b.left_h = h;
   }
 }
 
-// Bilinear lookup in an exemplar's opacity grid at (exemplar sample, v).
-float sampleOpacity(const IndexedExemplar& x, float ie, float v, float paint_fraction) {
+// Bilinear lookup in an exemplar's opacity grid at (exemplar sample, v), v in
+// -kVMargin..kVMargin: the piece as photographed, its outline and gaps included.
+float sampleOpacity(const IndexedExemplar& x, float ie, float v) {
   const cv::Mat& A = x.opacity;
-  // The exemplar's local paint extent in v is stretched onto the query's.
-  const std::size_t i = static_cast<std::size_t>(std::clamp(static_cast<int>(ie + 0.5f), 0, x.summary.samples - 1));
-  v *= (v < 0 ? x.fraction_left[i] : x.fraction_right[i]) / paint_fraction;
   const float c = std::clamp(ie, 0.f, float(x.summary.samples - 1)) * x.texels_per_sample;
-  const float r = std::clamp((v + 1.f) * 0.5f, 0.f, 1.f) * (A.rows - 1);
+  const float r = std::clamp((v / detail::kVMargin + 1.f) * 0.5f, 0.f, 1.f) * (A.rows - 1);
   const int c0 = std::min(static_cast<int>(c), A.cols - 2), r0 = std::min(static_cast<int>(r), A.rows - 2);
   const float fc = c - c0, fr = r - r0;
   const float* p0 = A.ptr<float>(r0);
@@ -287,7 +420,71 @@ float sampleOpacity(const IndexedExemplar& x, float ie, float v, float paint_fra
   return (p0[c0] * (1 - fc) + p0[c0 + 1] * fc) * (1 - fr) + (p1[c0] * (1 - fc) + p1[c0 + 1] * fc) * fr;
 }
 
-// Rasterizes the query's rib quads (two triangles per half quad) into (sample index, v).
+float lerpAt(const std::vector<float>& a, float i) {
+  const float c = std::clamp(i, 0.f, float(a.size() - 1));
+  const int i0 = std::min(static_cast<int>(c), static_cast<int>(a.size()) - 2);
+  const float f = c - i0;
+  return a[i0] * (1 - f) + a[i0 + 1] * f;
+}
+
+// The query's ribs from its pieces: each sample takes the matched exemplar samples' rib
+// lengths, scaled by the piece's scale and the pressure, blended across joins as the
+// texture is. The stroke's outline is the exemplars', not a ribbon of the pen's width.
+Samples ribsFromPieces(const IndexData& d, const Samples& q, std::vector<Segment>& segs, bool explicit_widths) {
+  const int N = static_cast<int>(q.t.size());
+  for (Segment& s : segs) s.scale = q.spacing / (d.exemplars[s.exemplar].samples.spacing * s.step);
+  std::vector<float> hl(static_cast<std::size_t>(N), 0.f), hr(static_cast<std::size_t>(N), 0.f);
+  const float hw = 0.5f * q.ref_width / d.paint_fraction;
+  int ext = 0;  // samples of the start extension (before the first rib)
+  while (ext < N && q.arc[ext] < 0.f) ++ext;
+  for (int k = 0; k < N; ++k) {
+    float wl = 0, wr = 0, ws = 0;
+    for (const Segment& s : segs) {
+      const float w = segs.size() == 1 ? 1.f : s.weight(float(k), 0.f);
+      if (w <= 0.f) continue;
+      const IndexedExemplar& x = d.exemplars[s.exemplar];
+      // Across, the piece scales with the query's width over the exemplar's.
+      const float across = q.spacing / x.samples.spacing;
+      const float ie = s.exemplarAt(float(k));
+      if (explicit_widths) {
+        // The query's own width profile, with the piece's raggedness on it.
+        const float hq = 0.5f * q.width[k] / d.paint_fraction;
+        wl += w * hq * lerpAt(x.rib_left, ie) / lerpAt(x.course_left, ie);
+        wr += w * hq * lerpAt(x.rib_right, ie) / lerpAt(x.course_right, ie);
+      } else {
+        wl += w * across * lerpAt(x.rib_left, ie);
+        wr += w * across * lerpAt(x.rib_right, ie);
+      }
+      ws += w;
+    }
+    // Pressure narrows the piece; within 1.5 widths of either end it holds the value it has
+    // there, so the end taper is the exemplar's own and not pressure's on top of it.
+    const int zone = static_cast<int>(1.5 * detail::kSamplesPerWidth) + ext;
+    const int kp = std::clamp(k, std::min(zone, N - 1), std::max(0, std::max(zone, N - 1 - zone)));
+    const float pr = std::clamp(q.width[std::min(kp, N - 1)] / std::max(1e-3f, q.ref_width), 0.05f, 4.f);
+    const float f = explicit_widths ? 1.f : pr;
+    hl[k] = (ws > 0 ? wl / ws : hw) * f;
+    hr[k] = (ws > 0 ? wr / ws : hw) * f;
+  }
+  // Rib lengths one sample apart can jump on a ragged exemplar outline; one light pass.
+  std::vector<float> sl = hl, sr = hr;
+  for (int k = 1; k + 1 < N; ++k) {
+    sl[k] = 0.25f * hl[k - 1] + 0.5f * hl[k] + 0.25f * hl[k + 1];
+    sr[k] = 0.25f * hr[k - 1] + 0.5f * hr[k] + 0.25f * hr[k + 1];
+  }
+  Samples out = q;
+  for (int k = 0; k < N; ++k) {
+    const cv::Point2f a = q.t[std::max(0, k - 1)].x, b = q.t[std::min(N - 1, k + 1)].x;
+    cv::Point2f t = b - a;
+    const float tn = std::hypot(t.x, t.y);
+    t = tn > 1e-6f ? t * (1.f / tn) : cv::Point2f(1, 0);
+    const cv::Point2f nl(t.y, -t.x);  // left of travel (geometry.hpp)
+    out.t[k].l = q.t[k].x + nl * sl[k];
+    out.t[k].r = q.t[k].x - nl * sr[k];
+  }
+  return out;
+}
+
 // Graph-cut style seams (§5.1 option): in each join's overlap strip, over a (v, k) grid,
 // the path across the stroke that minimizes the opacity difference of the two segments
 // (dynamic programming: exact for a strip whose seam crosses each row once), feathered.
@@ -306,8 +503,8 @@ void planSeams(const IndexData& d, std::vector<Segment>& segs) {
       const float v = -1.f + 2.f * r / (kRows - 1);
       for (int c = 0; c < cols; ++c) {
         const float k = k0 + (k1 - k0) * c / (cols - 1);
-        const float oa = sampleOpacity(d.exemplars[a.exemplar], a.ex_first + (k - a.first) * a.scale, v, d.paint_fraction);
-        const float ob = sampleOpacity(d.exemplars[b.exemplar], b.ex_first + (k - b.first) * b.scale, v, d.paint_fraction);
+        const float oa = sampleOpacity(d.exemplars[a.exemplar], a.exemplarAt(k), v);
+        const float ob = sampleOpacity(d.exemplars[b.exemplar], b.exemplarAt(k), v);
         cost[r * cols + c] = std::abs(oa - ob);
       }
     }
@@ -335,11 +532,19 @@ void planSeams(const IndexData& d, std::vector<Segment>& segs) {
   }
 }
 
-// uv holds (sample index, v) and NaN where no quad reaches; spans[y] the row's touched x range.
-void rasterizeQueryUV(const Samples& q, cv::Rect rect, cv::Mat& uv, std::vector<cv::Vec2i>& spans) {
+// Rasterizes the query's rib quads, widened to v = +-vmax, into (sample index, v): uv is
+// the top layer, under the layer a later pass of a self-crossing stroke covered (NaN where
+// none). Within a pass, where ribs fold at tight curves the sample nearer the spine wins;
+// a pass more than `cross` samples later lies over the earlier one, as it was laid down.
+void rasterizeQueryUV(const Samples& q, cv::Rect rect, float vmax, float cross, cv::Mat& uv, cv::Mat* under,
+                      std::vector<cv::Vec2i>& spans) {
   uv.create(rect.size(), CV_32FC2);
   const float nan = std::numeric_limits<float>::quiet_NaN();
   uv.setTo(cv::Scalar(nan, nan));
+  if (under) {
+    under->create(rect.size(), CV_32FC2);
+    under->setTo(cv::Scalar(nan, nan));
+  }
   spans.assign(static_cast<std::size_t>(rect.height), cv::Vec2i(rect.width, -1));
   const auto tri = [&](cv::Point2f p0, cv::Point2f p1, cv::Point2f p2, cv::Vec2f a0, cv::Vec2f a1, cv::Vec2f a2) {
     const float area = (p1.x - p0.x) * (p2.y - p0.y) - (p2.x - p0.x) * (p1.y - p0.y);
@@ -352,17 +557,23 @@ void rasterizeQueryUV(const Samples& q, cv::Rect rect, cv::Mat& uv, std::vector<
     constexpr float eps = -1e-4f;
     for (int y = y0; y <= y1; ++y) {
       cv::Vec2f* row = uv.ptr<cv::Vec2f>(y - rect.y);
+      cv::Vec2f* urow = under ? under->ptr<cv::Vec2f>(y - rect.y) : nullptr;
       cv::Vec2i& span = spans[y - rect.y];
       for (int x = x0; x <= x1; ++x) {
         const float w1 = ((x - p0.x) * (p2.y - p0.y) - (p2.x - p0.x) * (y - p0.y)) * inv;
         const float w2 = ((p1.x - p0.x) * (y - p0.y) - (x - p0.x) * (p1.y - p0.y)) * inv;
         const float w0 = 1.f - w1 - w2;
         if (w0 < eps || w1 < eps || w2 < eps) continue;
-        const float v = w0 * a0[1] + w1 * a1[1] + w2 * a2[1];
-        // Where ribs fold over at tight curves, the sample nearer the spine wins.
+        const cv::Vec2f val(w0 * a0[0] + w1 * a1[0] + w2 * a2[0], w0 * a0[1] + w1 * a1[1] + w2 * a2[1]);
         cv::Vec2f& px = row[x - rect.x];
-        if (!std::isnan(px[0]) && std::abs(v) >= std::abs(px[1])) continue;
-        px = cv::Vec2f(w0 * a0[0] + w1 * a1[0] + w2 * a2[0], v);
+        if (!std::isnan(px[0])) {
+          if (val[0] - px[0] > cross) {
+            if (urow) urow[x - rect.x] = px;  // a later pass over an earlier one
+          } else if (std::abs(val[1]) >= std::abs(px[1])) {
+            continue;
+          }
+        }
+        px = val;
         span[0] = std::min(span[0], x - rect.x);
         span[1] = std::max(span[1], x - rect.x);
       }
@@ -372,18 +583,20 @@ void rasterizeQueryUV(const Samples& q, cv::Rect rect, cv::Mat& uv, std::vector<
     const Sample& a = q.t[k];
     const Sample& b = q.t[k + 1];
     const float ka = float(k), kb = float(k + 1);
-    tri(a.x, b.x, b.l, {ka, 0}, {kb, 0}, {kb, -1});
-    tri(a.x, b.l, a.l, {ka, 0}, {kb, -1}, {ka, -1});
-    tri(a.x, b.x, b.r, {ka, 0}, {kb, 0}, {kb, 1});
-    tri(a.x, b.r, a.r, {ka, 0}, {kb, 1}, {ka, 1});
+    const cv::Point2f al = a.x + (a.l - a.x) * vmax, ar = a.x + (a.r - a.x) * vmax;
+    const cv::Point2f bl = b.x + (b.l - b.x) * vmax, br = b.x + (b.r - b.x) * vmax;
+    tri(a.x, b.x, bl, {ka, 0}, {kb, 0}, {kb, -vmax});
+    tri(a.x, bl, al, {ka, 0}, {kb, -vmax}, {ka, -vmax});
+    tri(a.x, b.x, br, {ka, 0}, {kb, 0}, {kb, vmax});
+    tri(a.x, br, ar, {ka, 0}, {kb, vmax}, {ka, vmax});
   }
 }
 
 // Pixels the query's quads can reach, limited to `clip` when given.
-cv::Rect queryRect(const Samples& q, cv::Rect clip) {
+cv::Rect queryRect(const Samples& q, float vmax, cv::Rect clip) {
   float x0 = 1e30f, y0 = 1e30f, x1 = -1e30f, y1 = -1e30f;
   for (const Sample& s : q.t)
-    for (const cv::Point2f& p : {s.x, s.l, s.r}) {
+    for (const cv::Point2f& p : {s.x, s.x + (s.l - s.x) * vmax, s.x + (s.r - s.x) * vmax}) {
       x0 = std::min(x0, p.x); y0 = std::min(y0, p.y);
       x1 = std::max(x1, p.x); y1 = std::max(y1, p.y);
     }
@@ -403,30 +616,69 @@ Vectorization shapeOf(const Samples& q) {
   return v;
 }
 
+// Opacity at query (sample k, v) from the pieces covering k: their exemplars' opacity at
+// the matching exemplar sample, cross-dissolved at the joins.
+struct PieceSampler {
+  const IndexData& d;
+  const std::vector<Segment>& segs;
+  std::vector<std::vector<int>> at;  // segments with weight at each interval [k, k+1]
+  PieceSampler(const IndexData& data, const std::vector<Segment>& s, int N) : d(data), segs(s) {
+    at.resize(static_cast<std::size_t>(N));
+    for (std::size_t i = 0; i < segs.size(); ++i) {
+      const float lo = segs[i].left_h > 0 ? segs[i].left_p - segs[i].left_h : (i == 0 ? 0.f : segs[i].left_p);
+      const float hi = segs[i].right_h > 0 ? segs[i].right_p + segs[i].right_h
+                                           : (i + 1 == segs.size() ? float(N) : segs[i].right_p);
+      for (int k = std::max(0, static_cast<int>(std::floor(lo)) - 1);
+           k < std::min(N, static_cast<int>(std::ceil(hi)) + 1); ++k)
+        at[k].push_back(static_cast<int>(i));
+    }
+  }
+  float operator()(float k, float v) const {
+    const int ki = std::clamp(static_cast<int>(k), 0, static_cast<int>(at.size()) - 1);
+    float acc = 0, wsum = 0;
+    for (int s : at[ki]) {
+      const Segment& sg = segs[s];
+      const float w = segs.size() == 1 ? 1.f : sg.weight(k, v);
+      if (w <= 0.f) continue;
+      acc += w * sampleOpacity(d.exemplars[sg.exemplar], sg.exemplarAt(k), v);
+      wsum += w;
+    }
+    return wsum > 0 ? acc / wsum : 0.f;
+  }
+};
+
+// Samples apart beyond which two passes over one pixel are a self-crossing, not a fold.
+constexpr float kCrossSamples = float(1.5 * detail::kSamplesPerWidth);
+
 }  // namespace
 
 SynthesizedStroke synthesizeStroke(const MediumIndex& index, const StrokeQuery& query, Rgb8 colour,
                                    const SynthesisParams& params, cv::Rect clip) {
   const IndexData& d = index.data();
-  const Samples q = prepareQuery(d, query, params);
-  const int N = static_cast<int>(q.t.size());
+  const QueryPath path = preparePath(d, query, params);
+  const Samples q0 = querySamples(d, path);
+  const int N = static_cast<int>(q0.t.size());
   SynthesizedStroke out;
   out.query_samples = N;
   std::vector<Segment> segs;
   if (params.naive) {
     segs = matchNaive(d, N, query.seed);
+  } else if (path.dab) {
+    segs = matchDab(d, N, query.seed);
   } else {
-    segs = matchPiecewise(d, q, params, query.seed, out.cost);
+    segs = matchPiecewise(d, q0, params, query.seed, out.cost);
   }
   planJoins(d, segs, std::max(0, params.overlap_samples));
+  const Samples q = ribsFromPieces(d, q0, segs, path.explicit_widths);
   if (params.merge == MergeMode::Seam) planSeams(d, segs);
   for (const Segment& s : segs) {
     const IndexedExemplar& x = d.exemplars[s.exemplar];
     out.segments.push_back({x.summary.name, x.summary.id, s.first, s.last, s.ex_first,
-                            s.ex_first + (s.last - s.first) * s.scale});
+                            s.ex_first + (s.last - s.first) * s.step, s.scale});
   }
 
-  out.rect = queryRect(q, clip);
+  const float vmax = detail::kVMargin;
+  out.rect = queryRect(q, vmax, clip);
   const cv::Rect rect = out.rect;
   out.shape = shapeOf(q);
   const Lab target = srgbToLab(colour);
@@ -439,40 +691,24 @@ SynthesizedStroke synthesizeStroke(const MediumIndex& index, const StrokeQuery& 
   if (rect.empty()) return out;
 
   std::vector<cv::Vec2i> spans;
-  rasterizeQueryUV(q, rect, out.uv, spans);
-  // Segments with weight at each query sample interval [k, k+1].
-  std::vector<std::vector<int>> segs_at(static_cast<std::size_t>(N));
-  for (std::size_t s = 0; s < segs.size(); ++s) {
-    const float lo = segs[s].left_h > 0 ? segs[s].left_p - segs[s].left_h : (s == 0 ? 0.f : segs[s].left_p);
-    const float hi = segs[s].right_h > 0 ? segs[s].right_p + segs[s].right_h
-                                         : (s + 1 == segs.size() ? float(N) : segs[s].right_p);
-    for (int k = std::max(0, static_cast<int>(std::floor(lo)) - 1);
-         k < std::min(N, static_cast<int>(std::ceil(hi)) + 1); ++k)
-      segs_at[k].push_back(static_cast<int>(s));
-  }
+  cv::Mat under;
+  rasterizeQueryUV(q, rect, vmax, kCrossSamples, out.uv, &under, spans);
+  const PieceSampler opacity(d, segs, N);
   out.Q = cv::Mat::zeros(rect.size(), CV_8UC1);
   out.alpha = cv::Mat::zeros(rect.size(), CV_32F);
   const float inv_n = N > 1 ? 1.f / float(N - 1) : 0.f;
   for (int y = 0; y < rect.height; ++y) {
     cv::Vec2f* uvr = out.uv.ptr<cv::Vec2f>(y);
+    const cv::Vec2f* ur = under.ptr<cv::Vec2f>(y);
     uchar* qr = out.Q.ptr<uchar>(y);
     float* ar = out.alpha.ptr<float>(y);
     for (int x = spans[y][0]; x <= spans[y][1]; ++x) {
       const float k = uvr[x][0];
       if (std::isnan(k)) continue;
-      const float v = std::clamp(uvr[x][1], -1.f, 1.f);  // barycentric round-off at edges
-      uvr[x] = cv::Vec2f(std::clamp(k * inv_n, 0.f, 1.f), v);
-      const int ki = std::clamp(static_cast<int>(k), 0, N - 1);
-      float acc = 0, wsum = 0;
-      for (int s : segs_at[ki]) {
-        const Segment& sg = segs[s];
-        const float w = segs.size() == 1 ? 1.f : sg.weight(k, v);
-        if (w <= 0.f) continue;
-        const float ie = sg.ex_first + (k - sg.first) * sg.scale;
-        acc += w * sampleOpacity(d.exemplars[sg.exemplar], ie, v, d.paint_fraction);
-        wsum += w;
-      }
-      const float a = wsum > 0 ? acc / wsum : 0.f;
+      float a = opacity(k, std::clamp(uvr[x][1], -vmax, vmax));
+      // A self-crossing: the later pass is laid over the earlier one.
+      if (!std::isnan(ur[x][0])) a = 1.f - (1.f - a) * (1.f - opacity(ur[x][0], std::clamp(ur[x][1], -vmax, vmax)));
+      uvr[x] = cv::Vec2f(std::clamp(k * inv_n, 0.f, 1.f), std::clamp(uvr[x][1], -1.f, 1.f));
       if (a > 1.f / 255.f) {
         qr[x] = 255;
         ar[x] = a;
@@ -484,15 +720,16 @@ SynthesizedStroke synthesizeStroke(const MediumIndex& index, const StrokeQuery& 
 
 SynthesizedStroke strokeFootprint(const MediumIndex& index, const StrokeQuery& query, const SynthesisParams& params,
                                   cv::Rect clip) {
-  const Samples q = prepareQuery(index.data(), query, params);
+  const IndexData& d = index.data();
+  const Samples q = querySamples(d, preparePath(d, query, params));
   const int N = static_cast<int>(q.t.size());
   SynthesizedStroke out;
   out.query_samples = N;
-  out.rect = queryRect(q, clip);
+  out.rect = queryRect(q, 1.f, clip);
   out.shape = shapeOf(q);
   if (out.rect.empty()) return out;
   std::vector<cv::Vec2i> spans;
-  rasterizeQueryUV(q, out.rect, out.uv, spans);
+  rasterizeQueryUV(q, out.rect, 1.f, kCrossSamples, out.uv, nullptr, spans);
   out.Q = cv::Mat::zeros(out.rect.size(), CV_8UC1);
   out.alpha = cv::Mat::zeros(out.rect.size(), CV_32F);
   const float inv_n = N > 1 ? 1.f / float(N - 1) : 0.f;

@@ -112,15 +112,16 @@ TEST(AppPaint, TabletStrokeRecordsPressureAndLightPressurePaintsNarrower) {
   test::saveShot(&w.win, "synthetic-tablet-strokes");
 }
 
-TEST(AppPaint, ClickWithoutDragIsRefusedWithTheRuntimesMessageAndChangesNothing) {
+TEST(AppPaint, ClickWithoutDragPaintsADabThere) {
   Window w;
-  const cv::Mat before = w.bgr();
   mouseDrag(w.view(), {QPoint(100, 100), QPoint(100, 100)});
-  EXPECT_FALSE(w.win.lastOutcome().ok);
-  EXPECT_NE(w.win.lastMessage().indexOf("one point"), -1) << w.win.lastMessage().toStdString();
-  EXPECT_EQ(w.win.session().strokeCount(), 0u);
-  EXPECT_FALSE(w.win.session().canUndo());
-  EXPECT_EQ(test::maxAbsDiff(before, w.bgr()), 0);
+  EXPECT_TRUE(w.win.lastOutcome().ok) << w.win.lastMessage().toStdString();
+  EXPECT_EQ(w.win.session().strokeCount(), 1u);
+  EXPECT_TRUE(w.win.session().canUndo());
+  // A dab about the click: paint near it, none far from it.
+  const cv::Mat cov = w.win.session().canvas().coverage();
+  EXPECT_GT(cv::countNonZero(cov(cv::Rect(70, 70, 60, 60))), 100);
+  EXPECT_EQ(cv::countNonZero(cov(cv::Rect(300, 300, 100, 100))), 0);
 }
 
 TEST(AppPaint, SmudgeWithAMediumWithoutSmudgeExemplarsIsRefusedAndChangesNothing) {

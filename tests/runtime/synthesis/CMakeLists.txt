@@ -17,6 +17,13 @@ if(TARGET realbrush_runtime)
   target_link_libraries(synthesis_sample_tests PRIVATE realbrush::runtime realbrush::db opencv_imgproc
                         opencv_imgcodecs nlohmann_json::nlohmann_json GTest::gtest_main)
   add_test(NAME synthesis.HoldOneOutOnSampleMedia COMMAND synthesis_sample_tests)
+  add_executable(synthesis_look_tests stroke_look_test.cpp stroke_shape.cpp)
+  target_compile_definitions(synthesis_look_tests PRIVATE REALBRUSH_SAMPLES_DIR="${REALBRUSH_SAMPLES_DIR}")
+  target_link_libraries(synthesis_look_tests PRIVATE realbrush::runtime realbrush::db opencv_imgproc
+                        opencv_imgcodecs nlohmann_json::nlohmann_json GTest::gtest_main)
+  add_test(NAME synthesis.StrokeLookOnSampleMedia COMMAND synthesis_look_tests)
+  set_tests_properties(synthesis.StrokeLookOnSampleMedia PROPERTIES FIXTURES_REQUIRED sample_extracted
+                       ENVIRONMENT REALBRUSH_SAMPLES_DIR=${REALBRUSH_SAMPLES_DIR} TIMEOUT 600)
   set_tests_properties(synthesis.HoldOneOutOnSampleMedia PROPERTIES FIXTURES_REQUIRED sample_extracted
                        ENVIRONMENT REALBRUSH_SAMPLES_DIR=${REALBRUSH_SAMPLES_DIR} TIMEOUT 600)
 endif()

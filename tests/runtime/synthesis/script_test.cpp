@@ -74,9 +74,6 @@ TEST(Script, EveryBadStrokeIsNamedByIndexWithItsCause) {
   const json p2 = json::array({json::array({0, 0}), json::array({50, 0})});
   expectStrokeError(withStroke({{"points", p2}}), 2, "medium");
   expectStrokeError(withStroke({{"medium", "oil"}, {"points", json::array()}}), 2, "empty");
-  expectStrokeError(withStroke({{"medium", "oil"}, {"points", json::array({json::array({5, 5})})}}), 2, "one point");
-  expectStrokeError(withStroke({{"medium", "oil"}, {"points", json::array({json::array({5, 5}), json::array({5.2, 5.1})})}}),
-                    2, "zero length");
   expectStrokeError(withStroke({{"medium", "oil"}, {"points", json::array({json::array({5, 5}), json::array({"x", 5})})}}),
                     2, "point 1");
   expectStrokeError(withStroke({{"medium", "oil"}, {"points", json::array({json::array({5, 5, 0.5}), json::array({50, 5})})}}),

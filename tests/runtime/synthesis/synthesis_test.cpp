@@ -230,13 +230,30 @@ TEST(Synthesis, UnpaintableQueriesAreRefusedWithTheCause) {
     }
   };
   expectCause(queryOf({}), "empty");
-  expectCause(queryOf({{5, 5}}), "one point");
-  expectCause(queryOf({{5, 5}, {5, 5}, {5.1f, 5.f}}), "zero length");
   expectCause(queryOf({{5, 5}, {std::numeric_limits<float>::quiet_NaN(), 5}}), "non-finite");
   expectCause(queryOf({{5, 5}, {std::numeric_limits<float>::infinity(), 5}}), "non-finite");
   StrokeQuery bad_pressure = queryOf({{5, 5}, {50, 5}});
   bad_pressure.pressure = {0.5f};
   expectCause(bad_pressure, "pressure");
+}
+
+TEST(Synthesis, ATapOrATinyDragPaintsADabAboutIt) {
+  for (const Polyline& p : {Polyline{{200, 150}}, Polyline{{200, 150}, {200, 150}, {200.1f, 150.f}},
+                            Polyline{{198, 150}, {201, 150}}}) {
+    const auto s = synthesizeStroke(index(), queryOf(p, 3), Rgb8(0, 0, 0));
+    ASSERT_FALSE(s.rect.empty());
+    const int area = cv::countNonZero(s.Q);
+    const float w = index().typicalWidth();
+    // About a brush width across, not a line and not a long stroke.
+    EXPECT_GT(area, 0.3 * w * w) << p.size();
+    EXPECT_LT(area, 3.0 * w * w) << p.size();
+    const cv::Point2f c(200, 150);
+    EXPECT_TRUE(s.rect.contains(cv::Point(c)));
+    EXPECT_LT(std::max(s.rect.width, s.rect.height), 3.0 * w);
+    // It is an exemplar from its start.
+    ASSERT_FALSE(s.segments.empty());
+    EXPECT_EQ(s.segments.front().exemplar_first, 0.f);
+  }
 }
 
 TEST(Synthesis, PressureNarrowsTheStroke) {

@@ -27,7 +27,9 @@ class IndexError : public std::runtime_error {
 /// Parameters of the index. Version 1.
 struct IndexParams {
   int version = 1;
-  double sample_spacing = 4.0;  ///< px between matching samples (queries use the same)
+  /// Least px between matching samples. Samples are a tenth of a stroke's rib width apart
+  /// (exemplars and queries alike, so matching is scale free), never closer than this.
+  double sample_spacing = 1.5;
   int appearance_bins = 8;      ///< intensity samples across the width per sample
 };
 

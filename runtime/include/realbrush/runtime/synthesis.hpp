@@ -34,15 +34,24 @@ struct StrokeQuery {
 /// gradient-domain compositing).
 enum class MergeMode { Alpha, Seam };
 
-/// Parameters of synthesis. Version 1. Costs are in feature units (~px of width error).
+/// Parameters of synthesis. Version 2. Costs are in squared feature units per sample
+/// (features are scale free: a quarter width of width error ~ 2 units); samples are a
+/// tenth of a width apart.
 struct SynthesisParams {
-  int version = 1;
+  int version = 2;
   int candidates = 24;            ///< kNN per query sample
   int successors = 24;            ///< best states at a sample whose continuations are kept
-  float switch_cost = 60.f;       ///< per new segment
-  float appearance_weight = 150.f; ///< join discontinuity (squared opacity bins) weight
-  float tie_jitter = 6.f;         ///< seeded per-exemplar cost offsets 0..tie_jitter
-  int overlap_samples = 6;        ///< cross-dissolve half-width at a join, samples
+  float switch_cost = 30.f;       ///< per new segment
+  float appearance_weight = 20.f; ///< join discontinuity (squared opacity bins) weight
+  /// Least samples in a piece before the path may switch to another (fewer only where the
+  /// whole query is too short for two such pieces): no slivers.
+  int min_piece = 8;
+  /// Per sample that repeats an exemplar range this stroke already used: no zippers.
+  float reuse_cost = 4.f;
+  /// Seeded per-exemplar cost per sample, 0..variety: a different seed takes a different
+  /// near-best path, not only a different tie-break.
+  float variety = 1.5f;
+  int overlap_samples = 3;        ///< cross-dissolve half-width at a join, samples
   int smooth_iterations = 6;      ///< Laplacian passes on the query spine (2 px spacing)
   MergeMode merge = MergeMode::Alpha;
   bool naive = false;             ///< Table 1 baseline: one straight exemplar stretched
@@ -59,6 +68,7 @@ struct SegmentTrace {
   std::int64_t exemplar_id = 0;
   int query_first = 0, query_last = 0;        ///< query samples, inclusive
   float exemplar_first = 0, exemplar_last = 0;  ///< exemplar samples they map to
+  float scale = 1;  ///< query px per exemplar px (the piece is scaled by this, both ways)
 };
 
 /// The synthesized stroke over `rect` (canvas px; may reach outside the canvas).
@@ -83,8 +93,10 @@ cv::Mat lightnessOf(const SynthesizedStroke& stroke);
 /// Computed on request: painting needs only alpha and the ink.
 cv::Mat foregroundColourOf(const SynthesizedStroke& stroke);
 
-/// Throws GeometryError for a query that cannot be painted (fewer than two distinct points,
-/// zero length, non-finite coordinates, widths or pressure out of range). `clip` limits the
+/// A query shorter than about its width (a tap, a click, a 3 px drag) paints a dab:
+/// one of the stubbiest exemplars whole, pressed along to the dab and scaled across to the brush.
+/// Throws GeometryError for a query that cannot be painted (no points, non-finite
+/// coordinates, widths or pressure out of range). `clip` limits the
 /// raster work to a canvas rectangle (empty = no clip).
 SynthesizedStroke synthesizeStroke(const MediumIndex& index, const StrokeQuery& query, Rgb8 colour,
                                    const SynthesisParams& params = {}, cv::Rect clip = {});

@@ -1,0 +1,37 @@
+// Test support: the shape of a painted or photographed stroke measured from its mask and
+// spine, the same way for both (issue 11: ends taper as the exemplars do, no straight cut).
+#pragma once
+
+#include <vector>
+
+#include <opencv2/core/mat.hpp>
+
+#include "realbrush/runtime/geometry.hpp"
+
+namespace realbrush::test {
+
+struct StrokeShape {
+  bool ok = false;       ///< false: the mask has no paint along the spine
+  double length = 0;     ///< painted extent along the (extended) spine, px
+  double mid_width = 0;  ///< median width over the middle fifth, px
+  /// Width 3% of the painted length from the start / end, over mid_width.
+  double start_ratio = 0, end_ratio = 0;
+  /// RMS distance of each end's outline from its best straight line, over its middle 60%
+  /// across, in units of mid_width: 0 for a square cut.
+  double start_roughness = 0, end_roughness = 0;
+  /// RMS of the side outlines' distance from their own smoothed course (over a width),
+  /// over the middle 80% of the length, in units of mid_width: ragged sides score higher.
+  double side_roughness = 0;
+  /// Width per px along the painted extent, from its start to its end.
+  std::vector<double> profile;
+  /// Width `d` px from the start (or the end), over mid_width.
+  double ratioFromStart(double d) const;
+  double ratioFromEnd(double d) const;
+};
+
+/// `mask` CV_8UC1 (nonzero = paint) in the spine's coordinates; widths are measured along
+/// the spine's normals out to `reach` px each side, and the spine is extended straight by
+/// `reach` at both ends to find where the paint begins and ends.
+StrokeShape measureStroke(const cv::Mat& mask, const runtime::Polyline& spine, double reach);
+
+}  // namespace realbrush::test
