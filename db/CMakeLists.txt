@@ -32,4 +32,4 @@ target_link_libraries(realbrush_db
   PRIVATE SQLite::SQLite3 opencv_imgcodecs opencv_imgproc nlohmann_json::nlohmann_json OpenSSL::Crypto)
 
 add_executable(rb-media tools/rb_media.cpp)
-target_link_libraries(rb-media PRIVATE realbrush::db CLI11::CLI11)
+target_link_libraries(rb-media PRIVATE realbrush::db CLI11::CLI11 nlohmann_json::nlohmann_json)

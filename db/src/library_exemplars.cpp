@@ -72,7 +72,8 @@ constexpr const char* kExemplarSelect =
     "SELECT e.id, e.medium_id, e.capture_id, e.role, e.name, e.state, e.failure_reason, "
     "e.created_at, a.exemplar_id, a.region_x, a.region_y, a.region_w, a.region_h, a.spine, "
     "a.background_spine, a.mask, a.foreground_mask, a.background_mask, a.attenuation_mask, "
-    "a.mask_threshold, a.before_capture_id, a.before_alignment, a.extra_json, a.footprint_density "
+    "a.mask_threshold, a.before_capture_id, a.before_alignment, a.extra_json, a.footprint_density, "
+    "e.suspect_reason, e.accepted "
     "FROM exemplars e LEFT JOIN annotations a ON a.exemplar_id = e.id ";
 
 cv::Mat decodeMask(const Statement& s, int col, const cv::Rect& region, const BlobLimits& limits,
@@ -98,6 +99,11 @@ Exemplar readExemplar(const Statement& s, const detail::LibraryState& impl) {
     throw Error(what + ": " + err.what());
   }
   e.failure_reason = s.text(6);
+  e.suspect_reason = s.text(24);
+  e.accepted = s.int64(25) != 0;
+  // Stored as 'extracted' plus a reason (migration 0004); unaccepted, that is suspect.
+  if (e.state == ExemplarState::Suspect) throw Error(what + ": state 'suspect' is not stored in the state column");
+  if (e.state == ExemplarState::Extracted && !e.suspect_reason.empty() && !e.accepted) e.state = ExemplarState::Suspect;
   e.created_at = s.text(7);
   if (s.isNull(8)) throw Error(what + ": has no annotation row");
   Annotation& a = e.annotation;
@@ -139,7 +145,8 @@ std::int64_t Library::addExemplar(const Exemplar& e) {
   std::string full = impl_->ctx(what);
   if (e.name.empty() || e.name.size() > 200) throw Error(full + ": name must be 1..200 bytes");
   const char* role = toString(e.role);
-  const char* state = toString(e.state);
+  const char* state = toString(e.state == ExemplarState::Suspect ? ExemplarState::Extracted : e.state);
+  if (e.state == ExemplarState::Suspect && e.suspect_reason.empty()) throw Error(full + ": a suspect exemplar needs a reason");
   AnnotationRow row = prepareAnnotation(e.annotation, full + ": annotation");  // encode outside the lock
   auto t = impl_->txn(what);
   std::string medium_label = impl_->mediumLabel(e.medium_id);
@@ -150,10 +157,11 @@ std::int64_t Library::addExemplar(const Exemplar& e) {
   if (e.annotation.before_capture_id)
     checkCaptureOf(*this, *impl_, *e.annotation.before_capture_id, e.medium_id, what, "before capture");
   auto s = impl_->stmt(
-      "INSERT INTO exemplars (medium_id, capture_id, role, name, state, failure_reason, created_at) "
-      "VALUES (?, ?, ?, ?, ?, ?, ?)", what);
+      "INSERT INTO exemplars (medium_id, capture_id, role, name, state, failure_reason, created_at, suspect_reason, "
+      "accepted) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)", what);
   s.bind(1, e.medium_id).bind(2, e.capture_id).bind(3, role).bind(4, e.name).bind(5, state);
   s.bind(6, e.failure_reason).bind(7, e.created_at.empty() ? nowUtc() : e.created_at);
+  s.bind(8, e.suspect_reason).bind(9, e.accepted && e.state != ExemplarState::Suspect ? 1 : 0);
   s.run();
   std::int64_t id = sqlite3_last_insert_rowid(impl_->conn.get());
   auto a = impl_->stmt(
@@ -216,7 +224,7 @@ void Library::updateAnnotation(std::int64_t exemplar_id, const Annotation& a) {
   if (sqlite3_changes(impl_->conn.get()) != 1) impl_->fail(what, "has no annotation row");
   // What was derived from the old marks no longer matches them: back to "annotated", to be
   // extracted again (the runtime paints only extracted exemplars).
-  impl_->stmt("UPDATE exemplars SET state = 'annotated', failure_reason = '' WHERE id = ?", what)
+  impl_->stmt("UPDATE exemplars SET state = 'annotated', failure_reason = '', suspect_reason = '', accepted = 0 WHERE id = ?", what)
       .bind(1, exemplar_id)
       .run();
   impl_->stmt("DELETE FROM derived WHERE exemplar_id = ?", what).bind(1, exemplar_id).run();
@@ -239,6 +247,10 @@ void Library::replaceDerived(std::int64_t exemplar_id, const std::vector<Derived
   const char* state_text = toString(state);
   if (state == ExemplarState::Failed && failure_reason.empty())
     impl_->fail(what, "a failed exemplar needs a failure reason");
+  if (state == ExemplarState::Suspect && failure_reason.empty())
+    impl_->fail(what, "a suspect exemplar needs a reason");
+  // Suspect is stored as extracted with its reason (migration 0004).
+  if (state == ExemplarState::Suspect) state_text = toString(ExemplarState::Extracted);
   // Encode before taking the write lock: PNG encoding is the slow part.
   std::vector<std::vector<std::uint8_t>> images;
   std::set<std::string> names;
@@ -255,9 +267,10 @@ void Library::replaceDerived(std::int64_t exemplar_id, const std::vector<Derived
     }
   }
   auto t = impl_->txn(what);
-  auto st = impl_->stmt("UPDATE exemplars SET state = ?, failure_reason = ? WHERE id = ?", what);
+  auto st = impl_->stmt("UPDATE exemplars SET state = ?, failure_reason = ?, suspect_reason = ?, accepted = 0 WHERE id = ?", what);
   st.bind(1, state_text).bind(2, state == ExemplarState::Failed ? failure_reason : std::string());
-  st.bind(3, exemplar_id).run();
+  st.bind(3, state == ExemplarState::Suspect ? failure_reason : std::string());
+  st.bind(4, exemplar_id).run();
   if (sqlite3_changes(impl_->conn.get()) != 1) impl_->fail(what, "no such exemplar");
   impl_->stmt("DELETE FROM derived WHERE exemplar_id = ?", what).bind(1, exemplar_id).run();
   auto ins = impl_->stmt("INSERT INTO derived (exemplar_id, name, image, json) VALUES (?, ?, ?, ?)", what);
@@ -268,6 +281,19 @@ void Library::replaceDerived(std::int64_t exemplar_id, const std::vector<Derived
     ins.run();
     ins.reset();
   }
+  t.commit();
+}
+
+void Library::acceptExemplar(std::int64_t exemplar_id) {
+  std::string what = impl_->exemplarLabel(exemplar_id);
+  auto t = impl_->txn(what);
+  auto s = impl_->stmt("SELECT state, suspect_reason, accepted FROM exemplars WHERE id = ?", what);
+  s.bind(1, exemplar_id);
+  if (!s.step()) impl_->fail(what, "no such exemplar");
+  const bool suspect = s.text(0) == "extracted" && !s.text(1).empty() && s.int64(2) == 0;
+  s.reset();
+  if (!suspect) impl_->fail(what, "is not suspect (only a suspect exemplar is accepted)");
+  impl_->stmt("UPDATE exemplars SET accepted = 1 WHERE id = ?", what).bind(1, exemplar_id).run();
   t.commit();
 }
 

@@ -128,7 +128,8 @@ MediumStats Library::stats(std::int64_t medium_id) const {
   c.bind(1, medium_id);
   if (c.step()) st.captures = c.int32(0);
   auto s = impl_->stmt(
-      "SELECT role, state, count(*) FROM exemplars WHERE medium_id = ? GROUP BY role, state", what);
+      "SELECT role, CASE WHEN state = 'extracted' AND suspect_reason <> '' AND accepted = 0 THEN 'suspect' "
+      "ELSE state END AS st, count(*) FROM exemplars WHERE medium_id = ? GROUP BY role, st", what);
   s.bind(1, medium_id);
   while (s.step()) {
     RoleCounts* rc = nullptr;
@@ -144,6 +145,7 @@ MediumStats Library::stats(std::int64_t medium_id) const {
         case ExemplarState::Annotated: rc->annotated += n; break;
         case ExemplarState::Extracted: rc->extracted += n; break;
         case ExemplarState::Failed: rc->failed += n; break;
+        case ExemplarState::Suspect: rc->suspect += n; break;
       }
     } catch (const Error& e) {
       impl_->fail(what, e.what());

@@ -119,7 +119,7 @@ std::int64_t copyMedium(const LibraryState& src, std::int64_t medium_id, Library
       });
   IdMap exemplars = copyRows(
       src, dst, "exemplars",
-      {"medium_id", "capture_id", "role", "name", "state", "failure_reason", "created_at"},
+      {"medium_id", "capture_id", "role", "name", "state", "failure_reason", "created_at", "suspect_reason", "accepted"},
       "WHERE medium_id = ?", medium_id, {}, record,
       [&](const std::string& col, Statement& sel, Statement& ins, int d) {
         if (col == "medium_id") {

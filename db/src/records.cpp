@@ -17,6 +17,7 @@ const char* toString(ExemplarState s) {
     case ExemplarState::Annotated: return "annotated";
     case ExemplarState::Extracted: return "extracted";
     case ExemplarState::Failed: return "failed";
+    case ExemplarState::Suspect: return "suspect";
   }
   throw Error("invalid ExemplarState value " + std::to_string(static_cast<int>(s)));
 }
@@ -32,6 +33,7 @@ ExemplarState stateFromString(const std::string& s) {
   if (s == "annotated") return ExemplarState::Annotated;
   if (s == "extracted") return ExemplarState::Extracted;
   if (s == "failed") return ExemplarState::Failed;
+  if (s == "suspect") return ExemplarState::Suspect;
   throw Error("unknown exemplar state '" + s + "' (expected annotated, extracted or failed)");
 }
 

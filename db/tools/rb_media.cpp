@@ -3,11 +3,13 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 #include <unistd.h>
 
 #include "realbrush/db/library.hpp"
@@ -22,6 +24,7 @@ std::string counts(const db::RoleCounts& c) {
   std::vector<std::string> parts;
   if (c.annotated) parts.push_back(std::to_string(c.annotated) + " annotated");
   if (c.extracted) parts.push_back(std::to_string(c.extracted) + " extracted");
+  if (c.suspect) parts.push_back(std::to_string(c.suspect) + " suspect");
   if (c.failed) parts.push_back(std::to_string(c.failed) + " failed");
   std::string s = std::to_string(c.total()) + " (";
   for (std::size_t i = 0; i < parts.size(); ++i) s += (i ? ", " : "") + parts[i];
@@ -95,6 +98,67 @@ void printMedium(const db::Library& lib, const db::Medium& m) {
   for (const auto& e : lib.exemplars(m.id))
     if (e.state == db::ExemplarState::Failed)
       std::cout << "  failed:       " << e.name << ": " << e.failure_reason << "\n";
+    else if (e.state == db::ExemplarState::Suspect)
+      std::cout << "  suspect:      " << e.name << ": " << e.suspect_reason << "\n";
+}
+
+/// The figures of annotate's "quality" record, short: "spine 4% ribs 0x reach 97% folds 0.0% repair 0.00"
+/// (a pair: F's then B's). "-" without one; the record is untrusted text.
+std::string qualityText(const db::Library& lib, const db::Exemplar& e) {
+  const auto rec = lib.derived(e.id, "quality");
+  if (!rec || rec->json.empty()) return "-";
+  const auto j = nlohmann::json::parse(rec->json, nullptr, false);
+  if (j.is_discarded() || !j.is_object()) return "(unreadable)";
+  std::string out;
+  for (const char* part : {"stroke", "foreground", "background"}) {
+    if (!j.contains(part) || !j[part].is_object()) continue;
+    const auto& q = j[part];
+    auto num = [&](const char* k) { return q.contains(k) && q[k].is_number() ? q[k].get<double>() : -1.0; };
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "%sspine %.0f%% ribs %dx reach %.0f%% folds %.1f%% repair %.2f",
+                  std::string(part) == "stroke" ? "" : (std::string(part) == "foreground" ? "F: " : "B: "),
+                  100 * num("spine_offset"), static_cast<int>(num("rib_crossings")), 100 * num("rib_coverage"),
+                  100 * num("folded_before_repair"), num("repair_shift"));
+    out += (out.empty() ? "" : "  ") + std::string(buf);
+  }
+  return out.empty() ? "-" : out;
+}
+
+int cmdExemplars(const std::string& file, const std::string& medium) {
+  auto lib = db::Library::open(file, db::OpenMode::ReadOnly);
+  std::vector<std::vector<std::string>> rows{{"medium", "exemplar", "role", "state", "quality", "reason"}};
+  for (const auto& m : lib.media()) {
+    if (!medium.empty() && m.name != medium) continue;
+    for (const auto& e : lib.exemplars(m.id)) {
+      std::string state = db::toString(e.state), reason;
+      if (e.state == db::ExemplarState::Failed) reason = e.failure_reason;
+      else if (!e.suspect_reason.empty()) reason = e.suspect_reason;
+      if (e.accepted) state += " (accepted suspect)";
+      const bool derived = e.state == db::ExemplarState::Extracted || e.state == db::ExemplarState::Suspect;
+      rows.push_back({m.name, e.name, db::toString(e.role), state, derived ? qualityText(lib, e) : "-", reason});
+    }
+  }
+  if (!medium.empty()) mediumByName(lib, medium);  // names an unknown medium
+  printTable(rows);
+  if (rows.size() == 1) std::cout << "(no exemplars)\n";
+  return 0;
+}
+
+/// The exemplar NAME (in MEDIUM when given; the name must be unique otherwise).
+db::Exemplar exemplarByName(const db::Library& lib, const std::string& name, const std::string& medium) {
+  std::optional<db::Exemplar> found;
+  std::vector<db::Medium> media;
+  if (!medium.empty()) media.push_back(mediumByName(lib, medium));
+  else media = lib.media();
+  for (const auto& m : media)
+    if (auto e = lib.findExemplar(m.id, name)) {
+      if (found) throw db::Error(lib.file().string() + ": exemplar '" + name + "' is in several media; give --medium");
+      found = *e;
+    }
+  if (!found)
+    throw db::Error(lib.file().string() + ": no exemplar named '" + name + "'" +
+                    (medium.empty() ? std::string() : " in medium '" + medium + "'"));
+  return *found;
 }
 
 int cmdInfo(const std::string& file, const std::string& medium) {
@@ -155,13 +219,32 @@ int main(int argc, char** argv) {
   create->add_option("FILE", file, "library file to create")->required();
 
   auto* list = app.add_subcommand("list", "List media with their captures and exemplar counts by role "
-                                          "and state (annotated, extracted, failed).");
+                                          "and state (annotated, extracted, suspect, failed).");
   list->add_option("FILE", file, "library file")->required();
 
   auto* info = app.add_subcommand("info", "Show the schema version, file size and per-medium detail "
-                                          "(captures, counts, stored bytes, failed exemplars).");
+                                          "(captures, counts, stored bytes, failed and suspect exemplars).");
   info->add_option("FILE", file, "library file")->required();
   info->add_option("MEDIUM", medium, "only this medium (by name)");
+
+  auto* exs = app.add_subcommand("exemplars", "List exemplars: medium, name, role, state (annotated, "
+                                              "extracted, suspect, failed), quality figures and the reason of a "
+                                              "suspect or failed one.");
+  exs->add_option("FILE", file, "library file")->required();
+  exs->add_option("--medium", medium, "only this medium (by name)");
+
+  std::string exemplar;
+  auto* delx = app.add_subcommand("delete-exemplar", "Delete one exemplar with its marks and derived data "
+                                                     "(one transaction; its capture stays).");
+  delx->add_option("FILE", file, "library file")->required();
+  delx->add_option("EXEMPLAR", exemplar, "exemplar name (e.g. 01-03, as rb-capture split names them)")->required();
+  delx->add_option("--medium", medium, "medium of the exemplar (when the name is in several)");
+
+  auto* acc = app.add_subcommand("accept-exemplar", "Accept a suspect exemplar for painting as it is (its "
+                                                    "reason is kept; the next extraction judges it again).");
+  acc->add_option("FILE", file, "library file")->required();
+  acc->add_option("EXEMPLAR", exemplar, "exemplar name")->required();
+  acc->add_option("--medium", medium, "medium of the exemplar (when the name is in several)");
 
   auto* ren = app.add_subcommand("rename", "Rename medium OLD to NEW (fails if NEW exists).");
   ren->add_option("FILE", file, "library file")->required();
@@ -212,6 +295,21 @@ int main(int argc, char** argv) {
     if (*list) return cmdList(file);
     if (*info) return cmdInfo(file, medium);
     if (*chk) return cmdCheck(file);
+    if (*exs) return cmdExemplars(file, medium);
+    if (*delx) {
+      auto lib = db::Library::open(file);
+      const db::Exemplar e = exemplarByName(lib, exemplar, medium);
+      lib.deleteExemplar(e.id);
+      std::cout << "deleted exemplar '" << e.name << "' of medium '" << lib.medium(e.medium_id).name << "'\n";
+      return 0;
+    }
+    if (*acc) {
+      auto lib = db::Library::open(file);
+      const db::Exemplar e = exemplarByName(lib, exemplar, medium);
+      lib.acceptExemplar(e.id);
+      std::cout << "accepted suspect exemplar '" << e.name << "' (" << e.suspect_reason << "): it is painted with\n";
+      return 0;
+    }
     if (*upg) {
       auto lib = db::Library::open(file);
       if (lib.openedVersion() == lib.userVersion()) {

@@ -81,3 +81,27 @@ set_tests_properties(db.cli.import_with_rename_merges PROPERTIES
 set_tests_properties(db.cli.rename_medium PROPERTIES DEPENDS db.cli.import_with_rename_merges)
 set_tests_properties(db.cli.delete_with_yes PROPERTIES DEPENDS db.cli.rename_medium)
 set_tests_properties(db.cli.list_after_changes PROPERTIES DEPENDS db.cli.delete_with_yes)
+
+# Managing what split made (issue 12): list, accept a suspect one, delete a wrong one.
+rb_media_test(exemplars_lists_names_roles_states_and_quality 0 exemplars ${RB_CLI_DIR}/split.rblib --medium ink
+              OUT "sheet-01 +shape +extracted +spine 4% ribs 0x reach 97% folds 0.0% repair 0.01.*sheet-02 +shape +suspect .*spine runs 41% of the stroke's width off.*sheet-03 +shape +failed +- +stroke: stroke is cut")
+rb_media_test(list_counts_suspect_apart 0 list ${RB_CLI_DIR}/split.rblib OUT "ink +1 +3 \\(1 extracted, 1 suspect, 1 failed\\)")
+rb_media_test(info_names_the_suspect 0 info ${RB_CLI_DIR}/split.rblib ink OUT "suspect: +sheet-02: spine runs 41%")
+rb_media_test(exemplars_of_unknown_medium_fails 1 exemplars ${RB_CLI_DIR}/split.rblib --medium oil ERR "no medium named 'oil'")
+rb_media_test(accept_exemplar_makes_it_extracted 0 accept-exemplar ${RB_CLI_DIR}/split.rblib sheet-02
+              OUT "accepted suspect exemplar 'sheet-02'")
+rb_media_test(accept_twice_is_refused 1 accept-exemplar ${RB_CLI_DIR}/split.rblib sheet-02 ERR "is not suspect")
+rb_media_test(exemplars_shows_the_accepted_one 0 exemplars ${RB_CLI_DIR}/split.rblib
+              OUT "sheet-02 +shape +extracted \\(accepted suspect\\) .*spine runs 41%")
+rb_media_test(delete_exemplar_removes_one 0 delete-exemplar ${RB_CLI_DIR}/split.rblib sheet-03
+              OUT "deleted exemplar 'sheet-03' of medium 'ink'")
+rb_media_test(delete_exemplar_of_unknown_name_fails 1 delete-exemplar ${RB_CLI_DIR}/split.rblib sheet-03
+              ERR "no exemplar named 'sheet-03'")
+rb_media_test(list_after_delete_exemplar 0 list ${RB_CLI_DIR}/split.rblib OUT "ink +1 +2 \\(2 extracted\\)")
+set_tests_properties(db.cli.accept_exemplar_makes_it_extracted PROPERTIES
+  DEPENDS "db.cli.exemplars_lists_names_roles_states_and_quality;db.cli.list_counts_suspect_apart;db.cli.info_names_the_suspect")
+set_tests_properties(db.cli.accept_twice_is_refused PROPERTIES DEPENDS db.cli.accept_exemplar_makes_it_extracted)
+set_tests_properties(db.cli.exemplars_shows_the_accepted_one PROPERTIES DEPENDS db.cli.accept_twice_is_refused)
+set_tests_properties(db.cli.delete_exemplar_removes_one PROPERTIES DEPENDS db.cli.exemplars_shows_the_accepted_one)
+set_tests_properties(db.cli.delete_exemplar_of_unknown_name_fails PROPERTIES DEPENDS db.cli.delete_exemplar_removes_one)
+set_tests_properties(db.cli.list_after_delete_exemplar PROPERTIES DEPENDS db.cli.delete_exemplar_of_unknown_name_fails)

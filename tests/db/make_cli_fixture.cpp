@@ -15,7 +15,7 @@ int main(int argc, char** argv) {
   }
   std::filesystem::path dir = argv[1];
   std::filesystem::create_directories(dir);
-  for (const char* f : {"good.rblib", "broken.rblib", "out.rblib", "other.rblib", "new.rblib", "old.rblib"})
+  for (const char* f : {"good.rblib", "broken.rblib", "out.rblib", "other.rblib", "new.rblib", "old.rblib", "split.rblib"})
     for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(dir / (std::string(f) + suffix));
   for (int v = 1; v < schemaVersion(); ++v) std::filesystem::remove(dir / ("old.rblib.v" + std::to_string(v) + "-backup"));
   try {
@@ -32,6 +32,26 @@ int main(int argc, char** argv) {
       e.role = Role::Smear;
       lib.markFailed(lib.addExemplar(e), "no crossing found");
       rbtest::fillSmall(lib, "charcoal", 2);
+    }
+    {
+      // Exemplars named as rb-capture split names them, one of each state; quality records as
+      // rb-annotate writes them.
+      auto lib = Library::create(dir / "split.rblib");
+      auto ink = rbtest::fillSmall(lib, "ink", 4);
+      lib.deleteExemplar(ink.exemplar);
+      Exemplar e;
+      e.medium_id = ink.medium;
+      e.capture_id = ink.capture;
+      e.annotation.region = {4, 4, 32, 20};
+      const std::string q = R"({"stroke":{"spine_offset":0.04,"rib_crossings":0,"rib_coverage":0.97,)"
+                            R"("folded_before_repair":0.0,"repair_shift":0.01,"suspect":""}})";
+      e.name = "sheet-01";
+      lib.replaceDerived(lib.addExemplar(e), {{"quality", {}, q}}, ExemplarState::Extracted);
+      e.name = "sheet-02";
+      lib.replaceDerived(lib.addExemplar(e), {{"quality", {}, q}}, ExemplarState::Suspect,
+                         "spine runs 41% of the stroke's width off the mask's middle (limit 25%)");
+      e.name = "sheet-03";
+      lib.markFailed(lib.addExemplar(e), "stroke: stroke is cut by the photo's edge");
     }
     auto other = Library::create(dir / "other.rblib");
     rbtest::fillSmall(other, "oil", 3);

@@ -594,3 +594,74 @@ TEST(Library, CheckReportsBadSpineJsonAndBadDerivedJsonNamingTheExemplar) {
   EXPECT_NE(problems[1].find("exemplar 1 'oil-01': derived 'vectorization': json is not valid JSON"),
             std::string::npos) << problems[1];
 }
+
+// Suspect (issue 12): extracted but over a quality limit; not Extracted until accepted.
+TEST(Library, SuspectExemplarKeepsItsReasonUntilAcceptedAndReextractionClearsIt) {
+  TempDir dir;
+  auto lib = Library::create(dir / "s.rblib");
+  const auto s = rbtest::fillSmall(lib, "ink");
+  const std::vector<Derived> items{{"quality", {}, R"({"stroke":{"spine_offset":0.4}})"}};
+  EXPECT_NE(errorOf([&] { lib.replaceDerived(s.exemplar, items, ExemplarState::Suspect); }).find("needs a reason"),
+            std::string::npos);
+  EXPECT_NE(errorOf([&] { lib.acceptExemplar(s.exemplar); }).find("is not suspect"), std::string::npos)
+      << "an annotated exemplar is not accepted";
+  lib.replaceDerived(s.exemplar, items, ExemplarState::Suspect, "spine runs 40% of the stroke's width off");
+  Exemplar e = lib.exemplar(s.exemplar);
+  EXPECT_EQ(e.state, ExemplarState::Suspect);
+  EXPECT_EQ(e.suspect_reason, "spine runs 40% of the stroke's width off");
+  EXPECT_EQ(e.failure_reason, "");
+  EXPECT_FALSE(e.accepted);
+  EXPECT_EQ(lib.stats(s.medium).shape.suspect, 1);
+  EXPECT_EQ(lib.stats(s.medium).shape.extracted, 0);
+  EXPECT_EQ(lib.exemplars(s.medium).at(0).state, ExemplarState::Suspect);
+  ASSERT_TRUE(lib.derived(s.exemplar, "quality"));
+
+  lib.acceptExemplar(s.exemplar);
+  e = lib.exemplar(s.exemplar);
+  EXPECT_EQ(e.state, ExemplarState::Extracted) << "accepted: painted with";
+  EXPECT_TRUE(e.accepted);
+  EXPECT_EQ(e.suspect_reason, "spine runs 40% of the stroke's width off") << "the reason is kept";
+  EXPECT_EQ(lib.stats(s.medium).shape.extracted, 1);
+  EXPECT_NE(errorOf([&] { lib.acceptExemplar(s.exemplar); }).find("is not suspect"), std::string::npos);
+
+  lib.replaceDerived(s.exemplar, items, ExemplarState::Extracted);
+  e = lib.exemplar(s.exemplar);
+  EXPECT_EQ(e.state, ExemplarState::Extracted);
+  EXPECT_EQ(e.suspect_reason, "") << "a clean extraction clears the reason";
+  EXPECT_FALSE(e.accepted);
+  lib.replaceDerived(s.exemplar, items, ExemplarState::Suspect, "3 pairs of ribs cross");
+  Annotation a = lib.exemplar(s.exemplar).annotation;
+  lib.updateAnnotation(s.exemplar, a);
+  e = lib.exemplar(s.exemplar);
+  EXPECT_EQ(e.state, ExemplarState::Annotated) << "new marks: judged again at the next extraction";
+  EXPECT_EQ(e.suspect_reason, "");
+}
+
+TEST(Library, SuspectStateAndAcceptanceTravelWithExportAndDeleteExemplarRemovesOne) {
+  TempDir dir;
+  auto lib = Library::create(dir / "a.rblib");
+  const auto s = rbtest::fillSmall(lib, "ink");
+  lib.replaceDerived(s.exemplar, {{"quality", {}, "{}"}}, ExemplarState::Suspect, "ribs reach only 60% of the mask");
+  lib.exportMedium(s.medium, dir / "b.rblib");
+  {
+    auto b = Library::open(dir / "b.rblib");
+    const auto m = b.findMedium("ink");
+    ASSERT_TRUE(m);
+    const auto e = b.findExemplar(m->id, "ink-01");
+    ASSERT_TRUE(e);
+    EXPECT_EQ(e->state, ExemplarState::Suspect);
+    EXPECT_EQ(e->suspect_reason, "ribs reach only 60% of the mask");
+    b.acceptExemplar(e->id);
+  }
+  {
+    auto c = Library::create(dir / "c.rblib");
+    c.importFrom(dir / "b.rblib");
+    const auto e = c.findExemplar(c.findMedium("ink")->id, "ink-01");
+    ASSERT_TRUE(e);
+    EXPECT_EQ(e->state, ExemplarState::Extracted);
+    EXPECT_TRUE(e->accepted);
+    c.deleteExemplar(e->id);
+    EXPECT_FALSE(c.findExemplar(c.findMedium("ink")->id, "ink-01"));
+    EXPECT_TRUE(c.derived(e->id).empty()) << "its derived records go with it";
+  }
+}

@@ -185,3 +185,28 @@ TEST(Migrations, ImportFromAnOlderFileMigratesAPrivateCopyAndLeavesTheFileAlone)
   std::sort(left.begin(), left.end());
   EXPECT_EQ(left, (std::vector<std::string>{"new.rblib", "v1.rblib"}));
 }
+
+// Step 4 (suspect exemplars) adds columns beside the state: an extracted exemplar of a
+// version-3 file stays extracted and is painted with (no reason, not accepted).
+TEST(Migrations, AnExtractedExemplarOfVersion3StaysExtractedWithNoSuspectReason) {
+  TempDir dir;
+  auto old = dir / "v3.rblib";
+  rbtest::makeOldLibrary(old, 3);
+  rbtest::rawExec(old,
+                  "INSERT INTO media (id, name, description, created_at) VALUES (1, 'ink', '', 't');"
+                  "INSERT INTO captures (id, medium_id, bytes, sha256, format, width, height) VALUES "
+                  "(1, 1, x'0102', '" + std::string(64, 'b') + "', 'raw', 10, 20);"
+                  "INSERT INTO exemplars (id, medium_id, capture_id, role, name, state, created_at) VALUES "
+                  "(1, 1, 1, 'shape', '01-01', 'extracted', 't'), (2, 1, 1, 'shape', '01-02', 'failed', 't');"
+                  "INSERT INTO annotations (exemplar_id, region_x, region_y, region_w, region_h) VALUES "
+                  "(1, 0, 0, 5, 5), (2, 0, 0, 5, 5);");
+  auto lib = Library::open(old);
+  EXPECT_EQ(lib.openedVersion(), 3);
+  const Exemplar e = lib.exemplar(1);
+  EXPECT_EQ(e.state, ExemplarState::Extracted);
+  EXPECT_EQ(e.suspect_reason, "");
+  EXPECT_FALSE(e.accepted);
+  EXPECT_EQ(lib.exemplar(2).state, ExemplarState::Failed);
+  EXPECT_EQ(lib.stats(1).shape.extracted, 1);
+  EXPECT_EQ(lib.stats(1).shape.suspect, 0);
+}

@@ -118,8 +118,12 @@ class Library {
 
   // --- derived data (what extraction produces; replaced wholesale on re-extraction) --------
   /// Replaces all derived records of the exemplar and sets its state, in one transaction.
+  /// failure_reason is the reason of a Failed or a Suspect state (required for both).
   void replaceDerived(std::int64_t exemplar_id, const std::vector<Derived>& items,
                       ExemplarState state, const std::string& failure_reason = {});
+  /// A suspect exemplar accepted by the person: state Extracted (painted with), its
+  /// suspect_reason kept, accepted set; until the next extraction. Throws when it is not suspect.
+  void acceptExemplar(std::int64_t exemplar_id);
   /// Marks the exemplar failed with a reason and deletes its derived data (one transaction).
   void markFailed(std::int64_t exemplar_id, const std::string& reason);
   std::vector<Derived> derived(std::int64_t exemplar_id) const;

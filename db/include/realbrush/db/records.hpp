@@ -16,8 +16,10 @@ namespace realbrush::db {
 /// What an exemplar demonstrates (§3 factorization).
 enum class Role { Shape, Smear, Smudge };
 /// annotated: marks present, nothing derived yet; extracted: derived data present;
-/// failed: extraction refused it, failure_reason says why.
-enum class ExemplarState { Annotated, Extracted, Failed };
+/// failed: extraction refused it, failure_reason says why; suspect: extracted, but its
+/// quality figures are over a limit (suspect_reason says which): not painted with until
+/// the person accepts it (Library::acceptExemplar), which makes it extracted.
+enum class ExemplarState { Annotated, Extracted, Failed, Suspect };
 
 const char* toString(Role r);
 const char* toString(ExemplarState s);
@@ -32,8 +34,8 @@ struct Medium {
 };
 
 struct RoleCounts {
-  int annotated = 0, extracted = 0, failed = 0;
-  int total() const { return annotated + extracted + failed; }
+  int annotated = 0, extracted = 0, failed = 0, suspect = 0;
+  int total() const { return annotated + extracted + failed + suspect; }
 };
 struct MediumStats {
   int captures = 0;
@@ -95,6 +97,10 @@ struct Exemplar {
   std::string name;            ///< unique within the medium
   ExemplarState state = ExemplarState::Annotated;
   std::string failure_reason;  ///< set when state == Failed
+  /// Set when extraction found the exemplar suspect: kept when the person accepts it
+  /// (state Extracted, accepted true), cleared by the next extraction.
+  std::string suspect_reason;
+  bool accepted = false;       ///< a suspect exemplar the person accepted for painting
   Annotation annotation;
   std::string created_at;
 };
