@@ -110,7 +110,7 @@ void computeFeatures(Samples& s, float saturation, std::vector<float>* turning,
   constexpr int kWindow = 2;
   constexpr float kTurnScale = 10.f;   // 0.2 rad over the window weighs like 2 units
   constexpr float kWidthScale = 8.f;   // a quarter width off weighs 2 units
-  constexpr float kEndScale = 0.5f;    // per sample from an end
+  constexpr float kEndScale = 0.35f;   // per sample from an end
   s.feature.resize(static_cast<std::size_t>(n));
   if (turning) turning->resize(static_cast<std::size_t>(n));
   const float inv_w = 1.f / std::max(1e-3f, s.ref_width);
@@ -371,7 +371,9 @@ std::shared_ptr<IndexData> finishIndex(std::shared_ptr<IndexData> d) {
   d->paint_fraction = fractions[fractions.size() / 2];
   d->typical_width = widths[widths.size() / 2];
   d->ink_lightness = inks[inks.size() / 2];
-  d->endpoint_saturation = float(2.4 * kSamplesPerWidth);
+  // Past 1.2 widths from both ends a sample is "middle": a short real stroke has middles too,
+  // so a long query is not built from the one long exemplar's middle over and over.
+  d->endpoint_saturation = float(1.2 * kSamplesPerWidth);
   d->points.clear();
   d->point_features.clear();
   for (std::size_t e = 0; e < d->exemplars.size(); ++e) {
