@@ -37,6 +37,7 @@ set(REALBRUSH_SAMPLES_DIR ${CMAKE_BINARY_DIR}/samples-out CACHE PATH "Generated 
 add_subdirectory(db)
 add_subdirectory(runtime)
 add_subdirectory(annotate)
+add_subdirectory(eval)  # rb-eval: realism study and coverage (eval/README.md)
 add_subdirectory(capture)
 add_subdirectory(samples)
 add_subdirectory(tests)

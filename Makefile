@@ -4,7 +4,7 @@ BUILD_ASAN ?= build-asan
 JOBS       ?= $(shell nproc)
 DEMO_DIR   ?= out/demo
 
-.PHONY: all deps configure build test test-asan demo bench clean
+.PHONY: all deps configure build test test-asan demo bench eval clean
 
 all: build
 
@@ -33,6 +33,11 @@ demo: build
 bench: build
 	cmake --build $(BUILD) --target bench
 	bash scripts/bench.sh $(BUILD)
+
+# The realism study and coverage report (eval/README.md): sample library, and the real dev
+# data when ../shared is present. Writes out/eval/.
+eval: build
+	bash scripts/eval.sh $(BUILD) out/eval $(DEMO_DIR)
 
 clean:
 	rm -rf $(BUILD) $(BUILD_ASAN) out
