@@ -181,6 +181,83 @@ void BM_PaintSmearing(benchmark::State& state) {
 BENCHMARK(BM_PaintSmearing)->ArgName("crossings")->Arg(0)->Arg(1)->Arg(4)->Arg(10)
     ->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
 
+// A scribble (issue 11): a 600-point zig-zag in oil, a point every 2 px, legs 200 px long
+// and 30 px apart (each overlaps the last, so the stroke crosses itself all along), against
+// a straight stroke of the same length, both over the same wet oil wash. One iteration
+// paints each from a fresh copy of the canvas; the timed figure is the zig-zag, and the
+// counters give both strokes' medians (synthesis + smearing, and smearing alone) and their
+// ratios. The target: the zig-zag costs at most 1.5x the straight stroke.
+Polyline zigZag(cv::Point2f origin, float leg, float step, int points) {
+  Polyline p{origin};
+  cv::Point2f a = origin;
+  for (int k = 0; static_cast<int>(p.size()) < points; ++k) {
+    const cv::Point2f b(k % 2 ? origin.x : origin.x + leg, a.y + step);
+    const int n = static_cast<int>(std::ceil(cv::norm(b - a) / 2));
+    for (int i = 1; i <= n && static_cast<int>(p.size()) < points; ++i) p.push_back(a + (b - a) * (float(i) / n));
+    a = b;
+  }
+  return p;
+}
+
+double lengthOf(const Polyline& p) {
+  double s = 0;
+  for (std::size_t i = 1; i < p.size(); ++i) s += cv::norm(p[i] - p[i - 1]);
+  return s;
+}
+
+void BM_ScribbleOverWetPaint(benchmark::State& state) {
+  const std::string medium = "oil";
+  LibraryIndex* lib = requireMedium(state, medium, true, false);
+  if (!lib) return;
+  const MediumIndex& index = lib->medium(medium);
+  const InteractionIndex& interactions = lib->interactions(medium);
+  const cv::Rect bounds({0, 0}, kCanvas);
+  TiledCanvas base(kCanvas, kPaper);
+  for (int i = 0; i < 38; ++i) {
+    const float y = 20.f + 26.f * i;
+    paintStroke(base, synthesizeStroke(index, queryOf(bowed({20, y}, {980, y + 8}, 4), 3000 + i),
+                                       Rgb8(30 + 10 * (i % 3), 60, 150), {}, bounds));
+  }
+  const Polyline zig = zigZag({250, 150}, 200, 30, 600);
+  const double len = lengthOf(zig);
+  const cv::Point2f a(120, 120), dir(0.70710678f, 0.70710678f);
+  const Polyline straight = bowed(a, a + dir * float(len), 0);
+  using clock = std::chrono::steady_clock;
+  auto ms = [](clock::duration d) { return std::chrono::duration<double, std::milli>(d).count(); };
+  std::vector<double> zig_ms, str_ms, zig_smear, str_smear;
+  std::optional<TiledCanvas> canvas;
+  for (auto _ : state) {
+    for (int which = 0; which < 2; ++which) {
+      state.PauseTiming();
+      canvas.reset();
+      canvas.emplace(base);
+      const StrokeQuery q = queryOf(which ? zig : straight, 5);
+      if (which) state.ResumeTiming();
+      const auto t0 = clock::now();
+      const SynthesizedStroke s = synthesizeStroke(index, q, Rgb8(170, 40, 30), {}, bounds);
+      const auto t1 = clock::now();
+      paintSmearing(*canvas, s, interactions);
+      const auto t2 = clock::now();
+      benchmark::DoNotOptimize(s.alpha.data);
+      if (!which) state.ResumeTiming();
+      state.PauseTiming();
+      (which ? zig_ms : str_ms).push_back(ms(t2 - t0));
+      (which ? zig_smear : str_smear).push_back(ms(t2 - t1));
+      state.ResumeTiming();
+    }
+  }
+  const double z = median(zig_ms), st = median(str_ms), zs = median(zig_smear), ss = median(str_smear);
+  state.counters["length_px"] = len;
+  state.counters["zigzag_ms"] = z;
+  state.counters["straight_ms"] = st;
+  state.counters["ratio"] = st > 0 ? z / st : 0.0;
+  state.counters["zigzag_smear_ms"] = zs;
+  state.counters["straight_smear_ms"] = ss;
+  state.counters["smear_ratio"] = ss > 0 ? zs / ss : 0.0;
+  state.SetLabel(library().label + ":" + medium + ", ratio = zig-zag / straight (target <= 1.5)");
+}
+BENCHMARK(BM_ScribbleOverWetPaint)->Unit(benchmark::kMillisecond)->Iterations(3)->Repetitions(1);
+
 // A finger across a painted patch: strokeFootprint + smudge, as paintScript smudges. The
 // patch is eight overlapping strokes of the same medium; the canvas is restored outside the
 // timed part.

@@ -4,6 +4,7 @@
 #include <limits>
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -62,8 +63,9 @@ void place(const cv::Mat& src, cv::Point src_origin, cv::Mat& dst, cv::Point dst
 
 /// §6.2: the query region's two-channel square, channel 1 the background's alpha matte
 /// (the canvas's paint opacity at t-1), channel 2 every stroke around (coverage and Q).
-cv::Mat queryFeature(const Canvas& canvas, const SynthesizedStroke& s, const cv::Mat& omega, int size) {
-  const cv::Rect bb = cv::boundingRect(omega) + s.rect.tl();
+cv::Mat queryFeature(const Canvas& canvas, const SynthesizedStroke& s, const cv::Mat& omega, cv::Rect omega_box,
+                     int size) {
+  const cv::Rect bb = omega_box + s.rect.tl();
   const double half = 0.5 * std::hypot(double(bb.width), double(bb.height)) * (1 + kFeaturePadding) * 1.42 + 2;
   const cv::Point c(bb.x + bb.width / 2, bb.y + bb.height / 2);
   const int h = static_cast<int>(std::ceil(half));
@@ -96,15 +98,15 @@ double featureDistance(const cv::Mat& query, const cv::Mat& ex, bool both) {
 }
 
 /// L2 nearest neighbour over the exemplars of one kind, each also mirrored.
-Match match(const Canvas& canvas, const SynthesizedStroke& s, const cv::Mat& omega, const detail::InteractionData& d,
-            bool smudge, bool mirror) {
+Match match(const Canvas& canvas, const SynthesizedStroke& s, const cv::Mat& omega, cv::Rect omega_box,
+            const detail::InteractionData& d, bool smudge, bool mirror) {
   std::map<int, cv::Mat> features;  // by square size
   Match best;
   for (const InteractionExemplar& x : d.exemplars) {
     if (x.smudge != smudge) continue;
     const int size = x.feature.cols;
     auto it = features.find(size);
-    if (it == features.end()) it = features.emplace(size, queryFeature(canvas, s, omega, size)).first;
+    if (it == features.end()) it = features.emplace(size, queryFeature(canvas, s, omega, omega_box, size)).first;
     const double dist = featureDistance(it->second, x.feature, x.has_before);
     if (dist < best.distance) best = {&x, dist, false};
     if (mirror) {
@@ -121,77 +123,109 @@ Match match(const Canvas& canvas, const SynthesizedStroke& s, const cv::Mat& ome
 /// are ~1.5 px. Pixels with nothing upstream keep no C_b (valid 0). c_i is the paint's own
 /// colour, un-composited from the paper with the canvas's opacity, and w_i also counts that
 /// opacity: a faint stroke edge carries little and does not carry paper along as paint.
+///
+/// The sum runs over everything upstream, so summed directly it costs (bins along)² per
+/// row: 0.4 s for one 1400 px region. The weight is a Laplace transform, 1 / (x + ε) =
+/// ∫ e^(-s ε) e^(-s x) ds, so a few exponentials with log-spaced rates reproduce it (to 1e-4
+/// relative on 0..1) and each of them is a running sum along the row: linear in its length.
 class ColourIntegral {
  public:
-  ColourIntegral(const SynthesizedStroke& s, const Patch& patch, const cv::Mat& omega, double eps)
-      : eps_(static_cast<float>(eps)) {
+  /// Over a region's Π: `box` (in the stroke's rect) holds Ω and Ψ, whose u lies in [u_lo, u_hi].
+  ColourIntegral(const SynthesizedStroke& s, const Patch& patch, const cv::Mat& omega, cv::Rect box, float u_lo,
+                 float u_hi, double eps) {
     const double length = std::max(1.0, s.shape.length());
     const double mw = detail::meanWidth(s.shape);
     nu_ = std::max(16, static_cast<int>(std::lround(length / 1.5)));
     nv_ = std::clamp(static_cast<int>(std::lround(mw / 1.5)), 8, 96);
-    rows_.resize(static_cast<std::size_t>(nv_));
-    std::vector<cv::Vec3f> sum(static_cast<std::size_t>(nu_) * nv_, cv::Vec3f(0, 0, 0));
-    std::vector<float> weight(sum.size(), 0.f);
+    // Only the region's stretch of u is binned: work per region is bounded by the region,
+    // whatever the stroke's length.
+    ub0_ = ubin(u_lo);
+    nw_ = ubin(u_hi) - ub0_ + 1;
+    const std::size_t cells = static_cast<std::size_t>(nw_) * nv_;
+    std::vector<cv::Vec3f> sum(cells, cv::Vec3f(0, 0, 0));
+    std::vector<float> weight(cells, 0.f);
     const cv::Vec3f paper(patch.paper[0], patch.paper[1], patch.paper[2]);
-    for (int y = 0; y < omega.rows; ++y) {
+    for (int y = box.y; y < box.br().y; ++y) {
       const uchar* m = omega.ptr<uchar>(y);
       const uchar* c = patch.coverage.ptr<uchar>(y);
       const float* a = patch.opacity.ptr<float>(y);
       const cv::Vec2f* q = s.uv.ptr<cv::Vec2f>(y);
       const cv::Vec3f* l = patch.lab.ptr<cv::Vec3f>(y);
-      for (int x = 0; x < omega.cols; ++x) {
+      for (int x = box.x; x < box.br().x; ++x) {
         if (!m[x] || !c[x] || !std::isfinite(q[x][0]) || a[x] <= 0.02f) continue;  // unpainted: no contribution
-        cv::Vec3f pigment = paper + (l[x] - paper) * (1.f / std::max(a[x], 0.25f));
-        pigment[0] = std::clamp(pigment[0], 0.f, 100.f);
-        const std::size_t k = static_cast<std::size_t>(vbin(q[x][1])) * nu_ + ubin(q[x][0]);
-        sum[k] += pigment * a[x];
+        // The paint's own colour is paper + (l - paper) / a, and it counts with weight a: its
+        // share of the sum is a paper + (l - paper), exact however faint the paint. (Clamping a
+        // from below, as this did, mixed paper into the colour of a faint edge: a stroke laid
+        // along a wet one's edge picked up a light line there.)
+        const std::size_t k = static_cast<std::size_t>(vbin(q[x][1])) * nw_ + local(ubin(q[x][0]));
+        sum[k] += paper * a[x] + (l[x] - paper);
         weight[k] += a[x];
       }
     }
-    for (int vb = 0; vb < nv_; ++vb)
-      for (int ub = 0; ub < nu_; ++ub) {
-        const std::size_t k = static_cast<std::size_t>(vb) * nu_ + ub;
-        if (weight[k] > 0) rows_[vb].push_back({ub, sum[k] * (1.f / weight[k]), weight[k]});
+    // Rates and weights of the exponentials (trapezoid rule in log s), plus a constant for
+    // the rates below the first.
+    constexpr int kRates = 24;
+    const double s_lo = 1e-3, s_hi = 40.0 / std::max(eps, 1e-3);
+    const double h = std::log(s_hi / s_lo) / (kRates - 1);
+    double decay[kRates + 1], w[kRates + 1];
+    for (int k = 0; k < kRates; ++k) {
+      const double rate = s_lo * std::exp(h * k);
+      w[k] = std::exp(-rate * eps) * rate * h * (k == 0 || k == kRates - 1 ? 0.5 : 1.0);
+      decay[k] = std::exp(-rate / nu_);  // one u bin further downstream
+    }
+    w[kRates] = s_lo;
+    decay[kRates] = 1.0;
+    // value_[v][i] = (Σ w c, Σ w) over the bins strictly upstream of bin i in row v.
+    value_.assign(cells, cv::Vec4f(0, 0, 0, 0));
+    for (int vb = 0; vb < nv_; ++vb) {
+      const auto row = weight.begin() + static_cast<std::ptrdiff_t>(vb) * nw_;
+      if (std::all_of(row, row + nw_, [](float x) { return x <= 0.f; })) continue;
+      double st[kRates + 1][4] = {};
+      for (int i = 0; i < nw_; ++i) {
+        const std::size_t k = static_cast<std::size_t>(vb) * nw_ + i;
+        double out[4] = {0, 0, 0, 0};
+        for (int r = 0; r <= kRates; ++r) {
+          // Advance to bin i (the cells upstream decay by one bin), then read.
+          for (int j = 0; j < 4; ++j) {
+            st[r][j] *= decay[r];
+            out[j] += w[r] * st[r][j];
+          }
+        }
+        if (out[3] > 1e-12)
+          value_[k] = cv::Vec4f(std::clamp(float(out[0] / out[3]), 0.f, 100.f), float(out[1] / out[3]),
+                                float(out[2] / out[3]), 1.f);
+        // This bin's paint enters the sums for the bins downstream of it.
+        if (weight[k] > 0)
+          for (int r = 0; r <= kRates; ++r) {
+            for (int j = 0; j < 3; ++j) st[r][j] += sum[k][j];
+            st[r][3] += weight[k];
+          }
       }
-    cache_.assign(static_cast<std::size_t>(nu_) * nv_, cv::Vec4f(0, 0, 0, -1));
+    }
   }
 
   /// C_b at (u, v); false when no painted pixel lies upstream at that v.
-  bool at(float u, float v, cv::Vec3f& out) {
-    const int vb = vbin(v), ub = ubin(u);
-    cv::Vec4f& c = cache_[static_cast<std::size_t>(vb) * nu_ + ub];
-    if (c[3] < 0) {
-      cv::Vec3f sum(0, 0, 0);
-      float wsum = 0;
-      // The same v bin, else its neighbours (a thin row may hold no painted pixel).
-      for (int r : {vb, vb - 1, vb + 1}) {
-        if (r < 0 || r >= nv_) continue;
-        for (const Cell& cell : rows_[r]) {
-          if (cell.ub >= ub) continue;
-          const float wgt = cell.n / (float(ub - cell.ub) / nu_ + eps_);
-          sum += cell.mean * wgt;
-          wsum += wgt;
-        }
-        if (wsum > 0) break;
+  bool at(float u, float v, cv::Vec3f& out) const {
+    const int vb = vbin(v), i = local(ubin(u));
+    // The same v bin, else its neighbours (a thin row may hold no painted pixel).
+    for (int r : {vb, vb - 1, vb + 1}) {
+      if (r < 0 || r >= nv_) continue;
+      const cv::Vec4f& c = value_[static_cast<std::size_t>(r) * nw_ + i];
+      if (c[3] > 0) {
+        out = cv::Vec3f(c[0], c[1], c[2]);
+        return true;
       }
-      c = wsum > 0 ? cv::Vec4f(sum[0] / wsum, sum[1] / wsum, sum[2] / wsum, 1) : cv::Vec4f(0, 0, 0, 0);
     }
-    out = cv::Vec3f(c[0], c[1], c[2]);
-    return c[3] > 0;
+    return false;
   }
 
  private:
-  struct Cell {
-    int ub;
-    cv::Vec3f mean;
-    float n;  // summed opacity
-  };
   int ubin(float u) const { return std::clamp(static_cast<int>(u * nu_), 0, nu_ - 1); }
+  int local(int ub) const { return std::clamp(ub - ub0_, 0, nw_ - 1); }
   int vbin(float v) const { return std::clamp(static_cast<int>((v + 1.f) * 0.5f * nv_), 0, nv_ - 1); }
-  float eps_;
   int nu_ = 16, nv_ = 8;
-  std::vector<std::vector<Cell>> rows_;
-  std::vector<cv::Vec4f> cache_;
+  int ub0_ = 0, nw_ = 1;  // the region's first u bin and its number of bins
+  std::vector<cv::Vec4f> value_;
 };
 
 /// The warped operator (§6.5, §6.6) at a pixel of Π: its frame coordinates (s, t) on the
@@ -228,16 +262,17 @@ std::vector<std::pair<RegionWork, Match>> prepare(const Canvas& canvas, const Sy
                                                   const InteractionIndex& index, bool smudge,
                                                   const InteractionSynthesisParams& p, InteractionReport& rep) {
   std::vector<std::pair<RegionWork, Match>> out;
-  for (RegionWork& w : detail::findRegions(s, patch.coverage, p, rep.discarded)) {
+  const detail::URects ur(s.uv, detail::URects::binsFor(s));
+  for (RegionWork& w : detail::findRegions(s, patch.coverage, p, ur, rep.discarded)) {
     Match m;
     try {
-      m = match(canvas, s, w.region.omega, index.data(), smudge, p.mirror);
+      m = match(canvas, s, w.region.omega, w.bounds, index.data(), smudge, p.mirror);
     } catch (const GeometryError& e) {
       rep.discarded.push_back("region at u " + std::to_string(w.region.u_first) + ": no feature (" + e.what() + ")");
       continue;
     }
     if (!m.x) continue;
-    detail::setTrailing(w, s, m.x->trailing_ratio);
+    detail::setTrailing(w, s, m.x->trailing_ratio, ur);
     w.region.exemplar = m.x->name;
     w.region.distance = m.distance;
     w.region.mirrored = m.mirrored;
@@ -251,13 +286,24 @@ template <class F>
 void forEachPi(const SynthesizedStroke& s, const RegionWork& w, F&& f) {
   const cv::Mat& om = w.region.omega;
   const cv::Mat& tr = w.region.trailing;
-  for (int y = 0; y < om.rows; ++y) {
+  const cv::Rect& bb = w.bounds;
+  for (int y = bb.y; y < bb.br().y; ++y) {
     const uchar* a = om.ptr<uchar>(y);
     const uchar* b = tr.ptr<uchar>(y);
     const cv::Vec2f* q = s.uv.ptr<cv::Vec2f>(y);
-    for (int x = 0; x < om.cols; ++x)
+    for (int x = bb.x; x < bb.br().x; ++x)
       if ((a[x] || b[x]) && std::isfinite(q[x][0])) f(x, y, q[x], a[x] != 0);
   }
+}
+
+/// The u range of a region's Π (over its bounds).
+std::pair<float, float> uRangeOfPi(const SynthesizedStroke& s, const RegionWork& w) {
+  float lo = 2.f, hi = -1.f;
+  forEachPi(s, w, [&](int, int, cv::Vec2f uv, bool) {
+    lo = std::min(lo, uv[0]);
+    hi = std::max(hi, uv[0]);
+  });
+  return hi < lo ? std::pair{0.f, 0.f} : std::pair{lo, hi};
 }
 
 }  // namespace
@@ -286,7 +332,8 @@ InteractionReport paintSmearing(Canvas& canvas, const SynthesizedStroke& stroke,
   cv::Mat mixed = cv::Mat::zeros(stroke.rect.size(), CV_8UC1);  // Π pixels the smear reached
   const float ramp = rampU(stroke);
   for (auto& [w, m] : regions) {
-    ColourIntegral cb(stroke, patch, w.region.omega, params.epsilon);
+    const auto [u_lo, u_hi] = uRangeOfPi(stroke, w);
+    ColourIntegral cb(stroke, patch, w.region.omega, w.bounds, u_lo, u_hi, params.epsilon);
     forEachPi(stroke, w, [&](int x, int y, cv::Vec2f uv, bool in_omega) {
       cv::Vec3f b;
       if (!stroke.Q.at<uchar>(y, x) || !cb.at(uv[0], uv[1], b)) return;
@@ -327,7 +374,8 @@ InteractionReport smudge(Canvas& canvas, const SynthesizedStroke& footprint, con
   const float ramp = rampU(footprint);
   cv::Mat touched = cv::Mat::zeros(footprint.rect.size(), CV_8UC1);
   for (auto& [w, m] : regions) {
-    ColourIntegral cb(footprint, patch, w.region.omega, params.epsilon);
+    const auto [u_lo, u_hi] = uRangeOfPi(footprint, w);
+    ColourIntegral cb(footprint, patch, w.region.omega, w.bounds, u_lo, u_hi, params.epsilon);
     forEachPi(footprint, w, [&](int x, int y, cv::Vec2f uv, bool in_omega) {
       cv::Vec3f b;
       if (!footprint.Q.at<uchar>(y, x) || !cb.at(uv[0], uv[1], b)) return;

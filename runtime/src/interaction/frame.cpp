@@ -73,7 +73,7 @@ float RegionFrame::overlapLength() const {
   return ((downAt(0) - upAt(0)) + (downAt(ts) - upAt(ts)) + (downAt(1) - upAt(1))) / 3.f;
 }
 
-RegionFrame frameOf(const cv::Mat& omega, const cv::Mat& uv) {
+RegionFrame frameOf(const cv::Mat& omega, const cv::Mat& uv, bool open_lo, bool open_hi) {
   CV_Assert(omega.type() == CV_8UC1 && uv.type() == CV_32FC2 && omega.size() == uv.size());
   std::vector<cv::Vec2f> px;
   for (int y = 0; y < omega.rows; ++y) {
@@ -92,6 +92,8 @@ RegionFrame frameOf(const cv::Mat& omega, const cv::Mat& uv) {
   f.v_lo = vs[k_lo];
   std::nth_element(vs.begin(), vs.begin() + k_hi, vs.end());
   f.v_hi = vs[k_hi];
+  if (open_lo) f.v_lo = -1.f;
+  if (open_hi) f.v_hi = 1.f;
   if (f.v_hi - f.v_lo < 0.05f) {
     const float mid = 0.5f * (f.v_lo + f.v_hi);
     f.v_lo = std::max(-1.f, mid - 0.025f);

@@ -11,6 +11,7 @@
 // are the control curves, linear interpolation in the stroke's u,v in between.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -40,8 +41,10 @@ struct RegionFrame {
 };
 
 /// The frame of a region from its Ω mask and the foreground u,v (CV_32FC2, NaN outside),
-/// both over one frame. Throws GeometryError when Ω has no pixel with u,v.
-RegionFrame frameOf(const cv::Mat& omega, const cv::Mat& uv);
+/// both over one frame. `open_lo` / `open_hi`: Ω goes on past its lowest / highest v under
+/// another pass of the same stroke (a scribble), so the frame reaches that side of the
+/// stroke (v -1 / 1). Throws GeometryError when Ω has no pixel with u,v.
+RegionFrame frameOf(const cv::Mat& omega, const cv::Mat& uv, bool open_lo = false, bool open_hi = false);
 
 /// Mean rib width (left plus right) of a vectorization, px; 0 without samples.
 double meanWidth(const Vectorization& vec);
@@ -68,20 +71,43 @@ float sampleGrid(const cv::Mat& grid, float s, float t);
 /// reaches the stroke's start or end, and the fraction of the stroke it covers.
 OverlapCase classify(bool left, bool right, bool at_start, bool at_end, double area_fraction);
 
+/// Bounding boxes of a stroke's pixels by bins of u, over the stroke's rect: the part of the
+/// raster a stretch of the stroke can touch. A scribble's raster is far larger than any
+/// stretch of it; work on a region stays inside its stretch, so a stroke's cost grows with
+/// its length, not with its raster times its regions.
+class URects {
+ public:
+  URects() = default;
+  URects(const cv::Mat& uv, int bins);
+  /// The bins of a stroke: ~2 px of its length each (findRegions' area-profile bins).
+  static int binsFor(const SynthesizedStroke& stroke);
+  int bins() const { return n_; }
+  int bin(float u) const { return std::clamp(static_cast<int>(u * float(n_)), 0, n_ - 1); }
+  /// Box of the pixels with bin(u) in [b0, b1]; empty when there are none.
+  cv::Rect ofBins(int b0, int b1) const;
+  cv::Rect of(float u0, float u1) const { return ofBins(bin(u0), bin(u1)); }
+
+ private:
+  int n_ = 1;
+  std::vector<cv::Vec4i> box_;  ///< x0, y0, x1, y1 inclusive; x1 < x0 when empty
+};
+
 /// A region of a query stroke while it is being worked on.
 struct RegionWork {
   InteractionRegion region;
   RegionFrame frame;
+  cv::Rect bounds;  ///< Π's bounding box in the stroke's rect (Ω's until setTrailing)
 };
 
 /// Overlap regions of a stroke (§6.1) with frames, without trailing regions; every region
-/// left out is explained in `discarded`.
+/// left out is explained in `discarded`. `ur`: URects(stroke.uv, URects::binsFor(stroke)).
 std::vector<RegionWork> findRegions(const SynthesizedStroke& stroke, const cv::Mat& coverage,
-                                    const InteractionSynthesisParams& p, std::vector<std::string>& discarded);
+                                    const InteractionSynthesisParams& p, const URects& ur,
+                                    std::vector<std::string>& discarded);
 
 /// Gives a region its trailing region Ψ (L(Ψ) = ratio L(Ω), inside the stroke, none at the
 /// stroke's end) and its key points and polylines.
-void setTrailing(RegionWork& w, const SynthesizedStroke& stroke, float ratio);
+void setTrailing(RegionWork& w, const SynthesizedStroke& stroke, float ratio, const URects& ur);
 
 struct InteractionExemplar {
   std::int64_t id = 0;

@@ -2,9 +2,11 @@
 // invariants (§6.5, §6.6) on synthetic media: no library file needed.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <optional>
 #include <random>
+#include <vector>
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
@@ -205,6 +207,47 @@ TEST(Smearing, BlueGoesOnlyIntoTheRedStrokesInteractionRegionAndFades) {
       dy += std::abs(blue(y + 1, x) - blue(y, x));
     }
   EXPECT_LT(dx, dy) << "smear streaks should run along the stroke";
+}
+
+// Issue 11: a wet stroke laid along a wet one leaves no light line where they overlap: no
+// column painted by both is lighter than the lightest tenth of either stroke's own columns
+// (1 L* tolerance), for overlaps of a tenth to a third of the width.
+TEST(Smearing, AdjacentWetStrokesLeaveNoLightLineAlongTheirOverlap) {
+  const cv::Size size(400, 400);
+  const float w = 40;
+  for (float overlap : {0.1f, 0.2f, 0.35f}) {
+    const float xa = 150, xb = xa + (1 - overlap) * w;
+    const SynthesizedStroke A = strokeAlong({xa, 40}, {xa, 360}, w, {40, 60, 200}, size, 1);
+    const SynthesizedStroke B = strokeAlong({xb, 40}, {xb, 360}, w, {50, 70, 190}, size, 2);
+    TiledCanvas wet(size, kPaper), a_only(size, kPaper), b_only(size, kPaper);
+    paintStroke(wet, A);
+    paintStroke(a_only, A);
+    paintStroke(b_only, B);
+    ASSERT_FALSE(paintSmearing(wet, B, interactions()).regions.empty());
+    auto column = [](const TiledCanvas& c, int x) {
+      cv::Mat lab, cov;
+      c.read(cv::Rect(x, 100, 1, 200), lab, cov);
+      return cv::mean(lab)[0];
+    };
+    auto light = [&](const TiledCanvas& c, float centre) {
+      std::vector<double> v;
+      for (int x = int(centre - 0.35f * w); x <= int(centre + 0.35f * w); ++x) v.push_back(column(c, x));
+      std::sort(v.begin(), v.end());
+      return v[std::size_t(0.9 * double(v.size() - 1))];
+    };
+    const double bound = std::max(light(a_only, xa), light(b_only, xb)), paper = column(a_only, 5);
+    double worst = -1e9;
+    int both = 0;
+    for (int x = int(xa - w); x <= int(xb + w); ++x) {
+      if (column(a_only, x) > paper - 1 || column(b_only, x) > paper - 1) continue;
+      ++both;
+      worst = std::max(worst, column(wet, x) - bound);
+    }
+    std::printf("synthetic overlap %.2f: %d columns in both, lightest %.2f L* from the bound %.1f\n", overlap, both,
+                worst, bound);
+    EXPECT_GT(both, 2) << overlap;
+    EXPECT_LE(worst, 1.0) << "overlap " << overlap;
+  }
 }
 
 TEST(Smudging, ChangesNothingOutsideItsFootprintAndDragsPaintAlong) {

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <map>
 #include <random>
+#include <vector>
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
@@ -258,6 +259,150 @@ TEST(SampleInteractions, SmudgingAPhotographMovesItsColours) {
   cv::cvtColor(diff, diff, cv::COLOR_BGR2GRAY);
   EXPECT_EQ(cv::countNonZero((diff > 0) & ~fp), 0);
   EXPECT_GT(cv::countNonZero((diff > 20) & fp), cv::countNonZero(fp) / 20) << "the photo's squares were not smudged";
+}
+
+/// Mean lightness of each canvas column x0..x1 over rows y0..y1.
+std::vector<double> columnLightness(const TiledCanvas& c, int x0, int x1, int y0, int y1) {
+  cv::Mat lab, cov;
+  c.read(cv::Rect(x0, y0, x1 - x0 + 1, y1 - y0 + 1), lab, cov);
+  std::vector<double> out(static_cast<std::size_t>(x1 - x0 + 1), 0.0);
+  for (int x = 0; x < lab.cols; ++x) {
+    for (int y = 0; y < lab.rows; ++y) out[x] += lab.at<cv::Vec3f>(y, x)[0];
+    out[x] /= lab.rows;
+  }
+  return out;
+}
+
+/// The lightness that only the lightest 10% of a stroke's own columns reach (its interior:
+/// the middle 70% of its width).
+double lightColumns(const std::vector<double>& col, int x0, float centre, float width) {
+  std::vector<double> v;
+  for (int x = static_cast<int>(centre - 0.35f * width); x <= static_cast<int>(centre + 0.35f * width); ++x)
+    v.push_back(col[std::size_t(x - x0)]);
+  std::sort(v.begin(), v.end());
+  return v[static_cast<std::size_t>(0.9 * double(v.size() - 1))];
+}
+
+// Issue 11: two wet strokes side by side left a 2 px light line along their overlap (the
+// smear un-composited the first stroke's faint edge as paint mixed with paper). Stroke B is
+// laid over the right edge of wet stroke A; every column where both are painted must be no
+// lighter than the lightest tenth of either stroke's own columns (1 L* tolerance; the line
+// was 6-13 L* above it).
+TEST(SampleInteractions, AdjacentWetStrokesLeaveNoLightLineAlongTheirOverlap) {
+  const cv::Size size(600, 600);
+  for (const char* medium : {"oil", "watercolor"}) {
+    const MediumIndex& m = library().medium(medium);
+    const float w = m.typicalWidth();
+    for (float overlap : {0.1f, 0.2f, 0.35f}) {
+      const float xa = 250, xb = xa + (1 - overlap) * w;
+      const SynthesizedStroke A = paint(medium, {xa, 60}, {xa, 540}, w, {200, 60, 40}, 1, size);
+      const SynthesizedStroke B = paint(medium, {xb, 60}, {xb, 540}, w, {190, 70, 50}, 2, size);
+      TiledCanvas wet(size, kPaper), a_only(size, kPaper), b_only(size, kPaper);
+      paintStroke(wet, A);
+      paintStroke(a_only, A);
+      paintStroke(b_only, B);
+      const InteractionReport r = paintSmearing(wet, B, library().interactions(medium));
+      ASSERT_FALSE(r.regions.empty()) << medium << ": B should smear into wet A";
+      const int x0 = static_cast<int>(xa - w), x1 = static_cast<int>(xb + w);
+      const auto cw = columnLightness(wet, x0, x1, 150, 450), ca = columnLightness(a_only, x0, x1, 150, 450),
+                 cb = columnLightness(b_only, x0, x1, 150, 450);
+      const double paper = columnLightness(a_only, 5, 5, 150, 450)[0];
+      const double bound = std::max(lightColumns(ca, x0, xa, w), lightColumns(cb, x0, xb, w));
+      double worst = -1e9;
+      int worst_x = 0, both = 0;
+      for (int x = x0; x <= x1; ++x) {
+        const std::size_t i = std::size_t(x - x0);
+        if (ca[i] > paper - 1 || cb[i] > paper - 1) continue;  // not painted by both
+        ++both;
+        if (cw[i] - bound > worst) worst = cw[i] - bound, worst_x = x;
+      }
+      std::printf("%s overlap %.2f: %d columns in both, lightest %.2f L* from the bound %.1f (x %d)\n", medium,
+                  overlap, both, worst, bound, worst_x);
+      EXPECT_GT(both, 3) << medium << " " << overlap;
+      EXPECT_LE(worst, 1.0) << medium << " overlap " << overlap << ": light line at x " << worst_x;
+    }
+  }
+}
+
+/// A zig-zag from `origin`: legs `leg` px long across, `step` px apart, a point every 2 px.
+Polyline zigZag(cv::Point2f origin, float leg, float step, int points) {
+  Polyline p{origin};
+  cv::Point2f a = origin;
+  for (int k = 0; static_cast<int>(p.size()) < points; ++k) {
+    const cv::Point2f b(k % 2 ? origin.x : origin.x + leg, a.y + step);
+    const int n = static_cast<int>(std::ceil(cv::norm(b - a) / 2));
+    for (int i = 1; i <= n && static_cast<int>(p.size()) < points; ++i) p.push_back(a + (b - a) * (float(i) / n));
+    a = b;
+  }
+  return p;
+}
+
+// Issue 11, scribbles: a 600-point zig-zag whose legs overlap (the stroke lies over itself
+// all along) painted over a wet wash smears as a straight stroke of the same length does
+// over the same wash: one region (its turns and its passes over itself do not cut the
+// overlap and restart the smear at every corner: the teeth), no more of it left unsmeared,
+// and no redder (it does not pick up its own colour).
+TEST(SampleInteractions, AZigZagOverWetPaintSmearsLikeAStraightStroke) {
+  const cv::Size size(1400, 900);
+  const MediumIndex& m = library().medium("oil");
+  const InteractionIndex& ix = library().interactions("oil");
+  TiledCanvas wash(size, kPaper);
+  for (int i = 0; i < 34; ++i) {
+    StrokeQuery q;
+    q.points = line({20.f, 20.f + 26.f * i}, {1380.f, 28.f + 26.f * i});
+    q.seed = 100 + i;
+    paintStroke(wash, synthesizeStroke(m, q, {30, 60, 150}, {}, cv::Rect({0, 0}, size)));
+  }
+  const Polyline zig = zigZag({200, 120}, 300, 30, 600);
+  double len = 0;
+  for (std::size_t i = 1; i < zig.size(); ++i) len += cv::norm(zig[i] - zig[i - 1]);
+  ASSERT_LT(len, 1300);
+  constexpr int kBins = 10;
+  struct Result {
+    std::size_t regions;
+    double unsmeared;
+    std::vector<double> redness;  // mean a* by tenth of the stroke's length (u)
+  };
+  auto paintOver = [&](const Polyline& path) {
+    StrokeQuery q;
+    q.points = path;
+    q.seed = 5;
+    const SynthesizedStroke s = synthesizeStroke(m, q, {200, 40, 30}, {}, cv::Rect({0, 0}, size));
+    TiledCanvas smeared(wash), plain(wash);
+    const InteractionReport r = paintSmearing(smeared, s, ix);
+    paintStroke(plain, s);
+    cv::Mat ls, lp, cov;
+    smeared.read(s.rect, ls, cov);
+    plain.read(s.rect, lp, cov);
+    int n = 0, same = 0;
+    std::vector<double> red(kBins, 0.0), count(kBins, 0.0);
+    for (int y = 0; y < s.Q.rows; ++y)
+      for (int x = 0; x < s.Q.cols; ++x) {
+        const float u = s.uv.at<cv::Vec2f>(y, x)[0];
+        if (!s.Q.at<uchar>(y, x) || s.alpha.at<float>(y, x) < 0.5f || !std::isfinite(u)) continue;
+        ++n;
+        same += cv::norm(ls.at<cv::Vec3f>(y, x) - lp.at<cv::Vec3f>(y, x)) < 3.0;
+        const int b = std::clamp(static_cast<int>(u * kBins), 0, kBins - 1);
+        red[b] += ls.at<cv::Vec3f>(y, x)[1];
+        ++count[b];
+      }
+    for (int b = 0; b < kBins; ++b) red[b] /= std::max(1.0, count[b]);
+    return Result{r.regions.size(), double(same) / std::max(1, n), red};
+  };
+  const Result z = paintOver(zig);
+  const cv::Point2f a(60, 450);
+  const Result st = paintOver(line(a, a + cv::Point2f(float(len), 0)));
+  std::printf("zig-zag %.0f px: %zu regions, %.3f of it unsmeared; straight: %zu, %.3f\nmean a* by tenth (zig-zag / straight):",
+              len, z.regions, z.unsmeared, st.regions, st.unsmeared);
+  for (int b = 0; b < kBins; ++b) std::printf(" %.1f/%.1f", z.redness[b], st.redness[b]);
+  std::printf("\n");
+  EXPECT_EQ(z.regions, st.regions);
+  EXPECT_LE(z.unsmeared, st.unsmeared + 0.03);
+  // Where the zig-zag lies over its own earlier legs (after its first leg, a quarter of its
+  // length) it is no redder than the straight stroke at the same point of its length. (Its
+  // first leg is redder, 46 vs 36 a*: the operator's start, seen over a leg's full width
+  // where the straight stroke shows it evenly; not paint it laid itself.)
+  for (int b = 3; b < kBins; ++b) EXPECT_LE(z.redness[b], st.redness[b] + 5.0) << "tenth " << b;
 }
 
 TEST(SampleInteractionProperty, RandomCrossingsOnSampleMedia) {
