@@ -341,7 +341,7 @@ Polyline zigZag(cv::Point2f origin, float leg, float step, int points) {
 // all along) painted over a wet wash smears as a straight stroke of the same length does
 // over the same wash: one region (its turns and its passes over itself do not cut the
 // overlap and restart the smear at every corner: the teeth), no more of it left unsmeared,
-// and no redder (it does not pick up its own colour).
+// an outline as smooth, and no redder (it does not pick up its own colour).
 TEST(SampleInteractions, AZigZagOverWetPaintSmearsLikeAStraightStroke) {
   const cv::Size size(1400, 900);
   const MediumIndex& m = library().medium("oil");
@@ -362,6 +362,7 @@ TEST(SampleInteractions, AZigZagOverWetPaintSmearsLikeAStraightStroke) {
     std::size_t regions;
     double unsmeared;
     std::vector<double> redness;  // mean a* by tenth of the stroke's length (u)
+    double roughness;             // px off the smoothed visible outline per px of it
   };
   auto paintOver = [&](const Polyline& path) {
     StrokeQuery q;
@@ -387,17 +388,38 @@ TEST(SampleInteractions, AZigZagOverWetPaintSmearsLikeAStraightStroke) {
         ++count[b];
       }
     for (int b = 0; b < kBins; ++b) red[b] /= std::max(1.0, count[b]);
-    return Result{r.regions.size(), double(same) / std::max(1, n), red};
+    // Teeth: the outline of what the stroke visibly changed (ΔE > 8 from the wash) against
+    // that outline smoothed (Gaussian, σ 3 px): the pixels between them per px of outline.
+    cv::Mat l0;
+    wash.read(s.rect, l0, cov);
+    cv::Mat visible(s.Q.size(), CV_8UC1);
+    for (int y = 0; y < s.Q.rows; ++y)
+      for (int x = 0; x < s.Q.cols; ++x)
+        visible.at<uchar>(y, x) = cv::norm(ls.at<cv::Vec3f>(y, x) - l0.at<cv::Vec3f>(y, x)) > 8.0 ? 255 : 0;
+    cv::Mat smooth, teeth;
+    cv::GaussianBlur(visible, smooth, {0, 0}, 3.0);
+    smooth = smooth > 127;
+    cv::bitwise_xor(visible, smooth, teeth);
+    std::vector<std::vector<cv::Point>> outline;
+    cv::findContours(smooth.clone(), outline, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
+    double perimeter = 0;
+    for (const auto& c : outline) perimeter += double(c.size());
+    return Result{r.regions.size(), double(same) / std::max(1, n), red,
+                  cv::countNonZero(teeth) / std::max(1.0, perimeter)};
   };
   const Result z = paintOver(zig);
   const cv::Point2f a(60, 450);
   const Result st = paintOver(line(a, a + cv::Point2f(float(len), 0)));
-  std::printf("zig-zag %.0f px: %zu regions, %.3f of it unsmeared; straight: %zu, %.3f\nmean a* by tenth (zig-zag / straight):",
-              len, z.regions, z.unsmeared, st.regions, st.unsmeared);
+  std::printf("zig-zag %.0f px: %zu regions, %.3f of it unsmeared, outline roughness %.2f px; straight: %zu, %.3f, "
+              "%.2f px\nmean a* by tenth (zig-zag / straight):",
+              len, z.regions, z.unsmeared, z.roughness, st.regions, st.unsmeared, st.roughness);
   for (int b = 0; b < kBins; ++b) std::printf(" %.1f/%.1f", z.redness[b], st.redness[b]);
   std::printf("\n");
   EXPECT_EQ(z.regions, st.regions);
   EXPECT_LE(z.unsmeared, st.unsmeared + 0.03);
+  // (Here 2.3 before the fix as well; with 300 px legs over a denser wash the zig-zag's was
+  // 7.0 px against the straight stroke's 3.1, every leg outlined, and 3.2 after.)
+  EXPECT_LE(z.roughness, 1.3 * st.roughness);
   // Where the zig-zag lies over its own earlier legs (after its first leg, a quarter of its
   // length) it is no redder than the straight stroke at the same point of its length. (Its
   // first leg is redder, 46 vs 36 a*: the operator's start, seen over a leg's full width
