@@ -22,6 +22,10 @@ if(TARGET realbrush_runtime)
   target_link_libraries(synthesis_look_tests PRIVATE realbrush::runtime realbrush::db opencv_imgproc
                         opencv_imgcodecs nlohmann_json::nlohmann_json GTest::gtest_main)
   add_test(NAME synthesis.StrokeLookOnSampleMedia COMMAND synthesis_look_tests)
+  # The same measures on any library and real pen paths (scripts/eval-look.sh; not a test).
+  add_executable(rb-look-eval look_eval.cpp stroke_shape.cpp)
+  target_link_libraries(rb-look-eval PRIVATE realbrush::runtime realbrush::db opencv_imgproc opencv_imgcodecs
+                        nlohmann_json::nlohmann_json)
   set_tests_properties(synthesis.StrokeLookOnSampleMedia PROPERTIES FIXTURES_REQUIRED sample_extracted
                        ENVIRONMENT REALBRUSH_SAMPLES_DIR=${REALBRUSH_SAMPLES_DIR} TIMEOUT 600)
   set_tests_properties(synthesis.HoldOneOutOnSampleMedia PROPERTIES FIXTURES_REQUIRED sample_extracted

@@ -24,6 +24,13 @@
 #include "realbrush/runtime/synthesis.hpp"
 #include "stroke_shape.hpp"
 
+using realbrush::test::ExemplarStats;
+using realbrush::test::Range;
+using realbrush::test::exemplarStats;
+using realbrush::test::measure;
+using realbrush::test::testStrokes;
+using realbrush::test::Named;
+
 using namespace realbrush;
 using namespace realbrush::runtime;
 namespace fs = std::filesystem;
@@ -33,104 +40,6 @@ namespace {
 fs::path libraryFile() {
   const char* dir = std::getenv("REALBRUSH_SAMPLES_DIR");
   return fs::path(dir ? dir : REALBRUSH_SAMPLES_DIR) / "extracted.rblib";
-}
-
-struct Range {
-  double lo = 1e9, hi = -1e9;
-  void add(double x) { lo = std::min(lo, x), hi = std::max(hi, x); }
-};
-
-double percentile(const cv::Mat& L, const cv::Mat& mask, double q) {
-  std::vector<float> v;
-  for (int y = 0; y < L.rows; ++y)
-    for (int x = 0; x < L.cols; ++x)
-      if (mask.at<uchar>(y, x)) v.push_back(L.at<float>(y, x));
-  if (v.empty()) return 0;
-  const std::size_t k = static_cast<std::size_t>(q * (v.size() - 1));
-  std::nth_element(v.begin(), v.begin() + k, v.end());
-  return v[k];
-}
-
-struct ExemplarStats {
-  std::vector<test::StrokeShape> shapes;
-  Range ratio;                // width 3% from an end over mid width, both ends
-  double min_roughness = 1e9; // the least ragged exemplar end
-  // The exemplars' range of width over mid width near their ends, read from 3% of each
-  // exemplar's own length to `widths` mid widths from its tip: 3% of a short stroke lies
-  // nearer its tip, in widths, than 3% of a long exemplar, and both are the same taper.
-  Range ratioAt(double widths) const {
-    Range r;
-    for (const auto& sh : shapes) {
-      const double a = 0.03 * sh.length, b = widths * sh.mid_width;
-      for (double d = std::min(a, b); d <= std::max(a, b) + 1e-9; d += 1.0) {
-        r.add(sh.ratioFromStart(d));
-        r.add(sh.ratioFromEnd(d));
-      }
-    }
-    return r;
-  }
-};
-
-ExemplarStats exemplarStats(const db::Library& lib, const db::Medium& m) {
-  ExemplarStats s;
-  for (const db::Exemplar& e : lib.exemplars(m.id, db::Role::Shape)) {
-    if (e.state != db::ExemplarState::Extracted) continue;
-    const Vectorization vec =
-        derived::vectorizationFromJson(nlohmann::json::parse(lib.derived(e.id, derived::kVectorization)->json));
-    const cv::Mat mask = lib.derivedImage(e.id, derived::kMask);
-    // Its silhouette as a painted stroke's is measured: paint of a quarter opacity or more,
-    // opacity from the lightness between paper (median outside) and ink (2nd percentile in).
-    const cv::Mat L = derived::decodeLightness(lib.derivedImage(e.id, derived::kLightness));
-    const double paper = percentile(L, mask == 0, 0.5), ink = percentile(L, mask, 0.02);
-    const cv::Mat silhouette = (L < paper - 0.25 * (paper - ink)) & mask;
-    const auto w = vec.widths();
-    const double reach = 0.75 * *std::max_element(w.begin(), w.end()) + 4;
-    const test::StrokeShape sh = test::measureStroke(silhouette, vec.spine(), reach);
-    if (!sh.ok) continue;
-    if (std::getenv("REALBRUSH_TEST_VERBOSE"))
-      std::printf("  exemplar %s: length %.0f width %.0f ratio %.2f / %.2f, end roughness %.3f / %.3f\n",
-                  e.name.c_str(), sh.length, sh.mid_width, sh.start_ratio, sh.end_ratio, sh.start_roughness,
-                  sh.end_roughness);
-    s.shapes.push_back(sh);
-    s.ratio.add(sh.start_ratio);
-    s.ratio.add(sh.end_ratio);
-    s.min_roughness = std::min({s.min_roughness, sh.start_roughness, sh.end_roughness});
-  }
-  return s;
-}
-
-struct Named {
-  std::string name;
-  Polyline points;
-  std::vector<float> pressure;
-};
-
-std::vector<Named> testStrokes(float w) {
-  std::vector<Named> out;
-  const float L = std::max(6.f * w, 240.f);
-  Polyline straight, s_curve, flick;
-  for (int i = 0; i < 30; ++i) straight.emplace_back(2 * w + L * i / 29.f, 3 * w);
-  for (int i = 0; i < 40; ++i)
-    s_curve.emplace_back(2 * w + L * i / 39.f, 3 * w + 0.8f * w * std::sin(float(i) / 39.f * 6.2832f));
-  std::vector<float> fp;
-  for (int i = 0; i < 6; ++i) {
-    flick.emplace_back(2 * w + i * 0.5f * w, 3 * w - i * 0.15f * w);
-    fp.push_back(std::max(0.1f, 1.f - i / 6.f));
-  }
-  out.push_back({"straight", straight, {}});
-  out.push_back({"s-curve", s_curve, {}});
-  out.push_back({"flick", flick, fp});
-  out.push_back({"3px-drag", {{3 * w, 3 * w}, {3 * w + 3, 3 * w}}, {}});
-  out.push_back({"tap", {{3 * w, 3 * w}}, {}});
-  return out;
-}
-
-test::StrokeShape measure(const SynthesizedStroke& s, float w) {
-  Polyline spine = s.shape.spine();
-  for (auto& p : spine) p -= cv::Point2f(float(s.rect.x), float(s.rect.y));
-  // The silhouette as extraction draws an exemplar's mask: paint of a quarter opacity or more.
-  const cv::Mat silhouette = s.alpha > 0.25f;
-  return test::measureStroke(silhouette, spine, 1.0 * w + 4);
 }
 
 void save(const std::string& name, const SynthesizedStroke& s) {
@@ -148,7 +57,7 @@ TEST(StrokeLookOnSampleMedia, EveryTestStrokePaintsAndItsEndsTaperAsTheExemplars
   ASSERT_TRUE(fs::exists(file)) << file << " is missing: run the sample_extracted fixture";
   const db::Library lib = db::Library::open(file, db::OpenMode::ReadOnly);
   for (const db::Medium& m : lib.media()) {
-    const ExemplarStats ex = exemplarStats(lib, m);
+    const ExemplarStats ex = exemplarStats(lib, m, std::getenv("REALBRUSH_TEST_VERBOSE") != nullptr);
     ASSERT_LT(ex.ratio.lo, ex.ratio.hi) << m.name;
     // Every exemplar end passes this; a square cut (roughness ~0) does not.
     const double threshold = 0.9 * ex.min_roughness;

@@ -6,7 +6,12 @@
 
 #include <opencv2/core/mat.hpp>
 
+#include <algorithm>
+#include <string>
+
+#include "realbrush/db/library.hpp"
 #include "realbrush/runtime/geometry.hpp"
+#include "realbrush/runtime/synthesis.hpp"
 
 namespace realbrush::test {
 
@@ -33,5 +38,35 @@ struct StrokeShape {
 /// the spine's normals out to `reach` px each side, and the spine is extended straight by
 /// `reach` at both ends to find where the paint begins and ends.
 StrokeShape measureStroke(const cv::Mat& mask, const runtime::Polyline& spine, double reach);
+
+struct Range {
+  double lo = 1e9, hi = -1e9;
+  void add(double x) { lo = std::min(lo, x), hi = std::max(hi, x); }
+};
+
+/// A medium's exemplars measured as painted strokes are (silhouette = a quarter opacity).
+struct ExemplarStats {
+  std::vector<StrokeShape> shapes;
+  Range ratio;                 ///< width 3% from an end over mid width, both ends
+  double min_roughness = 1e9;  ///< the least ragged exemplar end
+  /// The exemplars' range of width over mid width near their ends, read from 3% of each
+  /// exemplar's own length to `widths` mid widths from its tip: 3% of a short stroke lies
+  /// nearer its tip, in widths, than 3% of a long exemplar, and both are the same taper.
+  Range ratioAt(double widths) const;
+};
+ExemplarStats exemplarStats(const db::Library& lib, const db::Medium& m, bool verbose = false);
+
+/// The test strokes at width w: a straight drag, an S-curve, a quick flick (pressure
+/// falling), a 3 px drag and a tap.
+struct Named {
+  std::string name;
+  runtime::Polyline points;
+  std::vector<float> pressure;
+};
+std::vector<Named> testStrokes(float w);
+
+/// A synthesized stroke measured in its own frame (silhouette = a quarter opacity).
+StrokeShape measure(const runtime::SynthesizedStroke& s, float w);
+
 
 }  // namespace realbrush::test

@@ -47,7 +47,7 @@ struct SynthesisParams {
   /// whole query is too short for two such pieces): no slivers.
   int min_piece = 8;
   /// Per sample that repeats an exemplar range this stroke already used: no zippers.
-  float reuse_cost = 8.f;
+  float reuse_cost = 20.f;
   /// Seeded per-exemplar cost per sample, 0..variety: a different seed takes a different
   /// near-best path, not only a different tie-break.
   float variety = 1.5f;

@@ -1,0 +1,200 @@
+// rb-look-eval: issue 11's measures on any library, for real scans (scripts/eval-look.sh).
+//   rb-look-eval LIBRARY MEDIUM [--paths FILE.cyn ...] [--out DIR]
+// Paints the test strokes (straight, S-curve, flick, 3 px drag, tap at 1x, 0.5x, 0.25x of
+// the medium's width) and reports their end taper and end roughness against the medium's
+// exemplars; replays real tablet pen paths (HelpingHand .cyn) and reports the pieces the DP
+// used (median length, share repeating a range the stroke already used, dabs). Writes
+// DIR/<medium>-test-strokes.png and DIR/<medium>-<paths>.png to look at.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "realbrush/db/library.hpp"
+#include "realbrush/runtime/synthesis.hpp"
+#include "stroke_shape.hpp"
+
+using namespace realbrush;
+using namespace realbrush::runtime;
+namespace fs = std::filesystem;
+
+namespace {
+
+struct PenStroke {
+  Polyline points;
+  std::vector<float> pressure;
+};
+
+// HelpingHand .cyn: header lines, the stroke count, then per stroke "stroke i", N and N rows
+// "idx time x y pressure rotation tiltX tiltY" with x, y in 0..1 (y down).
+std::vector<PenStroke> readCyn(const fs::path& file, float scale) {
+  std::ifstream in(file);
+  if (!in) throw std::runtime_error(file.string() + ": cannot be read");
+  std::vector<PenStroke> out;
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind("stroke", 0) != 0) continue;
+    int n = 0;
+    if (!(in >> n) || n < 0 || n > 1000000) throw std::runtime_error(file.string() + ": bad point count");
+    PenStroke s;
+    for (int i = 0; i < n; ++i) {
+      double idx, t, x, y, p, rot, tx, ty;
+      if (!(in >> idx >> t >> x >> y >> p >> rot >> tx >> ty)) throw std::runtime_error(file.string() + ": bad row");
+      s.points.emplace_back(float(x * scale), float(y * scale));
+      s.pressure.push_back(float(std::clamp(p, 0.0, 1.0)));
+    }
+    if (!s.points.empty()) out.push_back(std::move(s));
+  }
+  return out;
+}
+
+void composite(cv::Mat& canvas, const SynthesizedStroke& s) {
+  const cv::Rect r = s.rect & cv::Rect(0, 0, canvas.cols, canvas.rows);
+  if (r.empty()) return;
+  for (int y = r.y; y < r.br().y; ++y)
+    for (int x = r.x; x < r.br().x; ++x) {
+      const float a = s.alpha.at<float>(y - s.rect.y, x - s.rect.x);
+      float& c = canvas.at<float>(y, x);
+      c = c * (1 - a);
+    }
+}
+
+void writePng(const cv::Mat& f, const fs::path& p) {
+  cv::Mat u8;
+  f.convertTo(u8, CV_8U, 255.0);
+  cv::imwrite(p.string(), u8);
+  std::printf("  wrote %s\n", p.string().c_str());
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 3) {
+    std::fprintf(stderr, "usage: %s LIBRARY MEDIUM [--paths FILE.cyn ...] [--out DIR]\n", argv[0]);
+    return 2;
+  }
+  try {
+    const fs::path lib_file = argv[1];
+    const std::string medium = argv[2];
+    std::vector<fs::path> paths;
+    fs::path out = "out/eval-look";
+    for (int i = 3; i < argc; ++i) {
+      const std::string a = argv[i];
+      if (a == "--paths" && i + 1 < argc) paths.push_back(argv[++i]);
+      else if (a == "--out" && i + 1 < argc) out = argv[++i];
+      else throw std::runtime_error("unknown argument '" + a + "'");
+    }
+    fs::create_directories(out);
+    const db::Library lib = db::Library::open(lib_file, db::OpenMode::ReadOnly);
+    const auto m = lib.findMedium(medium);
+    if (!m) throw std::runtime_error("no medium '" + medium + "' in " + lib_file.string());
+    const test::ExemplarStats ex = test::exemplarStats(lib, *m);
+    const MediumIndex index = MediumIndex::load(lib, medium);
+    std::printf("%s / %s: %zu exemplars indexed (%zu skipped), width %.0f px; exemplar end ratio %.2f..%.2f, least "
+                "end roughness %.3f\n",
+                lib_file.string().c_str(), medium.c_str(), index.exemplars().size(), index.skipped().size(),
+                index.typicalWidth(), ex.ratio.lo, ex.ratio.hi, ex.min_roughness);
+    // Test strokes, laid out in rows of three widths.
+    const float w0 = index.typicalWidth();
+    cv::Mat sheet(static_cast<int>(w0 * 7.5f), static_cast<int>(w0 * 42), CV_32F, cv::Scalar(1));
+    int pass = 0, total = 0;
+    float y0 = 0;
+    for (const float f : {1.f, 0.5f, 0.25f}) {
+      const float w = w0 * f;
+      float x0 = 0;
+      int seed = 1;
+      for (const test::Named& t : test::testStrokes(w)) {
+        StrokeQuery q;
+        q.points = t.points;
+        q.pressure = t.pressure;
+        q.width = w;
+        q.seed = static_cast<std::uint64_t>(seed++);
+        SynthesizedStroke s = synthesizeStroke(index, q, Rgb8(0, 0, 0));
+        const test::StrokeShape sh = test::measure(s, w);
+        const test::Range r = ex.ratioAt(0.03 * sh.length / std::max(1.0, sh.mid_width));
+        const bool ok = sh.ok && sh.start_ratio >= r.lo - 0.03 && sh.start_ratio <= r.hi + 0.03 &&
+                        sh.end_ratio >= r.lo - 0.03 && sh.end_ratio <= r.hi + 0.03 &&
+                        sh.start_roughness > 0.9 * ex.min_roughness && sh.end_roughness > 0.9 * ex.min_roughness;
+        pass += ok;
+        ++total;
+        std::printf("  %-9s %.2fx: %s ratio %.2f / %.2f (exemplars %.2f..%.2f), end roughness %.3f / %.3f, %zu pieces\n",
+                    t.name.c_str(), f, ok ? "ok  " : "FAIL", sh.start_ratio, sh.end_ratio, r.lo, r.hi,
+                    sh.start_roughness, sh.end_roughness, s.segments.size());
+        // Place it in the sheet.
+        const cv::Point shift(static_cast<int>(x0) - s.rect.x + static_cast<int>(w), static_cast<int>(y0) - s.rect.y +
+                                                                                        static_cast<int>(0.2f * w0));
+        s.rect += shift;
+        composite(sheet, s);
+        x0 += s.rect.width + w;
+      }
+      y0 += 2.5f * w0 * std::max(f, 0.5f);
+    }
+    std::printf("test strokes: %d of %d within the exemplars' end taper and not cut straight\n", pass, total);
+    writePng(sheet, out / (medium + "-test-strokes.png"));
+
+    for (const fs::path& p : paths) {
+      const float scale = 1600;
+      const auto pen = readCyn(p, scale);
+      cv::Mat canvas(static_cast<int>(scale), static_cast<int>(scale), CV_32F, cv::Scalar(1));
+      std::vector<int> lengths;
+      long samples = 0, repeated = 0;
+      int dabs = 0, strokes = 0, failed = 0;
+      double ms = 0;
+      for (std::size_t i = 0; i < pen.size(); ++i) {
+        StrokeQuery q;
+        q.points = pen[i].points;
+        q.pressure = pen[i].pressure;
+        q.width = 0.35f * w0;  // a line drawing: a thinner brush than the photographed one
+        q.seed = i;
+        SynthesizedStroke s;
+        try {
+          const auto t0 = std::chrono::steady_clock::now();
+          s = synthesizeStroke(index, q, Rgb8(0, 0, 0));
+          ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+        } catch (const std::exception& e) {
+          std::printf("  stroke %zu: %s\n", i, e.what());
+          ++failed;
+          continue;
+        }
+        ++strokes;
+        std::map<std::string, std::vector<std::pair<float, float>>> used;
+        for (const SegmentTrace& g : s.segments) {
+          const int len = g.query_last - g.query_first + 1;
+          lengths.push_back(len);
+          samples += len;
+          const float step = len > 1 ? (g.exemplar_last - g.exemplar_first) / float(len - 1) : 1.f;
+          for (int k = 0; k < len; ++k) {
+            const float e = g.exemplar_first + k * step;
+            bool again = false;
+            for (const auto& r : used[g.exemplar]) again |= e >= r.first && e <= r.second;
+            repeated += again;
+          }
+          used[g.exemplar].push_back({g.exemplar_first, g.exemplar_last});
+        }
+        dabs += s.segments.size() == 1 && s.query_samples < 2 * 10 + 2;
+        composite(canvas, s);
+      }
+      std::sort(lengths.begin(), lengths.end());
+      std::printf("%s: %d strokes painted (%d failed, %d dabs), %zu pieces, median piece %d samples, %.1f%% of samples "
+                  "repeat a range the stroke used, %.1f ms per stroke\n",
+                  p.filename().string().c_str(), strokes, failed, dabs, lengths.size(),
+                  lengths.empty() ? 0 : lengths[lengths.size() / 2], samples ? 100.0 * repeated / samples : 0.0,
+                  strokes ? ms / strokes : 0.0);
+      writePng(canvas, out / (medium + "-" + p.stem().string() + ".png"));
+    }
+    return 0;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "rb-look-eval: %s\n", e.what());
+    return 1;
+  }
+}
