@@ -12,6 +12,8 @@
 
 #include "realbrush/capture/import.hpp"
 
+#include "realbrush/capture/split.hpp"
+
 namespace realbrush::capture {
 
 using json = nlohmann::json;
@@ -71,14 +73,15 @@ std::vector<std::uint8_t> readWhole(const std::filesystem::path& file, const Dec
 
 }  // namespace
 
-ImportOutcome storePhoto(db::Library& lib, std::int64_t medium_id, const Photo& photo, const DecodeLimits& limits) {
+ImportOutcome storePhoto(db::Library& lib, std::int64_t medium_id, const Photo& photo, const DecodeLimits& limits,
+                         Polarity polarity) {
   const std::string name = photo.original_name.empty() ? std::string("photo") : photo.original_name;
   ImportOutcome out;
   out.file = name;
   // Decoding the whole photo (not just the header) proves it is complete before it is stored:
   // a photo cut short mid-transfer must not become a record.
   const PhotoHeader h = readPhotoHeader(photo.bytes, name, limits);
-  (void)decodePhoto(photo.bytes, name, limits);
+  const cv::Mat decoded = decodePhoto(photo.bytes, name, limits);
   const std::string sha = sha256Hex(photo.bytes);
   if (auto existing = lib.findCaptureBySha256(medium_id, sha)) {
     out.status = ImportOutcome::Status::Duplicate;
@@ -94,6 +97,12 @@ ImportOutcome storePhoto(db::Library& lib, std::int64_t medium_id, const Photo& 
       meta["device_raw"] = photo.metadata_json;
     }
   }
+  // Light paint on a dark ground, or the usual: declared, else read from the photo's border.
+  const Polarity pol = polarity == Polarity::Auto ? detectPolarity(decoded) : polarity;
+  meta["polarity"] = toString(pol);
+  meta["polarity_from"] = polarity == Polarity::Auto ? "detected" : "declared";
+  // A cut-out: its alpha is the strokes' mask (split uses it).
+  if (!decodeAlpha(photo.bytes).empty()) meta["alpha"] = "cut-out";
   db::Capture c;
   c.medium_id = medium_id;
   c.bytes = photo.bytes;
@@ -115,7 +124,9 @@ ImportOutcome storePhoto(db::Library& lib, std::int64_t medium_id, const Photo& 
   out.capture_id = lib.addCapture(c);
   out.status = ImportOutcome::Status::Imported;
   out.message = name + ": imported as capture " + std::to_string(*out.capture_id) + " (" + h.format + ", " +
-                std::to_string(h.width) + "x" + std::to_string(h.height) + ")";
+                std::to_string(h.width) + "x" + std::to_string(h.height) +
+                (pol == Polarity::LightOnDark ? ", light on dark" : "") + (meta.contains("alpha") ? ", cut-out: alpha is the mask" : "") +
+                ")";
   return out;
 }
 
@@ -132,7 +143,7 @@ ImportOutcome importFile(db::Library& lib, std::int64_t medium_id, const std::fi
     p.port = std::filesystem::absolute(file, ec).string();
     // storePhoto names the photo by its file name; errors should name the path given.
     try {
-      out = storePhoto(lib, medium_id, p, options.limits);
+      out = storePhoto(lib, medium_id, p, options.limits, options.polarity);
     } catch (const ImportError& e) {
       std::string msg = e.what();
       const std::string prefix = p.original_name + ": ";

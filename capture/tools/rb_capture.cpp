@@ -108,6 +108,11 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"shape", "smear", "smudge"}));
   imp->add_option("--calibration", calibration_id, "calibration id to reference from each new capture");
   imp->add_flag("-q,--quiet", quiet, "no progress bar");
+  std::string import_polarity = "auto";
+  imp->add_option("--polarity", import_polarity,
+                  "auto (detected from the photo's border), dark-on-light, or light-on-dark (light paint on a dark ground); "
+                  "recorded with each capture for split. A PNG/TIFF alpha channel (a cut-out) is used as the mask")
+      ->check(CLI::IsMember({"auto", "dark-on-light", "light-on-dark"}));
 
   // liveview
   std::string out_file;
@@ -165,6 +170,12 @@ int main(int argc, char** argv) {
   sp->add_option("--prefix", prefix, "exemplar name prefix (default: the capture's file name)");
   sp->add_option("--cols", layout.grid_cols, "grid columns of the printed sheet");
   sp->add_option("--rows", layout.grid_rows, "grid rows of the printed sheet");
+  std::string overview, polarity = "auto";
+  bool no_grid = false;
+  sp->add_option("--overview", overview, "write a picture of what was taken (mask outlines, names) and left out (reasons)");
+  sp->add_option("--polarity", polarity, "auto (as recorded at import), dark-on-light or light-on-dark")
+      ->check(CLI::IsMember({"auto", "dark-on-light", "light-on-dark"}));
+  sp->add_flag("--no-grid", no_grid, "components mode: do not look for printed grid lines");
 
   CLI11_PARSE(app, argc, argv);
 
@@ -233,6 +244,7 @@ int main(int argc, char** argv) {
       const std::int64_t mid = mediumId(lib, medium);
       std::vector<fs::path> paths(files.begin(), files.end());
       rc::ImportOptions opt;
+      opt.polarity = rc::polarityFromString(import_polarity);
       if (!quiet)
         opt.progress = [](int done, int total, const fs::path& f) { rc::drawProgressBar(std::cerr, done, total, f.filename().string()); };
       const bool with_role = imp->count("--role") > 0;
@@ -302,14 +314,45 @@ int main(int argc, char** argv) {
       db::Library lib = db::Library::open(lib_file);
       rc::SplitParams p;
       p.mode = mode == "grid" ? rc::SplitParams::Mode::Grid : rc::SplitParams::Mode::Components;
+      p.polarity = rc::polarityFromString(polarity);
+      p.find_grid = !no_grid;
       const db::Capture c = lib.capture(capture_id, false);
       const auto res = rc::splitCapture(lib, capture_id, db::roleFromString(role),
                                         prefix.empty() ? stemOf(c.original_name, capture_id) : prefix, p, layout);
-      for (std::size_t i = 0; i < res.regions.size(); ++i) {
-        const auto& r = res.regions[i];
-        std::cout << "exemplar " << res.exemplar_ids[i] << ": region " << r.x << "," << r.y << " " << r.width << "x" << r.height << "\n";
+      const auto& a = res.analysis;
+      if (p.mode == rc::SplitParams::Mode::Components) {
+        std::cout << "ink: " << rc::toString(a.polarity) << (a.alpha_mask ? ", from the alpha channel" : "");
+        if (a.grid) std::cout << "; grid of " << a.grid->cells.size() << " cells (" << a.grid->horizontal << " horizontal, "
+                              << a.grid->vertical << " vertical line segments), lines left out";
+        else std::cout << "; no grid";
+        std::cout << "\n";
       }
-      std::cout << res.regions.size() << " exemplars from capture " << capture_id << "\n";
+      auto box = [](const cv::Rect& r) {
+        return std::to_string(r.x) + "," + std::to_string(r.y) + " " + std::to_string(r.width) + "x" + std::to_string(r.height);
+      };
+      for (std::size_t i = 0; i < res.regions.size(); ++i) {
+        std::cout << "exemplar " << res.exemplar_ids[i] << " " << res.names[i] << ": region " << box(res.regions[i]);
+        if (i < a.strokes.size()) {
+          const auto& f = a.strokes[i];
+          std::cout << ", mask " << cv::countNonZero(f.mask) << " px";
+          if (f.pieces > 1) std::cout << " (" << f.pieces << " pieces joined)";
+          if (f.cell >= 0) std::cout << ", cell " << f.cell + 1;
+          if (f.at_edge) std::cout << "; its mask reaches the photo's edge (extraction will call it cut)";
+        }
+        std::cout << "\n";
+      }
+      for (const auto& o : a.left_out) std::cout << "left out " << box(o.box) << ": " << o.reason << "\n";
+      if (a.specks) std::cout << "left out " << a.specks << " specks (tiny marks)\n";
+      std::cout << res.regions.size() << " exemplars from capture " << capture_id;
+      if (p.mode == rc::SplitParams::Mode::Components) std::cout << ", " << a.left_out.size() << " marks left out";
+      std::cout << "\n";
+      if (!overview.empty()) {
+        if (p.mode != rc::SplitParams::Mode::Components) throw std::runtime_error("--overview: components mode only");
+        rc::ApplyOptions o;
+        o.rectify = false;
+        writeImage(overview, rc::drawSplitOverview(rc::calibratedCapture(lib, capture_id, o), a, res.names));
+        std::cout << "overview written to " << overview << "\n";
+      }
       return 0;
     }
   } catch (const rc::CameraError& e) {

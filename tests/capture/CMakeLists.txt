@@ -13,7 +13,12 @@ add_executable(capture_tests
 target_link_libraries(capture_tests PRIVATE realbrush::capture GTest::gtest_main TIFF::TIFF
                       opencv_imgcodecs opencv_aruco nlohmann_json::nlohmann_json)
 target_include_directories(capture_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+# Crops of the real MIT/CC0 sheets and textures with hand-marked strokes (tests/data/real/README.md).
+target_compile_definitions(capture_tests PRIVATE REALBRUSH_SPLIT_FIXTURES="${PROJECT_SOURCE_DIR}/tests/data/real")
 gtest_discover_tests(capture_tests TEST_PREFIX "capture." DISCOVERY_TIMEOUT 60)
+# The split scored on whole sheets (scripts/eval-split.sh, needs ../shared; not a ctest).
+add_executable(split_eval split_eval.cpp)
+target_link_libraries(split_eval PRIVATE realbrush::capture opencv_imgcodecs nlohmann_json::nlohmann_json)
 if(TARGET rb-capture)
   add_test(NAME capture.cli.EndToEnd COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_smoke.sh $<TARGET_FILE:rb-capture>)
   set_tests_properties(capture.cli.EndToEnd PROPERTIES TIMEOUT 300)

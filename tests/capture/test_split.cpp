@@ -2,10 +2,14 @@
 // per stroke, linked to its capture.
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+
 #include "helpers.hpp"
 #include "realbrush/capture/calibration.hpp"
 #include "realbrush/capture/import.hpp"
 #include "realbrush/capture/split.hpp"
+#include "split_truth.hpp"
 
 using namespace capture_test;
 namespace rc = realbrush::capture;
@@ -59,7 +63,13 @@ int regionsContaining(const std::vector<cv::Rect>& rs, cv::Point p) {
 TEST(Split, SheetOfStrokesGivesOneRegionPerStrokeIgnoringGridNumbersAndSpecks) {
   const SyntheticSheet s = drawSheet();
   const auto regions = rc::findStrokeRegions(s.image);
-  ASSERT_EQ(regions.size(), s.stroke_centres.size());
+  ASSERT_EQ(regions.size(), s.stroke_centres.size()) << [&] {
+    std::string why;
+    for (const auto& o : rc::analyseSheet(s.image).left_out)
+      why += "\nleft out " + std::to_string(o.box.x) + "," + std::to_string(o.box.y) + " " + std::to_string(o.box.width) + "x" +
+             std::to_string(o.box.height) + ": " + o.reason;
+    return why;
+  }();
   for (const auto& c : s.stroke_centres) EXPECT_EQ(regionsContaining(regions, c), 1) << c;
   // Reading order: the first row's strokes come first, left to right.
   EXPECT_LT(regions[0].x, regions[1].x);
@@ -157,7 +167,17 @@ TEST(Split, GridModeFindsTheFilledCellsOfAPhotographedMarkerSheet) {
   for (std::size_t i = 0; i < centres.size(); ++i)
     EXPECT_EQ(regionsContaining(comp.regions, cv::Point(in_photo[i])), 1) << i;
   // Without the calibration's sheet outline the generic rules still find exactly the strokes.
-  EXPECT_EQ(rc::findStrokeRegions(photo).size(), centres.size());
+  const auto plain = rc::analyseSheet(photo);
+  EXPECT_EQ(plain.strokes.size(), centres.size()) << [&] {
+    std::string why = plain.grid ? "grid of " + std::to_string(plain.grid->cells.size()) + " cells" : "no grid";
+    for (const auto& f : plain.strokes)
+      why += "\ntaken " + std::to_string(f.region.x) + "," + std::to_string(f.region.y) + " " + std::to_string(f.region.width) +
+             "x" + std::to_string(f.region.height);
+    for (const auto& o : plain.left_out)
+      why += "\nleft out " + std::to_string(o.box.x) + "," + std::to_string(o.box.y) + " " + std::to_string(o.box.width) + "x" +
+             std::to_string(o.box.height) + ": " + o.reason;
+    return why;
+  }();
 }
 
 TEST(Split, GridModeWithoutMarkersCalibrationSaysWhatIsMissing) {
@@ -174,4 +194,142 @@ TEST(Split, GridModeWithoutMarkersCalibrationSaysWhatIsMissing) {
     EXPECT_NE(std::string(e.what()).find("markers"), std::string::npos) << e.what();
   }
   EXPECT_TRUE(t.lib.exemplars(t.medium).empty());
+}
+
+// ---- Real sheets (crops of the MIT scans, tests/data/real) and masks ----
+
+namespace {
+const std::filesystem::path kReal = REALBRUSH_SPLIT_FIXTURES;
+}
+
+TEST(SplitReal, SheetCropsGiveOneExemplarPerHandMarkedStrokeWithItsWholeInkAndNothingElse) {
+  // A 200-dpi crop of the 400-dpi sheet (grid, dry-brush strokes, a dry tip over a grid line,
+  // cell numbers, a scale bar cut by the crop) and a 100-dpi crop of the curves sheet (a cell
+  // with two strokes, a stroke reaching the photo's edge, the label, a scale bar).
+  const auto truth = split_truth::readTruth(kReal / "split-truth.json");
+  ASSERT_EQ(truth.images.size(), 2u);
+  for (const auto& im : truth.images) {
+    const cv::Mat img = cv::imread((kReal / im.file).string(), cv::IMREAD_COLOR);
+    ASSERT_FALSE(img.empty()) << im.file;
+    const auto a = rc::analyseSheet(img);
+    ASSERT_TRUE(a.grid) << im.file << ": the printed grid was not found";
+    const auto sc = split_truth::score(img, im, a, truth.ink_fraction);
+    EXPECT_TRUE(sc.ok()) << im.file << ": " << sc.summary();
+    EXPECT_EQ(sc.exemplars, sc.strokes) << im.file;
+    // What was left out is said, with a reason.
+    EXPECT_FALSE(a.left_out.empty()) << im.file;
+    for (const auto& o : a.left_out) EXPECT_FALSE(o.reason.empty());
+  }
+}
+
+TEST(SplitReal, DryBrushLightOnBlackIsOneExemplarWhoseMaskSpansItsSpeckledEdges) {
+  // A real dry-brush stroke photographed inverted (CC0): detected light-on-dark at import, one
+  // exemplar, its mask holding the paint's pixels (the speckled edges included).
+  TestLibrary t;
+  const auto o = rc::importFile(t.lib, t.medium, kReal / "drybrush-white-on-black.png");
+  ASSERT_EQ(o.status, rc::ImportOutcome::Status::Imported) << o.message;
+  const auto meta = nlohmann::json::parse(t.lib.capture(*o.capture_id, false).metadata_json);
+  EXPECT_EQ(meta.value("polarity", ""), "light-on-dark");
+  EXPECT_EQ(meta.value("polarity_from", ""), "detected");
+  const auto res = rc::splitCapture(t.lib, *o.capture_id, db::Role::Shape, "dry");
+  ASSERT_EQ(res.regions.size(), 1u);
+  const cv::Mat g = cv::imread((kReal / "drybrush-white-on-black.png").string(), cv::IMREAD_GRAYSCALE);
+  const cv::Mat paint = g > 0.3 * 255;
+  cv::Mat mask(g.size(), CV_8UC1, cv::Scalar(0));
+  const auto e = t.lib.exemplar(res.exemplar_ids[0]);
+  ASSERT_EQ(e.annotation.mask.size(), e.annotation.region.size());
+  e.annotation.mask.copyTo(mask(e.annotation.region));
+  EXPECT_GE(cv::countNonZero(paint & mask), 0.98 * cv::countNonZero(paint));
+  // Declared the other way round, the black ground is the ink: the photo's edge is all it finds.
+  rc::SplitParams p;
+  p.polarity = rc::Polarity::DarkOnLight;
+  EXPECT_TRUE(rc::analyseSheet(cv::imread((kReal / "drybrush-white-on-black.png").string()), p).strokes.empty());
+}
+
+TEST(Split, MaskKeepsANeighboursTipOutOfTheRegionBox) {
+  // A long stroke and, inside its bounding box, the tip of another: the box holds the tip, the
+  // stored mask does not.
+  TestLibrary t;
+  TempDir d("tip");
+  cv::Mat img(800, 1200, CV_8UC3, cv::Scalar(235, 238, 240));
+  const cv::Scalar ink(30, 30, 40);
+  cv::line(img, {150, 150}, {900, 550}, ink, 60);
+  cv::line(img, {700, 200}, {1050, 120}, ink, 50);  // its left end lies in the first one's box
+  writeBytes(d / "tip.png", encode(".png", img));
+  const auto o = rc::importFile(t.lib, t.medium, d / "tip.png");
+  const auto res = rc::splitCapture(t.lib, *o.capture_id, db::Role::Shape, "tip");
+  ASSERT_EQ(res.regions.size(), 2u);
+  const cv::Point tip(720, 196);
+  int boxes_holding_tip = 0;
+  for (auto id : res.exemplar_ids) {
+    const auto e = t.lib.exemplar(id);
+    ASSERT_EQ(e.annotation.mask.size(), e.annotation.region.size()) << e.name;
+    ASSERT_EQ(e.annotation.mask.type(), CV_8UC1);
+    if (!e.annotation.region.contains(tip)) continue;
+    ++boxes_holding_tip;
+    const bool own = e.annotation.mask.at<std::uint8_t>(tip - e.annotation.region.tl()) != 0;
+    // The tip is in the mask of the stroke it belongs to (the one starting at x 700) only.
+    EXPECT_EQ(own, e.annotation.region.x > 600) << e.name << " " << e.annotation.region;
+  }
+  EXPECT_EQ(boxes_holding_tip, 2);
+}
+
+TEST(Split, InvertedSheetIsRecognisedAndSplitsLikeItsPositive) {
+  TestLibrary t;
+  TempDir d("inv");
+  const SyntheticSheet s = drawSheet();
+  cv::Mat neg;
+  cv::bitwise_not(s.image, neg);
+  writeBytes(d / "neg.png", encode(".png", neg));
+  const auto o = rc::importFile(t.lib, t.medium, d / "neg.png");
+  ASSERT_EQ(o.status, rc::ImportOutcome::Status::Imported);
+  EXPECT_NE(o.message.find("light on dark"), std::string::npos) << o.message;
+  const auto res = rc::splitCapture(t.lib, *o.capture_id, db::Role::Shape, "neg");
+  ASSERT_EQ(res.regions.size(), s.stroke_centres.size());
+  for (const auto& c : s.stroke_centres) EXPECT_EQ(regionsContaining(res.regions, c), 1) << c;
+  // Declared at import, the polarity is kept as declared.
+  rc::ImportOptions opt;
+  opt.polarity = rc::Polarity::DarkOnLight;
+  writeBytes(d / "pos.png", encode(".png", s.image));
+  const auto p = rc::importFile(t.lib, t.medium, d / "pos.png", opt);
+  const auto meta = nlohmann::json::parse(t.lib.capture(*p.capture_id, false).metadata_json);
+  EXPECT_EQ(meta.value("polarity", ""), "dark-on-light");
+  EXPECT_EQ(meta.value("polarity_from", ""), "declared");
+}
+
+TEST(Split, CutOutsAlphaIsTheMask) {
+  // A cut-out stroke: colour everywhere (the paint continues under the transparent part), the
+  // stroke only where alpha is opaque.
+  TestLibrary t;
+  TempDir d("alpha");
+  cv::Mat bgra(600, 800, CV_8UC4, cv::Scalar(60, 80, 120, 0));
+  std::vector<cv::Mat> ch;
+  cv::split(bgra, ch);
+  cv::ellipse(ch[3], cv::Point(400, 300), cv::Size(250, 90), 20, 0, 360, cv::Scalar(255), cv::FILLED);
+  cv::merge(ch, bgra);
+  writeBytes(d / "cut.png", encode(".png", bgra));
+  const auto o = rc::importFile(t.lib, t.medium, d / "cut.png");
+  ASSERT_EQ(o.status, rc::ImportOutcome::Status::Imported) << o.message;
+  EXPECT_EQ(nlohmann::json::parse(t.lib.capture(*o.capture_id, false).metadata_json).value("alpha", ""), "cut-out");
+  const auto res = rc::splitCapture(t.lib, *o.capture_id, db::Role::Shape, "cut");
+  ASSERT_EQ(res.regions.size(), 1u);
+  EXPECT_TRUE(res.analysis.alpha_mask);
+  const auto e = t.lib.exemplar(res.exemplar_ids[0]);
+  cv::Mat mask(bgra.size(), CV_8UC1, cv::Scalar(0));
+  e.annotation.mask.copyTo(mask(e.annotation.region));
+  const cv::Mat alpha = ch[3] > 127;
+  cv::Mat diff = mask != alpha;
+  EXPECT_LT(cv::countNonZero(diff), 0.01 * cv::countNonZero(alpha));
+}
+
+TEST(Split, OverviewDrawsTakenOutlinesAndLeftOutMarks) {
+  const SyntheticSheet s = drawSheet();
+  const auto a = rc::analyseSheet(s.image);
+  ASSERT_FALSE(a.strokes.empty());
+  const cv::Mat v = rc::drawSplitOverview(s.image, a, {"one"}, 600);
+  EXPECT_LE(std::max(v.cols, v.rows), 600 + 28);
+  // Green outlines (taken) are drawn.
+  cv::Mat green;
+  cv::inRange(v, cv::Scalar(20, 130, 0), cv::Scalar(60, 170, 20), green);
+  EXPECT_GT(cv::countNonZero(green), 100);
 }

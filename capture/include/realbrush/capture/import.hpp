@@ -57,8 +57,21 @@ cv::Mat decodePhoto(const std::vector<std::uint8_t>& bytes, const std::string& n
 /// Decodes a stored capture's original bytes (any format, RAW included).
 cv::Mat decodeCapture(const db::Library& lib, std::int64_t capture_id, const DecodeLimits& limits = {});
 
+/// How paint and ground differ in a photo: dark strokes on light paper (scans, most photos) or
+/// light paint on a dark ground (inverted texture photos). Recorded with each capture at import
+/// (metadata "polarity", detected unless declared) and used by split.
+enum class Polarity { Auto, DarkOnLight, LightOnDark };
+Polarity polarityFromString(const std::string& s);  ///< "auto", "dark-on-light", "light-on-dark"; throws otherwise
+std::string toString(Polarity p);
+/// The ground is what the photo's border shows (strokes lie inside it): light-on-dark when the
+/// median lightness of the outer twentieth is below 40% of the range, unless the bright part
+/// is a sheet of paper on a dark table (it fills its bounding quadrilateral).
+Polarity detectPolarity(const cv::Mat& image);
+
 struct ImportOptions {
   DecodeLimits limits;
+  /// Declared polarity; Auto detects it. Either way it is stored in the capture's metadata.
+  Polarity polarity = Polarity::Auto;
   /// Called after each file: done (1-based), total, the file.
   std::function<void(int, int, const std::filesystem::path&)> progress;
 };
@@ -86,7 +99,7 @@ std::vector<ImportOutcome> importFiles(db::Library& lib, std::int64_t medium_id,
 /// Stores a photo a camera delivered: header checked, duplicate skipped, metadata merged
 /// (header EXIF plus the device's properties). Throws ImportError for an undecodable photo.
 ImportOutcome storePhoto(db::Library& lib, std::int64_t medium_id, const Photo& photo,
-                         const DecodeLimits& limits = {});
+                         const DecodeLimits& limits = {}, Polarity polarity = Polarity::Auto);
 
 /// "[#####.....]  12/40  name" on one line, redrawn in place (for stderr).
 void drawProgressBar(std::ostream& out, int done, int total, const std::string& label);
