@@ -372,8 +372,8 @@ std::vector<Segment> matchNaive(const IndexData& d, int N, std::uint64_t seed) {
   return {s};
 }
 
-// A dab: one whole exemplar, among the three stubbiest (seeded): its start and its end at
-// their own scale, its body pressed along to fit between them, scaled to the brush across.
+// A dab: one whole exemplar, among the three stubbiest (seeded): its start and its end
+// pressed a little, its body pressed along to fit between them, scaled to the brush across.
 std::vector<Segment> matchDab(const IndexData& d, int N, std::uint64_t seed) {
   std::vector<int> order(d.exemplars.size());
   for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
@@ -389,8 +389,18 @@ std::vector<Segment> matchDab(const IndexData& d, int N, std::uint64_t seed) {
   s.step = N > 1 ? float(n - 1) / float(N - 1) : 1.f;
   // The ends: the extension and two samples more, unless the dab is too short for them.
   const int m = std::min({(N - 1) / 2, (n - 1) / 2, static_cast<int>(0.5 * detail::kSamplesPerWidth) + 2});
+  // Each end is pressed just enough that its taper (to 70% of the median width) fits in the
+  // dab's end, up to 2.5x: a long taper kept at its own scale is a thin tip on a wide body
+  // (a diamond), a blunt end pressed is cut straight.
+  const IndexedExemplar& x = d.exemplars[e];
+  const auto taper = [&](int from, int dir) {
+    int j = 0;
+    while (j < n / 2 && x.samples.width[from + dir * j] < 0.7f * x.samples.ref_width) ++j;
+    return std::clamp(float(j) / std::max(1, m), 1.f, std::min(2.5f, 0.4f * float(n - 1) / std::max(1, m)));
+  };
+  const float c0 = taper(0, 1), c1 = taper(n - 1, -1);
   if (m > 0 && N - 1 - m > m)
-    s.knots = {{0.f, 0.f}, {float(m), float(m)}, {float(N - 1 - m), float(n - 1 - m)}, {float(N - 1), float(n - 1)}};
+    s.knots = {{0.f, 0.f}, {float(m), c0 * m}, {float(N - 1 - m), float(n - 1) - c1 * m}, {float(N - 1), float(n - 1)}};
   return {s};
 }
 

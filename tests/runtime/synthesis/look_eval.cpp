@@ -106,7 +106,7 @@ int main(int argc, char** argv) {
                 index.typicalWidth(), ex.ratio.lo, ex.ratio.hi, ex.min_roughness);
     // Test strokes, laid out in rows of three widths.
     const float w0 = index.typicalWidth();
-    cv::Mat sheet(static_cast<int>(w0 * 7.5f), static_cast<int>(w0 * 42), CV_32F, cv::Scalar(1));
+    cv::Mat sheet(static_cast<int>(w0 * 8.5f), static_cast<int>(w0 * 30), CV_32F, cv::Scalar(1));
     int pass = 0, total = 0;
     float y0 = 0;
     for (const float f : {1.f, 0.5f, 0.25f}) {
@@ -137,7 +137,7 @@ int main(int argc, char** argv) {
         composite(sheet, s);
         x0 += s.rect.width + w;
       }
-      y0 += 2.5f * w0 * std::max(f, 0.5f);
+      y0 += 3.8f * w + 0.3f * w0;  // the S-curve's height, and a gap
     }
     std::printf("test strokes: %d of %d within the exemplars' end taper and not cut straight\n", pass, total);
     writePng(sheet, out / (medium + "-test-strokes.png"));
