@@ -113,10 +113,11 @@ TEST(OverlapRegions, KeyPointsFollowTheCase) {
   EXPECT_NEAR(g.p[6].x, 320, 3);
   EXPECT_LT(g.p[1].y, 190);  // left of travel +x is up
   EXPECT_GT(g.p[2].y, 210);
-  // At the start: the upstream edge is the stroke's first rib.
+  // At the start: the upstream edge is the stroke's first rib (its tip is the exemplar's,
+  // so the paint, and Q, may begin a few px after the first sample: 0.15 width).
   const InteractionReport s = regionsWith([](cv::Mat& m) { cv::rectangle(m, cv::Rect(0, 0, 150, 400), 255, cv::FILLED); });
   ASSERT_EQ(s.regions.size(), 1u);
-  EXPECT_NEAR(s.regions[0].geometry.p[5].x, query().shape.samples.front().x.x, 3);
+  EXPECT_NEAR(s.regions[0].geometry.p[5].x, query().shape.samples.front().x.x, 6);
 }
 
 TEST(OverlapRegions, ARegionIsCutAtItsCusp) {
