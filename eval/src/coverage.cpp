@@ -296,7 +296,7 @@ CoverageReport runCoverage(const db::Library& library, const std::string& medium
     Suggestion s;
     const double k = quantileOf(above(qk, sk.lib_hi), 0.5);  // deg per 100 px
     s.width = medW * fraction;
-    s.length = std::clamp(medLen, 3 * s.width, 1200.0);
+    s.length = std::clamp(quantileOf(qlen, 0.5), 3 * s.width, medLen);
     s.turning_deg = std::clamp(k * s.length / 100.0, 45.0, 300.0);
     s.why = "queries curve more tightly than any exemplar (" + std::to_string(int(std::lround(100 * sk.above))) +
             "% of query samples over " + std::to_string(int(std::lround(sk.lib_hi))) + " deg/100px)";

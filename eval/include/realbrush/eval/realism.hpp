@@ -49,7 +49,7 @@ const char* toString(Condition c);
 /// Parameters of the study. Version 1.
 struct RealismParams {
   int version = 1;
-  int trials_per_target = 8;  ///< each with a fresh guide and fresh sampling grids
+  int trials_per_target = 12; ///< each with a fresh guide and fresh sampling grids
   int guide_size = 10;        ///< real strokes in a guide (other exemplars, at most all)
   int max_targets = 0;        ///< 0 = every exemplar
   std::uint64_t seed = 1;
