@@ -41,7 +41,7 @@ if [ -d "$shared/sheets" ]; then
     tmp="$real.tmp"
     rm -f "$tmp" "$tmp-wal" "$tmp-shm"
     "$build/db/rb-media" create "$tmp"
-    "$build/capture/rb-capture" import "$shared/sheets/flatbrush-ink-400dpi.jpg" --library "$tmp" --medium ink --no-exemplar
+    "$build/capture/rb-capture" import "$shared/sheets/flatbrush-ink-400dpi.jpg" --library "$tmp" --medium ink -q
     "$build/capture/rb-capture" split --library "$tmp" --capture 1 --role shape
     "$build/annotate/rb-annotate" extract "$tmp" || echo "(some exemplars failed to extract; the others are used)"
     mv "$tmp" "$real"
