@@ -5,6 +5,8 @@
 #include <limits>
 #include <unordered_map>
 
+#include <Eigen/SparseCholesky>
+#include <Eigen/SparseCore>
 #include <opencv2/core.hpp>
 
 #include "index_data.hpp"
@@ -657,6 +659,74 @@ struct PieceSampler {
   }
 };
 
+// Gradient-domain compositing across each seam (§5.1 after Kwatra et al. 2003): in the
+// join's strip the opacity is re-solved so that its gradients are the owning piece's (the
+// mean of both pieces' across the seam itself), with the strip's border fixed to what the
+// seam merge laid there. A piece that is denser than its neighbour no longer leaves a step
+// at the seam; the texture on either side is kept. One sparse SPD solve per join (Eigen).
+void blendSeamsInGradientDomain(const IndexData& d, const std::vector<Segment>& segs, const cv::Mat& k_of,
+                                const cv::Mat& v_of, cv::Mat& alpha) {
+  const int W = alpha.cols, H = alpha.rows;
+  for (std::size_t j = 0; j + 1 < segs.size(); ++j) {
+    const Segment& a = segs[j];
+    const Segment& b = segs[j + 1];
+    if (a.right_seam.empty() || a.right_h <= 0.5f) continue;
+    const float k0 = a.right_p - a.right_h, k1 = a.right_p + a.right_h;
+    cv::Mat id(H, W, CV_32S, cv::Scalar(-1));
+    std::vector<cv::Point> px;
+    for (int y = 0; y < H; ++y)
+      for (int x = 0; x < W; ++x) {
+        const float k = k_of.at<float>(y, x);
+        if (!std::isnan(k) && k > k0 && k < k1) {
+          id.at<int>(y, x) = static_cast<int>(px.size());
+          px.emplace_back(x, y);
+        }
+      }
+    if (px.size() < 4) continue;
+    const auto piece = [&](const Segment& s, int x, int y) {
+      return sampleOpacity(d.exemplars[s.exemplar], s.exemplarAt(k_of.at<float>(y, x)), v_of.at<float>(y, x));
+    };
+    std::vector<float> oa(px.size()), ob(px.size());
+    std::vector<char> own_a(px.size());
+    for (std::size_t i = 0; i < px.size(); ++i) {
+      oa[i] = piece(a, px[i].x, px[i].y);
+      ob[i] = piece(b, px[i].x, px[i].y);
+      own_a[i] = k_of.at<float>(px[i]) < Segment::seamAt(a.right_seam, v_of.at<float>(px[i]));
+    }
+    const int n = static_cast<int>(px.size());
+    std::vector<Eigen::Triplet<double>> t;
+    Eigen::VectorXd rhs = Eigen::VectorXd::Zero(n);
+    for (int i = 0; i < n; ++i) {
+      int deg = 0;
+      for (const cv::Point dlt : {cv::Point(1, 0), cv::Point(-1, 0), cv::Point(0, 1), cv::Point(0, -1)}) {
+        const cv::Point q = px[i] + dlt;
+        if (q.x < 0 || q.y < 0 || q.x >= W || q.y >= H || std::isnan(k_of.at<float>(q))) continue;
+        ++deg;
+        const int m = id.at<int>(q);
+        if (m < 0) {
+          rhs[i] += alpha.at<float>(q);  // the strip's border: fixed
+          // Guidance to the border from the owner at i.
+          const float g = own_a[i] ? oa[i] - piece(a, q.x, q.y) : ob[i] - piece(b, q.x, q.y);
+          rhs[i] += g;
+          continue;
+        }
+        t.emplace_back(i, m, -1.0);
+        const float g = own_a[i] == own_a[m] ? (own_a[i] ? oa[i] - oa[m] : ob[i] - ob[m])
+                                             : 0.5f * ((oa[i] - oa[m]) + (ob[i] - ob[m]));
+        rhs[i] += g;
+      }
+      t.emplace_back(i, i, double(std::max(deg, 1)));
+    }
+    Eigen::SparseMatrix<double> A(n, n);
+    A.setFromTriplets(t.begin(), t.end());
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(A);
+    if (solver.info() != Eigen::Success) continue;
+    const Eigen::VectorXd f = solver.solve(rhs);
+    if (solver.info() != Eigen::Success) continue;
+    for (int i = 0; i < n; ++i) alpha.at<float>(px[i]) = std::clamp(float(f[i]), 0.f, 1.f);
+  }
+}
+
 // Samples apart beyond which two passes over one pixel are a self-crossing, not a fold.
 constexpr float kCrossSamples = float(1.5 * detail::kSamplesPerWidth);
 
@@ -704,6 +774,14 @@ SynthesizedStroke synthesizeStroke(const MediumIndex& index, const StrokeQuery& 
   cv::Mat under;
   rasterizeQueryUV(q, rect, vmax, kCrossSamples, out.uv, &under, spans);
   const PieceSampler opacity(d, segs, N);
+  const bool gradient_domain = params.merge == MergeMode::Seam && params.gradient_domain && segs.size() > 1;
+  cv::Mat raw_k, raw_v;  // the top layer's (sample, v), for the gradient-domain step
+  if (gradient_domain) {
+    std::vector<cv::Mat> ch;
+    cv::split(out.uv, ch);
+    raw_k = ch[0];
+    raw_v = cv::max(cv::min(ch[1], vmax), -vmax);
+  }
   out.Q = cv::Mat::zeros(rect.size(), CV_8UC1);
   out.alpha = cv::Mat::zeros(rect.size(), CV_32F);
   const float inv_n = N > 1 ? 1.f / float(N - 1) : 0.f;
@@ -724,6 +802,10 @@ SynthesizedStroke synthesizeStroke(const MediumIndex& index, const StrokeQuery& 
         ar[x] = a;
       }
     }
+  }
+  if (gradient_domain) {
+    blendSeamsInGradientDomain(d, segs, raw_k, raw_v, out.alpha);
+    out.Q = out.alpha > 1.f / 255.f;
   }
   return out;
 }

@@ -446,3 +446,50 @@ TEST(Synthesis, SeamMergeTakesEachOverlapPixelMostlyFromOneSegment) {
   const SynthesizedStroke again = synthesizeStroke(index(), q, Rgb8(0, 0, 0), seam);
   EXPECT_EQ(cv::norm(b.alpha, again.alpha, cv::NORM_INF), 0.0);
 }
+
+// The opacity step across each join: mean over the sample after the join minus the sample
+// before, absolute, summed over the joins.
+double stepsAtJoins(const SynthesizedStroke& s) {
+  double sum = 0;
+  const int N = s.query_samples;
+  for (std::size_t j = 0; j + 1 < s.segments.size(); ++j) {
+    const float p = s.segments[j].query_last + 0.5f;
+    double before = 0, after = 0;
+    int nb = 0, na = 0;
+    for (int y = 0; y < s.alpha.rows; ++y)
+      for (int x = 0; x < s.alpha.cols; ++x) {
+        const cv::Vec2f uv = s.uv.at<cv::Vec2f>(y, x);
+        if (std::isnan(uv[0]) || std::abs(uv[1]) > 0.6f) continue;
+        const float k = uv[0] * (N - 1);
+        if (k > p - 1.5f && k < p - 0.5f) before += s.alpha.at<float>(y, x), ++nb;
+        if (k > p + 0.5f && k < p + 1.5f) after += s.alpha.at<float>(y, x), ++na;
+      }
+    if (nb && na) sum += std::abs(after / na - before / nb);
+  }
+  return sum;
+}
+
+TEST(Synthesis, GradientDomainCompositingSoftensTheStepAtSeams) {
+  SynthesisParams plain;
+  plain.merge = MergeMode::Seam;
+  plain.gradient_domain = false;
+  SynthesisParams poisson = plain;
+  poisson.gradient_domain = true;
+  double s_plain = 0, s_poisson = 0;
+  int joins = 0;
+  for (int seed = 1; seed <= 6; ++seed) {
+    const StrokeQuery q = queryOf(sCurve({20, 300}, 900, 80), seed);
+    const SynthesizedStroke a = synthesizeStroke(index(), q, Rgb8(0, 0, 0), plain);
+    const SynthesizedStroke b = synthesizeStroke(index(), q, Rgb8(0, 0, 0), poisson);
+    ASSERT_EQ(a.segments.size(), b.segments.size());
+    joins += static_cast<int>(a.segments.size()) - 1;
+    s_plain += stepsAtJoins(a);
+    s_poisson += stepsAtJoins(b);
+    // Outside the overlaps nothing changes.
+    EXPECT_GT(cv::countNonZero(a.Q & b.Q), 0.97 * cv::countNonZero(a.Q | b.Q));
+  }
+  ASSERT_GT(joins, 0);
+  std::printf("mean opacity step at a join: seam %.4f, seam + gradient domain %.4f (%d joins)\n", s_plain / joins,
+              s_poisson / joins, joins);
+  EXPECT_LT(s_poisson, s_plain);
+}

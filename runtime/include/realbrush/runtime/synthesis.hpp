@@ -30,8 +30,9 @@ struct StrokeQuery {
 };
 
 /// Alpha: cross-dissolve in the overlaps (default). Seam: a minimum-difference seam across
-/// each overlap, feathered over ~1 px (the graph-cut option of §5.1, without the
-/// gradient-domain compositing).
+/// each overlap, feathered over ~1 px, then gradient-domain compositing in the overlap (the
+/// graph-cut option of §5.1 with Kwatra et al. 2003's Poisson step; SynthesisParams::
+/// gradient_domain turns the second half off).
 enum class MergeMode { Alpha, Seam };
 
 /// Parameters of synthesis. Version 2. Costs are in squared feature units per sample
@@ -54,6 +55,7 @@ struct SynthesisParams {
   int overlap_samples = 3;        ///< cross-dissolve half-width at a join, samples
   int smooth_iterations = 6;      ///< Laplacian passes on the query spine (2 px spacing)
   MergeMode merge = MergeMode::Alpha;
+  bool gradient_domain = true;    ///< with MergeMode::Seam: re-solve each overlap's opacity (Poisson)
   bool naive = false;             ///< Table 1 baseline: one straight exemplar stretched
   /// Colour model. Paper (§5): L_f = L, a_f = αa_t, b_f = αb_t with the medium's ink
   /// lightness, so every colour paints as dark as the photographed ink (a yellow comes out
