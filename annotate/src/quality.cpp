@@ -98,17 +98,12 @@ StrokeQuality assessStroke(const cv::Mat& mask, const runtime::Vectorization& ve
   const runtime::FoldReport f = runtime::checkFolds(raw);
   q.folded_before_repair = f.checked_pixels > 0 ? double(f.folded_pixels) / f.checked_pixels : 0;
   if (f.folded_pixels > 0 && !uv.empty() && uv.size() == raw.size()) {
-    double moved = 0, all = 0;
     for (int y = 0; y < uv.rows; ++y)
       for (int x = 0; x < uv.cols; ++x) {
         const cv::Vec2f a = uv.at<cv::Vec2f>(y, x), b = raw.at<cv::Vec2f>(y, x);
         if (!std::isfinite(a[0]) || !std::isfinite(b[0])) continue;
-        const double d = std::max(std::abs(a[0] - b[0]), std::abs(a[1] - b[1]));
-        q.repair_max = std::max(q.repair_max, d);
-        all += 1;
-        moved += d > 0.05;
+        q.repair_shift = std::max<double>(q.repair_shift, std::max(std::abs(a[0] - b[0]), std::abs(a[1] - b[1])));
       }
-    q.repair_shift = all > 0 ? moved / all : 0;
   }
   // Over a limit: the first reason, most telling first.
   const QualityLimits& lim = p.quality;
@@ -122,9 +117,12 @@ StrokeQuality assessStroke(const cv::Mat& mask, const runtime::Vectorization& ve
   if (q.folded_before_repair > lim.max_folded_before_repair)
     why.push_back("u,v folded on " + pct(q.folded_before_repair) + " before repair (limit " +
                   pct(lim.max_folded_before_repair) + ")");
-  if (q.repair_shift > lim.max_repair_shift)
-    why.push_back("fold repair moved u,v (by over 0.05) on " + pct(q.repair_shift) + " of the stroke (limit " +
-                  pct(lim.max_repair_shift) + ")");
+  if (q.repair_shift > lim.max_repair_shift) {
+    std::ostringstream o;
+    o.precision(2);
+    o << std::fixed << "fold repair moved u,v by up to " << q.repair_shift << " (limit " << lim.max_repair_shift << ")";
+    why.push_back(o.str());
+  }
   for (size_t i = 0; i < why.size(); ++i) q.suspect += (i ? "; " : "") + why[i];
   return q;
 }
@@ -136,7 +134,6 @@ nlohmann::json qualityJson(const StrokeQuality& q) {
           {"rib_coverage", q.rib_coverage},
           {"folded_before_repair", q.folded_before_repair},
           {"repair_shift", q.repair_shift},
-          {"repair_max", q.repair_max},
           {"suspect", q.suspect}};
 }
 }  // namespace detail

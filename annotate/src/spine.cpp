@@ -217,122 +217,6 @@ double endCoverage(const runtime::Polyline& c, const cv::Mat& body, const cv::Ma
 }  // namespace
 
 namespace {
-/// The skeleton-based suggestion (kept for long, narrow strokes, where it is within 3% of the
-/// sample media's true spines): the longest path of the smoothed mask's skeleton, forked ends
-/// trimmed and run on along their tangents. Starts at the end nearer start_hint or the top-left.
-runtime::Polyline skeletonSpine(const cv::Mat& mask_in, std::optional<cv::Point2f> start_hint) {
-  if (mask_in.empty() || cv::countNonZero(mask_in) == 0) throw ExtractError("cannot suggest a spine: mask is empty");
-  cv::Mat mask = detail::toMask8(mask_in);
-  // Smooth the outline first: every bump of a ragged edge would grow a skeleton spur.
-  // Close the gaps between dry-brush lanes first, then smooth the outline.
-  cv::Mat soft;
-  cv::morphologyEx(mask, soft, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_ELLIPSE, {9, 9}));
-  cv::GaussianBlur(soft, soft, cv::Size(0, 0), 2.0);
-  soft = soft > 127;
-  if (cv::countNonZero(soft) == 0) soft = mask;
-  // Largest component only.
-  cv::Mat labels, stats, cents;
-  const int n = cv::connectedComponentsWithStats(soft, labels, stats, cents, 8, CV_32S);
-  int best = 1;
-  for (int i = 2; i < n; ++i)
-    if (stats.at<int>(i, cv::CC_STAT_AREA) > stats.at<int>(best, cv::CC_STAT_AREA)) best = i;
-  soft = labels == best;
-  cv::Mat skel;
-  cv::ximgproc::thinning(soft, skel, cv::ximgproc::THINNING_ZHANGSUEN);
-  std::vector<cv::Point> pts;
-  cv::findNonZero(skel, pts);
-  if (pts.empty()) throw ExtractError("cannot suggest a spine: mask has no skeleton");
-  std::vector<int> parent;
-  const cv::Point a = farthest(skel, pts.front(), parent);
-  const cv::Point b = farthest(skel, a, parent);
-  runtime::Polyline path;
-  for (int idx = b.y * skel.cols + b.x; idx >= 0; idx = parent[idx])
-    path.emplace_back(static_cast<float>(idx % skel.cols), static_cast<float>(idx / skel.cols));
-  if (path.size() < 2) {
-    const cv::Point2f c(static_cast<float>(cents.at<double>(best, 0)), static_cast<float>(cents.at<double>(best, 1)));
-    path = {c - cv::Point2f(1, 0), c + cv::Point2f(1, 0)};
-  }
-
-  // The skeleton forks into the corners of a blunt tip: cut each end back by the stroke's
-  // half width there, then run straight on along the tangent to the tip.
-  cv::Mat dist;
-  cv::distanceTransform(soft, dist, cv::DIST_L2, 3);
-  const double len = runtime::polylineLength(path);
-  auto halfWidthAt = [&](cv::Point2f p) {
-    const int x = std::clamp(cvRound(p.x), 0, dist.cols - 1), y = std::clamp(cvRound(p.y), 0, dist.rows - 1);
-    return dist.at<float>(y, x);
-  };
-  runtime::Polyline dense = runtime::resampleBySpacing(path, 1.0);
-  const cv::Point2f skel_front = dense.front(), skel_back = dense.back();
-  auto cutFront = [&](runtime::Polyline& p) {
-    // Half width a little inside the end, where the fork has not started.
-    const size_t probe = std::min(p.size() - 1, static_cast<size_t>(p.size() / 10));
-    const float hw = halfWidthAt(p[probe]);
-    size_t k = 0;
-    double acc = 0;
-    while (k + 2 < p.size() && acc < hw && acc < 0.2 * len) { acc += cv::norm(p[k + 1] - p[k]); ++k; }
-    p.erase(p.begin(), p.begin() + static_cast<long>(k));
-  };
-  cutFront(dense);
-  std::reverse(dense.begin(), dense.end());
-  cutFront(dense);
-  std::reverse(dense.begin(), dense.end());
-  dense = runtime::smoothPolyline(runtime::resampleBySpacing(dense, 3.0), 6);
-  // An end of the polyline: its point e, the point f three samples in, the unit tangent d
-  // out of the end; none for a polyline too short or degenerate there.
-  struct End {
-    cv::Point2f e, f, d;
-  };
-  auto endOf = [](const runtime::Polyline& p, bool at_front) -> std::optional<End> {
-    if (p.size() < 3) return std::nullopt;
-    const size_t k = std::min<size_t>(3, p.size() - 1);
-    End x{at_front ? p.front() : p.back(), at_front ? p[k] : p[p.size() - 1 - k], {}};
-    const cv::Point2f d = x.e - x.f;
-    const double dn = cv::norm(d);
-    if (dn < 1e-6) return std::nullopt;
-    x.d = d * static_cast<float>(1.0 / dn);
-    return x;
-  };
-  // Extend along the end tangents, stopping half a half-width short of the tip (as vectorize).
-  auto extend = [&](runtime::Polyline& p, bool at_front) {
-    const auto end = endOf(p, at_front);
-    if (!end) return;
-    const cv::Point2f e = end->e, d = end->d;
-    const float t = marchInside(soft, e, d) - 0.5f * halfWidthAt(e);
-    if (t > 1.0f) {
-      if (at_front) p.insert(p.begin(), e + t * d);
-      else p.push_back(e + t * d);
-    }
-  };
-  extend(dense, true);
-  extend(dense, false);
-  // A pointed tip that bends away from the end tangent: the tangent leaves the mask early,
-  // while the skeleton ran on into the point. Go on to the skeleton's end when it lies well
-  // beyond (the corners of a blunt tip lie beside the end, not beyond it).
-  auto reach = [&](runtime::Polyline& p, bool at_front, cv::Point2f skel_end) {
-    const auto end = endOf(p, at_front);
-    if (!end) return;
-    const cv::Point2f e = end->e, f = end->f, d = end->d;
-    const cv::Point2f off = skel_end - e;
-    const float along = off.dot(d), across = std::abs(off.x * d.y - off.y * d.x);
-    if (along > std::max(4.0f, 0.5f * halfWidthAt(f)) && across < along) {
-      if (at_front) p.insert(p.begin(), skel_end);
-      else p.push_back(skel_end);
-    }
-  };
-  const size_t before = dense.size();
-  reach(dense, true, skel_front);
-  reach(dense, false, skel_back);
-  if (dense.size() != before) dense = runtime::smoothPolyline(runtime::resampleBySpacing(dense, 3.0), 3);
-
-  // Direction: from the end nearer the hint, else from the end nearer the top-left.
-  const cv::Point2f s = dense.front(), e = dense.back();
-  const bool flip = start_hint ? cv::norm(e - *start_hint) < cv::norm(s - *start_hint) : (e.x + e.y) < (s.x + s.y);
-  if (flip) std::reverse(dense.begin(), dense.end());
-  return dense;
-}
-
-
 SpineSuggestion suggestAtScale(const cv::Mat& mask, std::optional<cv::Point2f> start_hint);
 }  // namespace
 
@@ -457,13 +341,6 @@ SpineSuggestion suggestAtScale(const cv::Mat& mask, std::optional<cv::Point2f> s
   extend(false);
   best = runtime::resampleBySpacing(best, 3.0);
 
-  // A long, narrow stroke (width under kWideStroke of its length): the skeleton's path
-  // follows it well (the sample media hold it within 3%); the principal curve is for the
-  // wide, short ones, whose skeleton runs corner to corner.
-  if (width < kWideStroke * runtime::polylineLength(best)) {
-    runtime::Polyline sk = skeletonSpine(mask, std::nullopt);
-    if (sk.size() >= 2) best = runtime::resampleBySpacing(sk, 3.0);
-  }
   SpineSuggestion out;
   const double len = runtime::polylineLength(best);
   const double span = std::min(0.25 * len, std::max(width, 0.15 * len));

@@ -115,10 +115,10 @@ std::string qualityText(const db::Library& lib, const db::Exemplar& e) {
     const auto& q = j[part];
     auto num = [&](const char* k) { return q.contains(k) && q[k].is_number() ? q[k].get<double>() : -1.0; };
     char buf[160];
-    std::snprintf(buf, sizeof buf, "%sspine %.0f%% ribs %dx reach %.0f%% folds %.1f%% repaired %.1f%%",
+    std::snprintf(buf, sizeof buf, "%sspine %.0f%% ribs %dx reach %.0f%% folds %.1f%% repair %.2f",
                   std::string(part) == "stroke" ? "" : (std::string(part) == "foreground" ? "F: " : "B: "),
                   100 * num("spine_offset"), static_cast<int>(num("rib_crossings")), 100 * num("rib_coverage"),
-                  100 * num("folded_before_repair"), 100 * num("repair_shift"));
+                  100 * num("folded_before_repair"), num("repair_shift"));
     out += (out.empty() ? "" : "  ") + std::string(buf);
   }
   return out.empty() ? "-" : out;

@@ -84,7 +84,7 @@ set_tests_properties(db.cli.list_after_changes PROPERTIES DEPENDS db.cli.delete_
 
 # Managing what split made (issue 12): list, accept a suspect one, delete a wrong one.
 rb_media_test(exemplars_lists_names_roles_states_and_quality 0 exemplars ${RB_CLI_DIR}/split.rblib --medium ink
-              OUT "sheet-01 +shape +extracted +spine 4% ribs 0x reach 97% folds 0.0% repaired 1.0%.*sheet-02 +shape +suspect .*spine runs 41% of the stroke's width off.*sheet-03 +shape +failed +- +stroke: stroke is cut")
+              OUT "sheet-01 +shape +extracted +spine 4% ribs 0x reach 97% folds 0.0% repair 0.01.*sheet-02 +shape +suspect .*spine runs 41% of the stroke's width off.*sheet-03 +shape +failed +- +stroke: stroke is cut")
 rb_media_test(list_counts_suspect_apart 0 list ${RB_CLI_DIR}/split.rblib OUT "ink +1 +3 \\(1 extracted, 1 suspect, 1 failed\\)")
 rb_media_test(info_names_the_suspect 0 info ${RB_CLI_DIR}/split.rblib ink OUT "suspect: +sheet-02: spine runs 41%")
 rb_media_test(exemplars_of_unknown_medium_fails 1 exemplars ${RB_CLI_DIR}/split.rblib --medium oil ERR "no medium named 'oil'")

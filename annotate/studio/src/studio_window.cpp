@@ -684,15 +684,11 @@ void StudioWindow::updateTreeItem(const db::Exemplar& e) {
   it->setText(0, q(e.name));
   it->setText(1, q(db::toString(e.role)));
   it->setText(2, q(db::toString(e.state)));
-  const QString tip = e.state == db::ExemplarState::Failed    ? tr("failed: %1").arg(q(e.failure_reason))
-                      : e.state == db::ExemplarState::Suspect ? tr("suspect, not painted with: %1").arg(q(e.suspect_reason))
-                                                              : q(db::toString(e.state));
-  const QBrush brush = e.state == db::ExemplarState::Failed    ? QBrush(QColor(180, 0, 0))
-                       : e.state == db::ExemplarState::Suspect ? QBrush(QColor(200, 110, 0))
-                                                               : QBrush();
+  const QString tip = e.state == db::ExemplarState::Failed ? tr("failed: %1").arg(q(e.failure_reason))
+                                                           : q(db::toString(e.state));
   for (int c = 0; c < 3; ++c) {
     it->setToolTip(c, tip);
-    it->setForeground(c, brush);
+    it->setForeground(c, e.state == db::ExemplarState::Failed ? QBrush(QColor(180, 0, 0)) : QBrush());
   }
 }
 
@@ -753,20 +749,17 @@ bool StudioWindow::selectExemplar(std::int64_t id) {
   setMaskLayer(current_->role == db::Role::Shape ? MaskLayer::Shape : MaskLayer::Foreground);
   overlay_->setText(current_->state == db::ExemplarState::Failed
                         ? tr("Extraction failed: %1").arg(q(current_->failure_reason))
-                        : current_->state != db::ExemplarState::Annotated ? tr("Loading the overlay...")
+                        : current_->state == db::ExemplarState::Extracted ? tr("Loading the overlay...")
                                                                           : tr("Not extracted yet."));
   result_->setText(current_->state == db::ExemplarState::Failed ? tr("Failed: %1").arg(q(current_->failure_reason))
-                   : current_->state == db::ExemplarState::Suspect
-                       ? tr("Suspect (not painted with until accepted: rb-media accept-exemplar): %1")
-                             .arg(q(current_->suspect_reason))
-                       : QString());
+                                                               : QString());
   result_->setStyleSheet(QStringLiteral("color: #b00000"));
   {
     reverting_selection_ = true;
     tree_->setCurrentItem(itemFor(id));
     reverting_selection_ = false;
   }
-  startPrepare(current_->state == db::ExemplarState::Extracted || current_->state == db::ExemplarState::Suspect);
+  startPrepare(current_->state == db::ExemplarState::Extracted);
   updateControls();
   updateTitle();
   return true;

@@ -33,7 +33,7 @@ struct QualityLimits {
   int max_rib_crossings = 0;            ///< crossing pairs of ribs
   double min_rib_coverage = 0.8;        ///< share of the mask the ribs' quads reach (0..1)
   double max_folded_before_repair = 0.05;  ///< share of u,v pixels folded before the repair (0..1)
-  double max_repair_shift = 0.05;       ///< share of the u,v pixels the repair moved by over 0.05 (0..1)
+  double max_repair_shift = 0.5;        ///< largest change of u or v (v spans 2) the repair made
 };
 
 /// Parameters of extraction. Version 1. Ranges in the comments.
@@ -74,8 +74,7 @@ struct StrokeQuality {
   int rib_crossings = 0;         ///< pairs of ribs (spine to outline) that cross
   double rib_coverage = 1;       ///< share of the mask's pixels within the sample quads (+2 px)
   double folded_before_repair = 0;  ///< share of the checked u,v pixels folded before the repair
-  double repair_shift = 0;       ///< share of the u,v pixels the fold repair moved by more than 0.05
-  double repair_max = 0;         ///< largest |change| of u or v the fold repair made
+  double repair_shift = 0;       ///< largest |change| of u or v the fold repair made
   std::string suspect;           ///< why the stroke is suspect; empty within the limits
 };
 /// The figures of a vectorized stroke (mask, vectorization, domain, u,v) against the limits.
@@ -147,9 +146,6 @@ enum class SpineDirection {
 const char* toString(SpineDirection d);
 /// Ends whose coverage differs by less than this are "about as dense" (SpineDirection::Guess).
 inline constexpr double kDenseEndMargin = 0.04;
-/// A stroke at least this wide for its length gets the principal curve of its filled mask;
-/// a narrower one the skeleton's path (which follows long, narrow strokes within 3%).
-inline constexpr double kWideStroke = 0.2;
 
 struct SpineSuggestion {
   runtime::Polyline spine;
@@ -160,14 +156,12 @@ struct SpineSuggestion {
   double width = 0;  ///< px, the filled body's widest
 };
 
-/// A spine suggested from a stroke mask alone. Wide strokes (width >= kWideStroke of the
-/// length): the principal curve of the FILLED mask (the
+/// A spine suggested from a stroke mask alone: the principal curve of the FILLED mask (the
 /// gaps between dry-brush lanes bridged, holes filled, hairs off the split end trimmed),
 /// fitted from the principal axis and from the skeleton's longest path (the nearer to the
 /// body's pixels wins), its ends run on to the body's edge. Not the skeleton of the ragged
 /// mask: on a wide, short flat-brush stroke that runs corner to corner, along an edge or
-/// zig-zags through the dry end. Narrower strokes: the longest path of the skeleton of the
-/// smoothed mask, forked ends trimmed and run on into the tips. Direction: from the end nearer start_hint; without one from
+/// zig-zags through the dry end. Direction: from the end nearer start_hint; without one from
 /// the dense end to the dry end; where the two are about as dense, from the end nearer the
 /// top-left (said: SpineDirection::Guess). Throws ExtractError on an empty mask.
 SpineSuggestion suggestSpineFor(const cv::Mat& mask, std::optional<cv::Point2f> start_hint = std::nullopt);
