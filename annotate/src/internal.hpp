@@ -4,8 +4,6 @@
 #include <string>
 #include <vector>
 
-#include <nlohmann/json_fwd.hpp>
-
 #include <opencv2/core/mat.hpp>
 
 #include "realbrush/annotate/extract.hpp"
@@ -37,9 +35,6 @@ void checkNotCut(const cv::Mat& mask, const cv::Rect& area, cv::Size photo, cons
 /// Vectorization + u,v of one stroke in the crop frame.
 StrokeGeometry vectorizeStroke(const cv::Mat& mask, const runtime::Polyline& spine, const ExtractParams& p,
                                const char* what);
-
-/// The quality figures as the kQualityRecord json holds them (quality.cpp).
-nlohmann::json qualityJson(const StrokeQuality& q);
 
 runtime::Polyline shifted(const runtime::Polyline& p, cv::Point2f by);
 /// The longest run of the polyline inside [0,w) x [0,h), cut where it crosses the edge: the

@@ -39,21 +39,15 @@ ExtractionReport extractLibrary(db::Library& lib, const ExemplarFilter& filter, 
       const cv::Mat photo = lib.decodeCapture(job.ex.capture_id);
       std::vector<db::Derived> items;
       if (job.ex.role == db::Role::Shape) {
-        const ShapeResult r = extractShape(photo, job.ex.annotation, p);
-        items = r.toDerived();
-        out.suspect = r.suspectReason();
+        items = extractShape(photo, job.ex.annotation, p).toDerived();
       } else {
         cv::Mat before;
         if (job.ex.annotation.before_capture_id) before = lib.decodeCapture(*job.ex.annotation.before_capture_id);
-        const PairResult r = extractPair(photo, before, job.ex.annotation, job.ex.role, p);
-        items = r.toDerived();
-        out.suspect = r.suspectReason();
+        items = extractPair(photo, before, job.ex.annotation, job.ex.role, p).toDerived();
       }
-      lib.replaceDerived(job.ex.id, items, out.suspect.empty() ? db::ExemplarState::Extracted : db::ExemplarState::Suspect,
-                         out.suspect);
+      lib.replaceDerived(job.ex.id, items, db::ExemplarState::Extracted);
       out.extracted = true;
       ++report.extracted;
-      if (!out.suspect.empty()) ++report.suspect;
     } catch (const ExtractError& e) {
       out.reason = e.what();
     } catch (const runtime::GeometryError& e) {

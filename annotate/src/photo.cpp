@@ -149,7 +149,6 @@ StrokeGeometry vectorizeStroke(const cv::Mat& mask, const runtime::Polyline& spi
   if (r > 0) cv::dilate(closed, g.domain, cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * r + 1, 2 * r + 1}));
   else g.domain = closed;
   g.uv = runtime::computeUV(g.vectorization, g.domain, p.uv);
-  g.quality = assessStroke(mask, g.vectorization, g.domain, g.uv, spine, p);
   return g;
 }
 

@@ -61,7 +61,6 @@ std::vector<db::Derived> ShapeResult::toDerived() const {
   d.push_back({rd::kMask, stroke.domain.clone(), {}});
   d.push_back({rd::kUV, rd::encodeUV(stroke.uv), {}});
   d.push_back({rd::kVectorization, {}, rd::toJson(stroke.vectorization).dump()});
-  d.push_back({kQualityRecord, {}, nlohmann::json{{"stroke", detail::qualityJson(stroke.quality)}}.dump()});
   return d;
 }
 

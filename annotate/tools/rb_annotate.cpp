@@ -26,7 +26,6 @@ void progressBar(int done, int total, const annotate::ExemplarOutcome& o) {
   std::fprintf(stderr, "\r[%s%s] %d/%d %-28s", std::string(filled, '#').c_str(), std::string(width - filled, '.').c_str(),
                done, total, o.name.c_str());
   if (!o.extracted) std::fprintf(stderr, "\n  failed: %s: %s\n", o.name.c_str(), o.reason.c_str());
-  else if (!o.suspect.empty()) std::fprintf(stderr, "\n  suspect: %s: %s\n", o.name.c_str(), o.suspect.c_str());
   if (done == total) std::fprintf(stderr, "\n");
   std::fflush(stderr);
 }
@@ -73,13 +72,8 @@ int main(int argc, char** argv) {
       const auto report = annotate::extractLibrary(lib, f, progressBar);
       double total = 0;
       for (const auto& o : report.outcomes) total += o.seconds;
-      // Suspect exemplars are extracted but not painted with until accepted: said apart.
-      std::printf("%s: %d extracted, %d suspect, %d failed (%.2f s, %.0f ms per exemplar)\n", library.c_str(),
-                  report.extracted - report.suspect, report.suspect, report.failed, total,
-                  report.outcomes.empty() ? 0.0 : 1000 * total / report.outcomes.size());
-      if (report.suspect > 0)
-        std::printf("suspect exemplars are not painted with: look at them (rb-annotate show), fix their marks, "
-                    "or accept them (rb-media accept-exemplar)\n");
+      std::printf("%s: %d extracted, %d failed (%.2f s, %.0f ms per exemplar)\n", library.c_str(), report.extracted,
+                  report.failed, total, report.outcomes.empty() ? 0.0 : 1000 * total / report.outcomes.size());
       return report.failed > 0 ? 2 : 0;
     }
     if (show->parsed() && all) {
@@ -89,7 +83,7 @@ int main(int argc, char** argv) {
       for (const auto& m : lib.media()) {
         if (!medium.empty() && m.name != medium) continue;
         for (const auto& e : lib.exemplars(m.id))
-          if (e.state == db::ExemplarState::Extracted || e.state == db::ExemplarState::Suspect) todo.emplace_back(m.name, e);
+          if (e.state == db::ExemplarState::Extracted) todo.emplace_back(m.name, e);
       }
       if (todo.empty()) throw std::runtime_error(library + ": no extracted exemplar" + (medium.empty() ? "" : " of '" + medium + "'"));
       int written = 0;

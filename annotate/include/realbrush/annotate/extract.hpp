@@ -27,15 +27,6 @@ class ExtractError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// Limits on a stroke's quality figures (StrokeQuality): over any, the exemplar is suspect.
-struct QualityLimits {
-  double max_spine_offset = 0.35;       ///< spine from the mask's medial curve, / the stroke's width (0..1)
-  int max_rib_crossings = 0;            ///< crossing pairs of ribs
-  double min_rib_coverage = 0.8;        ///< share of the mask the ribs' quads reach (0..1)
-  double max_folded_before_repair = 0.05;  ///< share of u,v pixels folded before the repair (0..1)
-  double max_repair_shift = 0.5;        ///< largest change of u or v (v spans 2) the repair made
-};
-
 /// Parameters of extraction. Version 1. Ranges in the comments.
 struct ExtractParams {
   int version = 1;
@@ -61,28 +52,7 @@ struct ExtractParams {
   runtime::VectorizeParams vectorize;
   runtime::UVParams uv;
   runtime::InteractionParams interaction;
-  QualityLimits quality;
 };
-
-/// How far one extracted stroke can be trusted (issue 12): figures and, over a limit, why not.
-struct StrokeQuality {
-  /// 90th percentile of the spine's distance from the mask's medial curve (the suggested
-  /// spine of the filled mask), divided by the stroke's median width: the larger of the spine
-  /// as marked (or suggested) and as vectorized (vectorize moves a spine towards the middle
-  /// of its ribs, which hides marks along an edge but not that they were wrong).
-  double spine_offset = 0;
-  int rib_crossings = 0;         ///< pairs of ribs (spine to outline) that cross
-  double rib_coverage = 1;       ///< share of the mask's pixels within the sample quads (+2 px)
-  double folded_before_repair = 0;  ///< share of the checked u,v pixels folded before the repair
-  double repair_shift = 0;       ///< largest |change| of u or v the fold repair made
-  std::string suspect;           ///< why the stroke is suspect; empty within the limits
-};
-/// The figures of a vectorized stroke (mask, vectorization, domain, u,v) against the limits.
-/// `marked`: the spine given to vectorize (the person's marks or a suggestion), or empty.
-StrokeQuality assessStroke(const cv::Mat& mask, const runtime::Vectorization& vec, const cv::Mat& domain,
-                           const cv::Mat& uv, const runtime::Polyline& marked, const ExtractParams& p = {});
-/// Name of the derived record holding the quality figures (json), written by extraction.
-inline constexpr const char* kQualityRecord = "quality";
 
 /// One vectorized stroke in the crop frame.
 struct StrokeGeometry {
@@ -90,7 +60,6 @@ struct StrokeGeometry {
   cv::Mat domain;                    ///< mask plus outline margin: where u,v is defined
   runtime::Vectorization vectorization;
   cv::Mat uv;                        ///< CV_32FC2, NaN outside the domain
-  StrokeQuality quality;
 };
 
 struct ShapeResult {
@@ -98,9 +67,8 @@ struct ShapeResult {
   cv::Mat lightness;                 ///< CV_32FC1 L* 0..100, crop frame, flat-fielded
   double threshold = 0;              ///< lightness threshold used for the mask
   StrokeGeometry stroke;
-  /// The derived records (names of runtime/exemplar_data.hpp, and kQualityRecord).
+  /// The derived records (names of runtime/exemplar_data.hpp).
   std::vector<db::Derived> toDerived() const;
-  std::string suspectReason() const { return stroke.quality.suspect; }
 };
 
 struct PairResult {
@@ -119,8 +87,6 @@ struct PairResult {
   /// "cover": opaque) as the kPigmentLaw json; empty when F was given by hand.
   std::string pigment_law;
   std::vector<db::Derived> toDerived() const;
-  /// "foreground: ..." / "background: ..." when either stroke is suspect, else empty.
-  std::string suspectReason() const;
 };
 
 /// The automatic registration of a pair's "before" photo, as extraction does it without a
@@ -137,35 +103,10 @@ ShapeResult extractShape(const cv::Mat& photo, const db::Annotation& a, const Ex
 PairResult extractPair(const cv::Mat& photo, const cv::Mat& before_photo, const db::Annotation& a,
                        db::Role role, const ExtractParams& p = {});
 
-/// How a suggested spine's direction was chosen.
-enum class SpineDirection {
-  Hint,      ///< starts at the end nearer the caller's start hint
-  DenseEnd,  ///< from the densely painted end (touch-down) to the dry, split end (lift-off)
-  Guess,     ///< both ends about as dense: the end nearer the top-left (smaller x + y) first
-};
-const char* toString(SpineDirection d);
-/// Ends whose coverage differs by less than this are "about as dense" (SpineDirection::Guess).
-inline constexpr double kDenseEndMargin = 0.04;
-
-struct SpineSuggestion {
-  runtime::Polyline spine;
-  SpineDirection direction = SpineDirection::Guess;
-  /// Share of the filled body near the first / last end that the mask covers (paint between
-  /// a dry end's bristle lanes is missing), in the spine's final direction.
-  double front_coverage = 0, back_coverage = 0;
-  double width = 0;  ///< px, the filled body's widest
-};
-
-/// A spine suggested from a stroke mask alone: the principal curve of the FILLED mask (the
-/// gaps between dry-brush lanes bridged, holes filled, hairs off the split end trimmed),
-/// fitted from the principal axis and from the skeleton's longest path (the nearer to the
-/// body's pixels wins), its ends run on to the body's edge. Not the skeleton of the ragged
-/// mask: on a wide, short flat-brush stroke that runs corner to corner, along an edge or
-/// zig-zags through the dry end. Direction: from the end nearer start_hint; without one from
-/// the dense end to the dry end; where the two are about as dense, from the end nearer the
-/// top-left (said: SpineDirection::Guess). Throws ExtractError on an empty mask.
-SpineSuggestion suggestSpineFor(const cv::Mat& mask, std::optional<cv::Point2f> start_hint = std::nullopt);
-/// suggestSpineFor(...).spine.
+/// A spine suggested from a stroke mask alone: the longest path of the mask's skeleton,
+/// smoothed, its forked ends trimmed and extended along their tangents into the tips.
+/// Direction: starts at the end nearer start_hint, or without a hint at the end nearer the
+/// image's top-left corner (smaller x + y). Throws ExtractError on an empty mask.
 runtime::Polyline suggestSpine(const cv::Mat& mask, std::optional<cv::Point2f> start_hint = std::nullopt);
 
 /// The automatic mask threshold on a flat-fielded lightness image (L*): paper and stroke
@@ -192,11 +133,10 @@ struct ExemplarOutcome {
   db::Role role = db::Role::Shape;
   bool extracted = false;
   std::string reason;                ///< why it failed
-  std::string suspect;               ///< extracted, but suspect: why
   double seconds = 0;
 };
 struct ExtractionReport {
-  int extracted = 0, failed = 0, suspect = 0;  ///< extracted includes suspect
+  int extracted = 0, failed = 0;
   std::vector<ExemplarOutcome> outcomes;
 };
 struct ExemplarFilter {
@@ -207,8 +147,7 @@ struct ExemplarFilter {
 using Progress = std::function<void(int, int, const ExemplarOutcome&)>;
 
 /// Extracts every matching exemplar: decodes its capture, extracts, and writes all derived
-/// records with one Library::replaceDerived (state Extracted, or Suspect with the reason when
-/// a stroke's quality figures are over ExtractParams::quality), or Library::markFailed with
+/// records with one Library::replaceDerived (state Extracted), or Library::markFailed with
 /// the reason on a clear failure; the others go on. Re-runnable. Throws ExtractError when
 /// the filter names a medium or exemplar that does not exist.
 ExtractionReport extractLibrary(db::Library& lib, const ExemplarFilter& filter = {},
