@@ -449,18 +449,31 @@ Samples ribsFromPieces(const IndexData& d, const Samples& q, std::vector<Segment
   const float hw = 0.5f * q.ref_width / d.paint_fraction;
   int ext = 0;  // samples of the start extension (before the first rib)
   while (ext < N && q.arc[ext] < 0.f) ++ext;
+  // Explicit widths are the outline's course: smoothed over about a width, since a width
+  // measured rib by rib on a ragged stroke would step the outline twice over.
+  std::vector<float> course(q.width);
+  if (explicit_widths) {
+    const int h = static_cast<int>(detail::kSamplesPerWidth / 2);
+    for (int k = 0; k < N; ++k) {
+      double acc = 0;
+      int cnt = 0;
+      for (int j = std::max(0, k - h); j <= std::min(N - 1, k + h); ++j) acc += q.width[j], ++cnt;
+      course[k] = float(acc / cnt);
+    }
+  }
   for (int k = 0; k < N; ++k) {
     float wl = 0, wr = 0, ws = 0;
     for (const Segment& s : segs) {
       const float w = segs.size() == 1 ? 1.f : s.weight(float(k), 0.f);
       if (w <= 0.f) continue;
       const IndexedExemplar& x = d.exemplars[s.exemplar];
-      // Across, the piece scales with the query's width over the exemplar's.
-      const float across = q.spacing / x.samples.spacing;
+      // Across, the piece scales with the query's width over the exemplar's (not the
+      // spacings' ratio: a query under 15 px wide has its spacing clamped at 1.5 px).
+      const float across = q.ref_width / d.paint_fraction / x.median_rib_width;
       const float ie = s.exemplarAt(float(k));
       if (explicit_widths) {
         // The query's own width profile, with the piece's raggedness on it.
-        const float hq = 0.5f * q.width[k] / d.paint_fraction;
+        const float hq = 0.5f * course[k] / d.paint_fraction;
         wl += w * hq * lerpAt(x.rib_left, ie) / lerpAt(x.course_left, ie);
         wr += w * hq * lerpAt(x.rib_right, ie) / lerpAt(x.course_right, ie);
       } else {

@@ -121,7 +121,7 @@ TEST(AppPaint, ClickWithoutDragPaintsADabThere) {
   // A dab about the click: paint near it, none far from it.
   const cv::Mat cov = w.win.session().canvas().coverage();
   EXPECT_GT(cv::countNonZero(cov(cv::Rect(70, 70, 60, 60))), 100);
-  EXPECT_EQ(cv::countNonZero(cov(cv::Rect(300, 300, 100, 100))), 0);
+  EXPECT_EQ(cv::countNonZero(cov(cv::Rect(300, 150, 100, 100))), 0);
 }
 
 TEST(AppPaint, SmudgeWithAMediumWithoutSmudgeExemplarsIsRefusedAndChangesNothing) {
