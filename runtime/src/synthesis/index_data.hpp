@@ -46,9 +46,8 @@ struct IndexedExemplar {
   std::vector<std::vector<float>> appearance;  ///< per sample, appearance_bins values
   std::vector<float> turning;                  ///< per sample, windowed turning angle
   /// Paint width / rib width: the ribs reach the outline plus its margin, the paint less.
+  /// (samples.width is the paint width, from the paint's extent at each sample.)
   float paint_fraction = 1.f;
-  /// Per sample: paint extent |v| on the left and right (0.2..1); samples.width is paint width.
-  std::vector<float> fraction_left, fraction_right;
   /// Per sample: rib half lengths |l - x| and |r - x|, px. A query built from this piece
   /// takes these (scaled), so the stroke keeps the exemplar's outline and taper.
   std::vector<float> rib_left, rib_right;

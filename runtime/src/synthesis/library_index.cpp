@@ -326,16 +326,12 @@ IndexedExemplar prepareFromImages(std::int64_t id, const std::string& name, cons
     float l = 1, r = 1;
     if (!extent(0, cols - 1, l, r)) throw GeometryError("no paint between the ribs");
     x.paint_fraction = std::clamp((l + r) * 0.5f, 0.3f, 1.f);
-    x.fraction_left.assign(static_cast<std::size_t>(n), l);
-    x.fraction_right.assign(static_cast<std::size_t>(n), r);
     for (int k = 0; k < n; ++k) {
-      float kl, kr;
-      if (extent(std::max(0, (k - 2) * R), std::min(cols - 1, (k + 2) * R), kl, kr)) {
-        x.fraction_left[k] = kl;
-        x.fraction_right[k] = kr;
-      }
-      // Matching compares paint widths, not rib widths.
-      x.samples.width[k] = x.rib_left[k] * x.fraction_left[k] + x.rib_right[k] * x.fraction_right[k];
+      // Matching compares paint widths (the paint's extent on each side of this sample, the
+      // whole exemplar's where a sample has too little paint), not rib widths.
+      float kl = l, kr = r;
+      extent(std::max(0, (k - 2) * R), std::min(cols - 1, (k + 2) * R), kl, kr);
+      x.samples.width[k] = x.rib_left[k] * kl + x.rib_right[k] * kr;
     }
     std::vector<float> pw = x.samples.width;
     std::nth_element(pw.begin(), pw.begin() + pw.size() / 2, pw.end());

@@ -53,7 +53,7 @@ void resampleWithWidths(const Polyline& pts, const std::vector<float>& w, double
 }
 
 // The query's path: a smoothed spine at 2 px with a paint width per point. A path shorter
-// than about half its width is a dab: a short straight mark about it.
+// than about its width is a dab: a short straight mark about it.
 struct QueryPath {
   Polyline spine;
   std::vector<float> width;
@@ -294,10 +294,9 @@ std::vector<Segment> matchPiecewise(const IndexData& d, const Samples& q, const 
             const IndexedExemplar& rx = d.exemplars[r.e];
             const int next = std::min(r.i + 1, rx.summary.samples - 1);
             c += p.switch_cost + p.appearance_weight * appearanceJump(rx.appearance[next], x.appearance[s.i]);
-            if (used(r.piece, r.i, s.e, s.i, true)) c += p.reuse_cost;
-          } else if (used(r.piece, r.i, s.e, s.i, false)) {
-            c += p.reuse_cost;
           }
+          // Reuse only adds: walk the path's pieces only for a move that can still win.
+          if (c < best && used(r.piece, r.i, s.e, s.i, !cont)) c += p.reuse_cost;
           if (c < best) {
             best = c;
             best_j = static_cast<int>(j);
@@ -461,15 +460,15 @@ Samples ribsFromPieces(const IndexData& d, const Samples& q, std::vector<Segment
       course[k] = float(acc / cnt);
     }
   }
+  // Pressure narrows the piece; within 1.5 widths of either end it holds the value it has
+  // there, so the end taper is the exemplar's own and not pressure's on top of it.
+  const int zone = static_cast<int>(1.5 * detail::kSamplesPerWidth) + ext;
   for (int k = 0; k < N; ++k) {
     float wl = 0, wr = 0, ws = 0;
     for (const Segment& s : segs) {
       const float w = segs.size() == 1 ? 1.f : s.weight(float(k), 0.f);
       if (w <= 0.f) continue;
       const IndexedExemplar& x = d.exemplars[s.exemplar];
-      // Across, the piece scales with the query's width over the exemplar's (not the
-      // spacings' ratio: a query under 15 px wide has its spacing clamped at 1.5 px).
-      const float across = q.ref_width / d.paint_fraction / x.median_rib_width;
       const float ie = s.exemplarAt(float(k));
       if (explicit_widths) {
         // The query's own width profile, with the piece's raggedness on it.
@@ -477,14 +476,14 @@ Samples ribsFromPieces(const IndexData& d, const Samples& q, std::vector<Segment
         wl += w * hq * lerpAt(x.rib_left, ie) / lerpAt(x.course_left, ie);
         wr += w * hq * lerpAt(x.rib_right, ie) / lerpAt(x.course_right, ie);
       } else {
+        // Across, the piece scales with the query's width over the exemplar's (not the
+        // spacings' ratio: a query under 15 px wide has its spacing clamped at 1.5 px).
+        const float across = q.ref_width / d.paint_fraction / x.median_rib_width;
         wl += w * across * lerpAt(x.rib_left, ie);
         wr += w * across * lerpAt(x.rib_right, ie);
       }
       ws += w;
     }
-    // Pressure narrows the piece; within 1.5 widths of either end it holds the value it has
-    // there, so the end taper is the exemplar's own and not pressure's on top of it.
-    const int zone = static_cast<int>(1.5 * detail::kSamplesPerWidth) + ext;
     const int kp = std::clamp(k, std::min(zone, N - 1), std::max(0, std::max(zone, N - 1 - zone)));
     const float pr = std::clamp(q.width[std::min(kp, N - 1)] / std::max(1e-3f, q.ref_width), 0.05f, 4.f);
     const float f = explicit_widths ? 1.f : pr;
