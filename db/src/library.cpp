@@ -1,14 +1,17 @@
 // Opening and creating library files. A library file may come from someone else, so open
 // checks it is an SQLite file of ours (header, application_id, schema, quick_check) with the
 // connection locked down (defensive mode, untrusted schema, no triggers or views run).
+#include <cctype>
 #include <cerrno>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <ctime>
 #include <fstream>
+#include <vector>
 
 #include <fcntl.h>
+#include <signal.h>
 #include <unistd.h>
 
 #include "library_impl.hpp"
@@ -36,6 +39,22 @@ std::int64_t pragmaInt(const Connection& c, const char* pragma, const std::strin
   return s.int64(0);
 }
 
+/// "file:/abs/path?mode=ro&immutable=1", the path percent-encoded where a URI needs it.
+std::string uriForImmutable(const std::filesystem::path& abs) {
+  static const char* hex = "0123456789ABCDEF";
+  std::string uri = "file:";
+  for (unsigned char ch : abs.string()) {
+    if (std::isalnum(ch) || ch == '/' || ch == '.' || ch == '-' || ch == '_' || ch == '~') {
+      uri += static_cast<char>(ch);
+    } else {
+      uri += '%';
+      uri += hex[ch >> 4];
+      uri += hex[ch & 15];
+    }
+  }
+  return uri + "?mode=ro&immutable=1";
+}
+
 /// Checks the 16-byte SQLite magic before SQLite parses anything.
 void checkSqliteHeader(const std::filesystem::path& file, const std::string& label) {
   std::error_code ec;
@@ -50,6 +69,29 @@ void checkSqliteHeader(const std::filesystem::path& file, const std::string& lab
   if (n == 0) throw Error(label + " is not a RealBrush library (empty file)");
   if (n < 100 || std::memcmp(head, "SQLite format 3", 16) != 0)
     throw Error(label + " is not a RealBrush library (not an SQLite file)");
+}
+
+/// FILE.creating-PID (and its -wal/-shm) left by a creation that was killed: removed when
+/// that process is gone. A live creator's file is left alone.
+void removeStaleCreations(const std::filesystem::path& file) {
+  std::filesystem::path dir = file.parent_path().empty() ? std::filesystem::path(".") : file.parent_path();
+  const std::string prefix = file.filename().string() + ".creating-";
+  std::error_code ec;
+  std::vector<std::filesystem::path> stale;
+  for (const auto& entry : std::filesystem::directory_iterator(dir, ec)) {
+    const std::string n = entry.path().filename().string();
+    if (n.rfind(prefix, 0) != 0) continue;
+    std::string rest = n.substr(prefix.size());
+    for (const char* suffix : {"-wal", "-shm", "-journal"})
+      if (rest.size() > std::strlen(suffix) && rest.compare(rest.size() - std::strlen(suffix), std::string::npos, suffix) == 0)
+        rest.resize(rest.size() - std::strlen(suffix));
+    if (rest.empty() || rest.size() > 10 || rest.find_first_not_of("0123456789") != std::string::npos) continue;
+    const long pid = std::stol(rest);
+    if (pid <= 0 || pid == ::getpid()) continue;
+    if (::kill(static_cast<pid_t>(pid), 0) == 0 || errno != ESRCH) continue;  // still running (or not ours to judge)
+    stale.push_back(entry.path());
+  }
+  for (const auto& p : stale) std::filesystem::remove(p, ec);
 }
 
 void lockDown(const Connection& c, const BlobLimits& limits, const std::string& label) {
@@ -102,7 +144,26 @@ Library Library::open(const std::filesystem::path& file, OpenMode mode, BlobLimi
 
   checkSqliteHeader(file, label);
   int flags = mode == OpenMode::ReadOnly ? SQLITE_OPEN_READONLY : SQLITE_OPEN_READWRITE;
-  impl->conn = Connection(file.string(), flags);
+  std::string path = file.string();
+  if (mode == OpenMode::ReadOnly) {
+    // A WAL library needs FILE-shm beside it, which a read-only folder (a shared mount, a
+    // file someone sent) cannot hold. Where the folder is not writable and there is no
+    // -shm, open it immutable: nobody can change it there, and with no -wal (or an empty
+    // one) everything committed is in the file itself.
+    std::filesystem::path dir = file.parent_path().empty() ? std::filesystem::path(".") : file.parent_path();
+    std::error_code ec;
+    const std::string wal = file.string() + "-wal", shm = file.string() + "-shm";
+    if (::access(dir.c_str(), W_OK) != 0 && !std::filesystem::exists(shm, ec)) {
+      if (std::filesystem::exists(wal, ec) && std::filesystem::file_size(wal, ec) > 0)
+        throw Error(label + ": its folder is read-only and " + wal +
+                    " holds changes not yet in the file (no -shm beside it to read them): "
+                    "copy the library with its -wal into a writable folder and open it there once");
+      path = uriForImmutable(std::filesystem::absolute(file, ec));
+      flags |= SQLITE_OPEN_URI;
+      impl->immutable = true;
+    }
+  }
+  impl->conn = Connection(path, flags);
   Connection& c = impl->conn;
   lockDown(c, limits, label);
 
@@ -157,6 +218,7 @@ Library Library::create(const std::filesystem::path& file) {
   if (std::filesystem::exists(file)) throw Error(label + ": already exists");
   // Build the schema in a temp file beside it, then move it in place without replacing
   // anything: a half-made library is never visible under the real name.
+  removeStaleCreations(file);
   std::filesystem::path tmp = file;
   tmp += ".creating-" + std::to_string(::getpid());
   {

@@ -44,6 +44,7 @@ AnnotationRow prepareAnnotation(const Annotation& a, const std::string& what) {
   if (a.footprint_density &&
       !(std::isfinite(*a.footprint_density) && *a.footprint_density >= 0.01 && *a.footprint_density <= 0.5))
     throw Error(what + ": footprint_density must be within 0.01..0.5");
+  detail::checkTextSize(a.extra_json, kMaxTextJsonBytes, what + ": extra_json");
   detail::checkJsonObject(a.extra_json, what + ": extra_json");
   AnnotationRow r;
   try {
@@ -53,6 +54,8 @@ AnnotationRow prepareAnnotation(const Annotation& a, const std::string& what) {
   } catch (const Error& e) {
     throw Error(what + ": " + e.what());
   }
+  detail::checkTextSize(r.spine, kMaxTextJsonBytes, what + ": spine");
+  detail::checkTextSize(r.background_spine, kMaxTextJsonBytes, what + ": background_spine");
   r.mask = encodeMask(a.mask, a.region, what + ": mask");
   r.fg = encodeMask(a.foreground_mask, a.region, what + ": foreground_mask");
   r.bg = encodeMask(a.background_mask, a.region, what + ": background_mask");
@@ -98,6 +101,8 @@ Exemplar readExemplar(const Statement& s, const detail::LibraryState& impl) {
   } catch (const Error& err) {
     throw Error(what + ": " + err.what());
   }
+  detail::checkColumnSize(s, 6, kMaxReasonBytes, what + ": failure_reason");
+  detail::checkColumnSize(s, 24, kMaxReasonBytes, what + ": suspect_reason");
   e.failure_reason = s.text(6);
   e.suspect_reason = s.text(24);
   e.accepted = s.int64(25) != 0;
@@ -108,6 +113,11 @@ Exemplar readExemplar(const Statement& s, const detail::LibraryState& impl) {
   if (s.isNull(8)) throw Error(what + ": has no annotation row");
   Annotation& a = e.annotation;
   a.region = cv::Rect(s.int32(9), s.int32(10), s.int32(11), s.int32(12));
+  if (a.region.width < 0 || a.region.height < 0) throw Error(what + ": region has a negative size");
+  detail::checkColumnSize(s, 13, kMaxTextJsonBytes, what + ": spine");
+  detail::checkColumnSize(s, 14, kMaxTextJsonBytes, what + ": background_spine");
+  detail::checkColumnSize(s, 21, kMaxTextJsonBytes, what + ": before_alignment");
+  detail::checkColumnSize(s, 22, kMaxTextJsonBytes, what + ": extra_json");
   a.spine = detail::polylineFromJson(s.text(13), what + ": spine");
   a.background_spine = detail::polylineFromJson(s.text(14), what + ": background_spine");
   a.mask = decodeMask(s, 15, a.region, impl.limits, what + ": mask");
@@ -115,10 +125,15 @@ Exemplar readExemplar(const Statement& s, const detail::LibraryState& impl) {
   a.background_mask = decodeMask(s, 17, a.region, impl.limits, what + ": background_mask");
   a.attenuation_mask = decodeMask(s, 18, a.region, impl.limits, what + ": attenuation_mask");
   a.mask_threshold = s.optReal(19);
+  if (a.mask_threshold && !(std::isfinite(*a.mask_threshold) && *a.mask_threshold >= 0 && *a.mask_threshold <= 100))
+    throw Error(what + ": stored mask_threshold " + std::to_string(*a.mask_threshold) + " is not within 0..100");
   a.before_capture_id = s.optInt64(20);
   if (!s.isNull(21)) a.before_alignment = detail::matrix9FromJson(s.text(21), what + ": before_alignment");
   a.extra_json = s.text(22);
   a.footprint_density = s.optReal(23);
+  if (a.footprint_density &&
+      !(std::isfinite(*a.footprint_density) && *a.footprint_density >= 0.01 && *a.footprint_density <= 0.5))
+    throw Error(what + ": stored footprint_density " + std::to_string(*a.footprint_density) + " is not within 0.01..0.5");
   return e;
 }
 
@@ -143,7 +158,9 @@ void checkCaptureOf(const Library& lib, const detail::LibraryState& impl, std::i
 std::int64_t Library::addExemplar(const Exemplar& e) {
   std::string what = "exemplar '" + e.name + "'";
   std::string full = impl_->ctx(what);
-  if (e.name.empty() || e.name.size() > 200) throw Error(full + ": name must be 1..200 bytes");
+  if (std::string p = nameProblem(e.name); !p.empty()) throw Error(full + ": " + p);
+  detail::checkTextSize(e.failure_reason, kMaxReasonBytes, full + ": failure_reason");
+  detail::checkTextSize(e.suspect_reason, kMaxReasonBytes, full + ": suspect_reason");
   const char* role = toString(e.role);
   const char* state = toString(e.state == ExemplarState::Suspect ? ExemplarState::Extracted : e.state);
   if (e.state == ExemplarState::Suspect && e.suspect_reason.empty()) throw Error(full + ": a suspect exemplar needs a reason");
@@ -251,6 +268,7 @@ void Library::replaceDerived(std::int64_t exemplar_id, const std::vector<Derived
     impl_->fail(what, "a suspect exemplar needs a reason");
   // Suspect is stored as extracted with its reason (migration 0004).
   if (state == ExemplarState::Suspect) state_text = toString(ExemplarState::Extracted);
+  detail::checkTextSize(failure_reason, kMaxReasonBytes, impl_->ctx(what + ": reason"));
   // Encode before taking the write lock: PNG encoding is the slow part.
   std::vector<std::vector<std::uint8_t>> images;
   std::set<std::string> names;
@@ -259,6 +277,9 @@ void Library::replaceDerived(std::int64_t exemplar_id, const std::vector<Derived
     if (d.name.empty() || d.name.size() > 100) impl_->fail(dw, "name must be 1..100 bytes");
     if (!names.insert(d.name).second) impl_->fail(dw, "name given twice");
     if (d.image.empty() && d.json.empty()) impl_->fail(dw, "has neither image nor json");
+    if (d.json.size() > kMaxDerivedJsonBytes)
+      impl_->fail(dw, "json is " + std::to_string(d.json.size()) + " bytes, over the " +
+                          std::to_string(kMaxDerivedJsonBytes) + " byte limit");
     if (!d.json.empty() && !nlohmann::json::accept(d.json)) impl_->fail(dw, "json is not valid JSON");
     try {
       images.push_back(d.image.empty() ? std::vector<std::uint8_t>{} : encodePng(d.image));
@@ -307,7 +328,10 @@ Derived readDerived(const Statement& s, const detail::LibraryState& impl, const 
   d.name = s.text(0);
   std::string what = impl.ctx(exemplar + ": derived '" + d.name + "'");
   if (!s.isNull(1)) d.image = decodeImage(s.blob(1), impl.limits, what);
-  if (!s.isNull(2)) d.json = s.text(2);
+  if (!s.isNull(2)) {
+    detail::checkColumnSize(s, 2, kMaxDerivedJsonBytes, what + ": json");
+    d.json = s.text(2);
+  }
   return d;
 }
 }  // namespace

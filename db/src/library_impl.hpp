@@ -22,6 +22,7 @@ struct LibraryState {
   detail::Connection conn;
   BlobLimits limits;
   OpenMode mode = OpenMode::ReadWrite;
+  bool immutable = false;  ///< read-only folder: opened with SQLite's immutable URI
   int version = 0;
   int opened_version = 0;  ///< the file's schema version before this open migrated it
   int txn_depth = 0;
@@ -46,6 +47,23 @@ struct LibraryState {
 }  // namespace detail
 
 struct Library::Impl : detail::LibraryState {};
+
+namespace detail {
+/// Lower-case hex SHA-256 of bytes (what captures.sha256 stores).
+std::string sha256Hex(const std::vector<std::uint8_t>& bytes);
+/// Write side: refuses text over `cap` bytes, naming the record and field.
+inline void checkTextSize(const std::string& text, std::size_t cap, const std::string& what) {
+  if (text.size() > cap)
+    throw Error(what + ": " + std::to_string(text.size()) + " bytes, over the " + std::to_string(cap) + " byte limit");
+}
+/// Read side: refuses a stored text column over `cap` bytes before it is parsed or copied.
+inline void checkColumnSize(const Statement& s, int col, std::size_t cap, const std::string& what) {
+  auto n = static_cast<std::size_t>(s.bytes(col));
+  if (n > cap)
+    throw Error(what + ": stored text is " + std::to_string(n) + " bytes, over the " + std::to_string(cap) +
+                " byte limit");
+}
+}  // namespace detail
 
 /// ISO 8601 UTC, second resolution: created_at stamps.
 std::string nowUtc();

@@ -14,9 +14,7 @@ namespace realbrush::db {
 
 using detail::Statement;
 
-namespace {
-
-std::string sha256Hex(const std::vector<std::uint8_t>& bytes) {
+std::string detail::sha256Hex(const std::vector<std::uint8_t>& bytes) {
   unsigned char md[EVP_MAX_MD_SIZE];
   unsigned int n = 0;
   if (EVP_Digest(bytes.data(), bytes.size(), md, &n, EVP_sha256(), nullptr) != 1)
@@ -30,11 +28,16 @@ std::string sha256Hex(const std::vector<std::uint8_t>& bytes) {
   return out;
 }
 
+namespace {
+using detail::sha256Hex;
+
 void checkName(const std::string& name, const std::string& what) {
-  if (name.empty()) throw Error(what + ": name is empty");
-  if (name.size() > 200) throw Error(what + ": name is longer than 200 bytes");
-  if (std::any_of(name.begin(), name.end(), [](unsigned char c) { return c < 0x20 || c == 0x7f; }))
-    throw Error(what + ": name contains control characters");
+  if (std::string p = nameProblem(name); !p.empty()) throw Error(what + ": " + p);
+}
+
+void checkText(const std::string& text, std::size_t cap, const std::string& what) {
+  if (text.size() > cap)
+    throw Error(what + ": " + std::to_string(text.size()) + " bytes, over the " + std::to_string(cap) + " byte limit");
 }
 
 bool validFormat(const std::string& f) {
@@ -55,6 +58,7 @@ std::string detail::LibraryState::mediumLabel(std::int64_t id) const {
 std::int64_t Library::addMedium(const Medium& m) {
   std::string what = "medium '" + m.name + "'";
   checkName(m.name, impl_->ctx(what));
+  checkText(m.description, kMaxReasonBytes, impl_->ctx(what + ": description"));
   auto t = impl_->txn(what);
   if (findMedium(m.name)) impl_->fail(what, "a medium of that name already exists");
   auto s = impl_->stmt("INSERT INTO media (name, description, created_at) VALUES (?, ?, ?)", what);
@@ -66,9 +70,10 @@ std::int64_t Library::addMedium(const Medium& m) {
 }
 
 namespace {
-Medium readMedium(const Statement& s) {
+Medium readMedium(const Statement& s, const detail::LibraryState& impl) {
   Medium m;
   m.id = s.int64(0);
+  detail::checkColumnSize(s, 2, kMaxReasonBytes, impl.ctx("medium " + std::to_string(m.id) + ": description"));
   m.name = s.text(1);
   m.description = s.text(2);
   m.created_at = s.text(3);
@@ -81,7 +86,7 @@ std::optional<Medium> Library::findMedium(const std::string& name) const {
                        "medium '" + name + "'");
   s.bind(1, name);
   if (!s.step()) return std::nullopt;
-  return readMedium(s);
+  return readMedium(s, *impl_);
 }
 
 Medium Library::medium(std::int64_t id) const {
@@ -89,13 +94,13 @@ Medium Library::medium(std::int64_t id) const {
   auto s = impl_->stmt("SELECT id, name, description, created_at FROM media WHERE id = ?", what);
   s.bind(1, id);
   if (!s.step()) impl_->fail(what, "no such medium");
-  return readMedium(s);
+  return readMedium(s, *impl_);
 }
 
 std::vector<Medium> Library::media() const {
   auto s = impl_->stmt("SELECT id, name, description, created_at FROM media ORDER BY name", "media");
   std::vector<Medium> out;
-  while (s.step()) out.push_back(readMedium(s));
+  while (s.step()) out.push_back(readMedium(s, *impl_));
   return out;
 }
 
@@ -194,6 +199,8 @@ std::int64_t Library::addCalibration(const Calibration& c) {
     throw Error(full + ": rectified_size is negative");
   if (c.px_per_mm && !(std::isfinite(*c.px_per_mm) && *c.px_per_mm > 0))
     throw Error(full + ": px_per_mm must be finite and > 0");
+  checkText(c.name, kMaxReasonBytes, full + ": name");
+  checkText(c.params_json, kMaxTextJsonBytes, full + ": params_json");
   detail::checkJsonObject(c.params_json, full + ": params_json");
   std::vector<std::uint8_t> flat;
   if (!c.flat_field.empty()) {
@@ -234,6 +241,10 @@ Calibration readCalibration(const Statement& s, const detail::LibraryState& impl
   c.name = s.text(1);
   std::string what = impl.ctx("calibration " + std::to_string(c.id) + " '" + c.name + "'");
   c.white_rgb = {s.real(2), s.real(3), s.real(4)};
+  for (double g : c.white_rgb)
+    if (!std::isfinite(g) || g <= 0) throw Error(what + ": stored white_rgb gain " + std::to_string(g) + " is not finite and > 0");
+  detail::checkColumnSize(s, 6, kMaxTextJsonBytes, what + ": homography");
+  detail::checkColumnSize(s, 10, kMaxTextJsonBytes, what + ": params_json");
   if (!s.isNull(5)) {
     c.flat_field = decodeImage(s.blob(5), impl.limits, what + ": flat_field");
     if (c.flat_field.depth() != CV_16U) throw Error(what + ": flat_field is not 16-bit");
@@ -241,6 +252,9 @@ Calibration readCalibration(const Statement& s, const detail::LibraryState& impl
   if (!s.isNull(6)) c.homography = detail::matrix9FromJson(s.text(6), what + ": homography");
   c.rectified_size = {s.int32(7), s.int32(8)};
   c.px_per_mm = s.optReal(9);
+  if (c.rectified_size.width < 0 || c.rectified_size.height < 0) throw Error(what + ": stored rectified_size is negative");
+  if (c.px_per_mm && !(std::isfinite(*c.px_per_mm) && *c.px_per_mm > 0))
+    throw Error(what + ": stored px_per_mm " + std::to_string(*c.px_per_mm) + " is not finite and > 0");
   c.params_json = s.text(10);
   c.created_at = s.text(11);
   return c;
@@ -274,6 +288,9 @@ std::int64_t Library::addCapture(const Capture& c) {
   if (!validFormat(c.format))
     throw Error(full + ": unknown format '" + c.format + "' (expected jpeg, png, tiff or raw)");
   if (c.width < 0 || c.height < 0) throw Error(full + ": negative width or height");
+  checkText(c.metadata_json, kMaxTextJsonBytes, full + ": metadata_json");
+  for (const std::string* f : {&c.source, &c.camera_model, &c.camera_serial, &c.port, &c.taken_at, &c.original_name})
+    checkText(*f, kMaxReasonBytes, full + ": text field");
   detail::checkJsonObject(c.metadata_json, full + ": metadata_json");
   std::string sha = sha256Hex(c.bytes);
   if (!c.sha256.empty()) {
@@ -315,8 +332,12 @@ Capture readCapture(const Statement& s, const detail::LibraryState& impl, bool w
   c.medium_id = s.int64(1);
   c.sha256 = s.text(3);
   c.format = s.text(4);
+  const std::string what = impl.ctx("capture " + std::to_string(c.id));
   c.width = s.int32(5);
   c.height = s.int32(6);
+  if (c.width < 0 || c.height < 0) throw Error(what + ": stored width or height is negative");
+  for (int col = 7; col <= 12; ++col) detail::checkColumnSize(s, col, kMaxReasonBytes, what + ": text field");
+  detail::checkColumnSize(s, 14, kMaxTextJsonBytes, what + ": metadata_json");
   c.source = s.text(7);
   c.camera_model = s.text(8);
   c.camera_serial = s.text(9);

@@ -73,6 +73,7 @@ std::int64_t mapped(const IdMap& m, std::int64_t id, const LibraryState& src, co
 std::int64_t copyMedium(const LibraryState& src, std::int64_t medium_id, LibraryState& dst,
                         const std::string& name, CopyMaps& maps) {
   const std::string record = src.mediumLabel(medium_id);
+  if (std::string p = nameProblem(name); !p.empty()) throw Error(src.ctx(record + ": " + p));
   auto none = [](const std::string&, Statement&, Statement&, int) { return false; };
 
   IdMap medium = copyRows(src, dst, "media", {"name", "description", "created_at"}, "WHERE id = ?",
@@ -129,6 +130,11 @@ std::int64_t copyMedium(const LibraryState& src, std::int64_t medium_id, Library
         if (col == "capture_id") {
           ins.bind(d, mapped(captures, sel.int64(d), src, record + ": capture"));
           return true;
+        }
+        if (col == "name") {
+          const std::string n = sel.text(d);
+          if (std::string p = nameProblem(n); !p.empty())
+            throw Error(src.ctx(record + ": exemplar '" + printable(n) + "': " + p));
         }
         return false;
       });

@@ -38,3 +38,56 @@ ExemplarState stateFromString(const std::string& s) {
 }
 
 }  // namespace realbrush::db
+
+namespace realbrush::db {
+
+std::string nameProblem(const std::string& name) {
+  if (name.empty()) return "name is empty";
+  if (name.size() > kMaxNameBytes) return "name is longer than " + std::to_string(kMaxNameBytes) + " bytes";
+  if (name == "." || name == "..") return "name '" + name + "' is not a file name";
+  for (unsigned char c : name) {
+    if (c < 0x20 || c == 0x7f) return "name contains control characters";
+    if (c == '/' || c == '\\') return "name contains '/' or '\\' (names are single path components)";
+  }
+  return {};
+}
+
+std::string fileNameFor(const std::string& name) {
+  static const char* hex = "0123456789ABCDEF";
+  std::string out;
+  for (unsigned char c : name) {
+    if (c < 0x20 || c == 0x7f || c == '/' || c == '\\' || c == '%') {
+      out += '%';
+      out += hex[c >> 4];
+      out += hex[c & 15];
+    } else {
+      out += static_cast<char>(c);
+    }
+  }
+  if (out.empty() || out == "." || out == "..") {
+    std::string esc;
+    for (std::size_t i = 0; i < out.size(); ++i) esc += "%2E";
+    return esc.empty() ? "%00" : esc;
+  }
+  // Long names stay within a file system's 255-byte component (room for ".png" and a suffix).
+  if (out.size() > 240) out.resize(240);
+  return out;
+}
+
+std::string printable(const std::string& text) {
+  static const char* hex = "0123456789abcdef";
+  std::string out;
+  out.reserve(text.size());
+  for (unsigned char c : text) {
+    if (c < 0x20 || c == 0x7f) {
+      out += "\\x";
+      out += hex[c >> 4];
+      out += hex[c & 15];
+    } else {
+      out += static_cast<char>(c);
+    }
+  }
+  return out;
+}
+
+}  // namespace realbrush::db

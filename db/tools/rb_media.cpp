@@ -40,7 +40,11 @@ std::string human(std::int64_t bytes) {
   return buf;
 }
 
-void printTable(const std::vector<std::vector<std::string>>& rows) {
+// Names, reasons and descriptions come from the library file: escaped before printing, so a
+// file cannot send terminal escapes or fake rows (db::printable).
+void printTable(std::vector<std::vector<std::string>> rows) {
+  for (auto& r : rows)
+    for (auto& cell : r) cell = db::printable(cell);
   std::vector<std::size_t> w;
   for (const auto& r : rows)
     for (std::size_t i = 0; i < r.size(); ++i) {
@@ -84,9 +88,9 @@ std::int64_t fileBytes(const fs::path& p) {
 void printMedium(const db::Library& lib, const db::Medium& m) {
   auto st = lib.stats(m.id);
   auto sz = lib.sizes(m.id);
-  std::cout << "\nmedium '" << m.name << "' (id " << m.id << ")\n";
-  if (!m.description.empty()) std::cout << "  description:  " << m.description << "\n";
-  std::cout << "  created:      " << m.created_at << "\n";
+  std::cout << "\nmedium '" << db::printable(m.name) << "' (id " << m.id << ")\n";
+  if (!m.description.empty()) std::cout << "  description:  " << db::printable(m.description) << "\n";
+  std::cout << "  created:      " << db::printable(m.created_at) << "\n";
   std::cout << "  captures:     " << st.captures << " (" << human(sz.capture_bytes) << ")";
   if (sz.raw_captures) std::cout << ", " << sz.raw_captures << " RAW";
   std::cout << "\n";
@@ -97,9 +101,9 @@ void printMedium(const db::Library& lib, const db::Medium& m) {
   std::cout << "  derived:      " << sz.derived_records << " records (" << human(sz.derived_bytes) << ")\n";
   for (const auto& e : lib.exemplars(m.id))
     if (e.state == db::ExemplarState::Failed)
-      std::cout << "  failed:       " << e.name << ": " << e.failure_reason << "\n";
+      std::cout << "  failed:       " << db::printable(e.name) << ": " << db::printable(e.failure_reason) << "\n";
     else if (e.state == db::ExemplarState::Suspect)
-      std::cout << "  suspect:      " << e.name << ": " << e.suspect_reason << "\n";
+      std::cout << "  suspect:      " << db::printable(e.name) << ": " << db::printable(e.suspect_reason) << "\n";
 }
 
 /// The figures of annotate's "quality" record, short: "spine 4% ribs 0x reach 97% folds 0.0% repair 0.00"
@@ -196,7 +200,7 @@ int cmdCheck(const std::string& file) {
   int raw = 0;
   for (const auto& m : lib.media()) raw += lib.sizes(m.id).raw_captures;
   if (raw) std::cerr << "note: " << raw << " RAW capture(s) not decoded (capture/ decodes RAW)\n";
-  for (const auto& p : problems) std::cout << p << "\n";
+  for (const auto& p : problems) std::cout << db::printable(p) << "\n";
   if (!problems.empty()) {
     std::cerr << "rb-media: " << file << ": " << problems.size() << " problem(s)\n";
     return 1;
@@ -300,14 +304,14 @@ int main(int argc, char** argv) {
       auto lib = db::Library::open(file);
       const db::Exemplar e = exemplarByName(lib, exemplar, medium);
       lib.deleteExemplar(e.id);
-      std::cout << "deleted exemplar '" << e.name << "' of medium '" << lib.medium(e.medium_id).name << "'\n";
+      std::cout << "deleted exemplar '" << db::printable(e.name) << "' of medium '" << db::printable(lib.medium(e.medium_id).name) << "'\n";
       return 0;
     }
     if (*acc) {
       auto lib = db::Library::open(file);
       const db::Exemplar e = exemplarByName(lib, exemplar, medium);
       lib.acceptExemplar(e.id);
-      std::cout << "accepted suspect exemplar '" << e.name << "' (" << e.suspect_reason << "): it is painted with\n";
+      std::cout << "accepted suspect exemplar '" << db::printable(e.name) << "' (" << db::printable(e.suspect_reason) << "): it is painted with\n";
       return 0;
     }
     if (*upg) {
@@ -331,13 +335,13 @@ int main(int argc, char** argv) {
       auto m = mediumByName(lib, medium);
       if (!yes) {
         auto st = lib.stats(m.id);
-        std::cerr << "rb-media: would delete medium '" << m.name << "' with " << st.captures << " captures and "
+        std::cerr << "rb-media: would delete medium '" << db::printable(m.name) << "' with " << st.captures << " captures and "
                   << st.shape.total() + st.smear.total() + st.smudge.total()
                   << " exemplars; run again with --yes to delete it\n";
         return 1;
       }
       lib.deleteMedium(m.id);
-      std::cout << "deleted medium '" << m.name << "'\n";
+      std::cout << "deleted medium '" << db::printable(m.name) << "'\n";
       return 0;
     }
     if (*exp) {
@@ -349,11 +353,11 @@ int main(int argc, char** argv) {
     if (*imp) {
       auto lib = db::Library::open(file);
       auto ids = lib.importFrom(other, {.allow_rename = rename});
-      for (auto id : ids) std::cout << "imported '" << lib.medium(id).name << "'\n";
+      for (auto id : ids) std::cout << "imported '" << db::printable(lib.medium(id).name) << "'\n";
       return 0;
     }
   } catch (const std::exception& e) {
-    std::cerr << "rb-media: " << e.what() << "\n";
+    std::cerr << "rb-media: " << db::printable(e.what()) << "\n";
     return 1;
   }
   return 2;

@@ -41,6 +41,22 @@ struct ImportOptions {
   bool allow_rename = false;   ///< on a name clash, import as "name (2)" instead of failing
 };
 
+/// Limits on stored text (enforced on write, refused on read naming the record).
+inline constexpr std::size_t kMaxNameBytes = 200;          ///< medium and exemplar names
+inline constexpr std::size_t kMaxReasonBytes = 16u << 10;  ///< failure/suspect reasons, descriptions
+inline constexpr std::size_t kMaxTextJsonBytes = 4u << 20; ///< metadata, params, extra JSON, spines
+inline constexpr std::size_t kMaxDerivedJsonBytes = 16u << 20;  ///< one derived record's JSON
+
+/// Medium and exemplar names are single path components (tools write FOLDER/<medium>/<name>.png):
+/// 1..200 bytes, no '/', '\\', NUL or other control characters, not "." or "..". Returns what is
+/// wrong with `name`, or an empty string when it is fine.
+std::string nameProblem(const std::string& name);
+/// A stored name as one safe file-name component, for names written before nameProblem was
+/// enforced: '/', '\\', '%', control characters as %XX; "", "." and ".." escaped.
+std::string fileNameFor(const std::string& name);
+/// Text safe to print on a terminal: control characters (ESC, CR, ...) and DEL as \xNN.
+std::string printable(const std::string& text);
+
 /// Schema version this build writes. Opening a newer file fails with a clear message.
 int schemaVersion();
 

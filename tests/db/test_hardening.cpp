@@ -1,0 +1,232 @@
+// Issue 18: a library from someone else must not make us write outside a folder, print
+// terminal escapes, trust numbers and text it holds, or miss damage; read-only folders open.
+#include <gtest/gtest.h>
+
+#include <chrono>
+
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "helpers.hpp"
+#include "realbrush/db/library.hpp"
+
+using namespace realbrush::db;
+using rbtest::TempDir;
+using rbtest::errorOf;
+
+#define EXPECT_HAS(msg, text) EXPECT_NE((msg).find(text), std::string::npos) << "message: " << (msg)
+
+namespace {
+
+std::filesystem::path smallLibrary(const TempDir& dir, const std::string& name = "lib.rblib") {
+  auto path = dir / name;
+  auto lib = Library::create(path);
+  rbtest::fillSmall(lib);
+  return path;
+}
+
+bool hasProblem(const std::vector<std::string>& problems, const std::string& text) {
+  for (const auto& p : problems)
+    if (p.find(text) != std::string::npos) return true;
+  return false;
+}
+
+std::string joined(const std::vector<std::string>& v) {
+  std::string out;
+  for (const auto& s : v) out += s + "\n";
+  return out;
+}
+
+}  // namespace
+
+TEST(Hardening, NamesThatAreNotOnePathComponentAreRefusedOnWrite) {
+  TempDir dir;
+  auto lib = Library::create(dir / "lib.rblib");
+  auto s = rbtest::fillSmall(lib);
+  for (const std::string& bad : std::vector<std::string>{"../evil", "a/b", "a\\b", "..", ".", std::string("x\0y", 3), "x\x1b[2Jy", "x\ny"}) {
+    EXPECT_NE(errorOf([&] { lib.addMedium({0, bad, "", ""}); }), "<no error>") << bad;
+    EXPECT_NE(errorOf([&] { lib.renameMedium(s.medium, bad); }), "<no error>") << bad;
+    Exemplar e = lib.exemplar(s.exemplar);
+    e.name = bad;
+    EXPECT_NE(errorOf([&] { lib.addExemplar(e); }), "<no error>") << bad;
+  }
+  EXPECT_HAS(errorOf([&] { lib.addMedium({0, "../../x", "", ""}); }), "single path components");
+  // Ordinary names, dots inside included, still work.
+  EXPECT_NO_THROW(lib.addMedium({0, "oil (2) v1.5..final", "", ""}));
+  EXPECT_EQ(lib.media().size(), 2u);
+}
+
+TEST(Hardening, SafeFileNamesAndPrintableText) {
+  EXPECT_EQ(fileNameFor("oil-01"), "oil-01");
+  EXPECT_EQ(fileNameFor("../../etc"), "..%2F..%2Fetc");
+  EXPECT_EQ(fileNameFor(".."), "%2E%2E");
+  EXPECT_EQ(fileNameFor("a\\b%c"), "a%5Cb%25c");
+  EXPECT_EQ(fileNameFor(""), "%00");
+  EXPECT_EQ(fileNameFor("x").find('/'), std::string::npos);
+  EXPECT_EQ(printable("a\x1b[2Jb\r\n"), "a\\x1b[2Jb\\x0d\\x0a");
+  EXPECT_EQ(printable("plain 'oil' (2)"), "plain 'oil' (2)");
+}
+
+TEST(Hardening, CheckReportsStoredNamesThatArePaths) {
+  TempDir dir;
+  auto path = smallLibrary(dir);
+  rbtest::rawExec(path, "UPDATE media SET name = '../outside' WHERE id = 1;"
+                        "UPDATE exemplars SET name = 'a/' || char(27) || '[2J' WHERE id = 1");
+  auto lib = Library::open(path, OpenMode::ReadOnly);
+  auto problems = lib.check();
+  EXPECT_TRUE(hasProblem(problems, "medium 1 '../outside': name contains '/'")) << joined(problems);
+  EXPECT_TRUE(hasProblem(problems, "exemplar 1 'a/\\x1b[2J'")) << joined(problems);
+}
+
+TEST(Hardening, ImportRefusesAFileWithPathNames) {
+  TempDir dir;
+  auto other = smallLibrary(dir, "other.rblib");
+  rbtest::rawExec(other, "UPDATE exemplars SET name = '../../x' WHERE id = 1");
+  auto lib = Library::create(dir / "lib.rblib");
+  EXPECT_HAS(errorOf([&] { lib.importFrom(other); }), "exemplar '../../x'");
+  EXPECT_TRUE(lib.media().empty());
+}
+
+TEST(Hardening, CheckFindsAFlippedCaptureByte) {
+  TempDir dir;
+  auto path = smallLibrary(dir);
+  ASSERT_TRUE(Library::open(path).check().empty());
+  // One byte of the PNG's tEXt/IDAT changed: the SHA-256 stored at import no longer matches.
+  rbtest::rawExec(path, "UPDATE captures SET bytes = substr(bytes, 1, 199) || "
+                        "CASE WHEN substr(bytes, 200, 1) = x'00' THEN x'01' ELSE x'00' END || substr(bytes, 201) WHERE id = 1");
+  auto problems = Library::open(path, OpenMode::ReadOnly).check();
+  EXPECT_TRUE(hasProblem(problems, "capture 1 'oil-sheet.png': bytes do not match the stored SHA-256")) << joined(problems);
+}
+
+TEST(Hardening, CheckFindsABrokenCheckConstraintOnAReadOnlyOpen) {
+  TempDir dir;
+  auto path = smallLibrary(dir);
+  rbtest::rawExec(path, "PRAGMA ignore_check_constraints = ON; UPDATE captures SET width = -5 WHERE id = 1;"
+                        "UPDATE annotations SET region_h = -1 WHERE exemplar_id = 1");
+  auto lib = Library::open(path, OpenMode::ReadOnly);
+  auto problems = lib.check();
+  EXPECT_TRUE(hasProblem(problems, "captures row 1: breaks the CHECK constraint (width < 0 OR height < 0")) << joined(problems);
+  EXPECT_TRUE(hasProblem(problems, "annotations row 1: breaks the CHECK constraint")) << joined(problems);
+  EXPECT_HAS(errorOf([&] { lib.capture(1, false); }), "capture 1: stored width or height is negative");
+  EXPECT_HAS(errorOf([&] { lib.exemplar(1); }), "region has a negative size");
+}
+
+TEST(Hardening, NumbersOutOfRangeAreRefusedOnRead) {
+  TempDir dir;
+  auto path = smallLibrary(dir);
+  rbtest::rawExec(path, "UPDATE annotations SET mask_threshold = 9e999 WHERE exemplar_id = 1");
+  {
+    auto lib = Library::open(path, OpenMode::ReadOnly);
+    EXPECT_HAS(errorOf([&] { lib.exemplar(1); }), "exemplar 1 'oil-01': stored mask_threshold inf is not within 0..100");
+    EXPECT_TRUE(hasProblem(lib.check(), "mask_threshold"));
+  }
+  rbtest::rawExec(path, "UPDATE annotations SET mask_threshold = NULL, footprint_density = -1 WHERE exemplar_id = 1");
+  auto lib = Library::open(path, OpenMode::ReadOnly);
+  EXPECT_HAS(errorOf([&] { lib.exemplar(1); }), "footprint_density");
+}
+
+TEST(Hardening, HugeTextIsCappedOnWriteAndRefusedOnReadNamingTheExemplar) {
+  TempDir dir;
+  auto path = smallLibrary(dir);
+  const std::string huge(5u << 20, 'x');
+  {
+    auto lib = Library::open(path);
+    EXPECT_HAS(errorOf([&] { lib.markFailed(1, huge); }), "over the 16384 byte limit");
+    EXPECT_HAS(errorOf([&] { lib.addMedium({0, "m", huge, ""}); }), "description");
+    Exemplar e = lib.exemplar(1);
+    e.name = "oil-02";
+    e.annotation.extra_json = "{\"a\":\"" + huge + "\"}";
+    EXPECT_HAS(errorOf([&] { lib.addExemplar(e); }), "extra_json");
+    EXPECT_EQ(lib.exemplar(1).state, ExemplarState::Annotated);  // unchanged
+  }
+  rbtest::rawExec(path, "UPDATE exemplars SET state = 'failed', failure_reason = replace(hex(zeroblob(2500000)), '0', 'x') WHERE id = 1;"
+                        "UPDATE annotations SET spine = '[' || replace(hex(zeroblob(3000000)), '00', '[1,1],') || '[1,1]]' WHERE exemplar_id = 1");
+  const auto t0 = std::chrono::steady_clock::now();
+  auto lib = Library::open(path, OpenMode::ReadOnly);
+  EXPECT_HAS(errorOf([&] { lib.exemplar(1); }), "exemplar 1 'oil-01': failure_reason: stored text is 5000000 bytes");
+  auto problems = lib.check();
+  EXPECT_TRUE(hasProblem(problems, "exemplar 1 'oil-01'")) << joined(problems);
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_LT(s, 5.0);
+}
+
+namespace {
+/// Runs fn in a child process as an unprivileged user when we are root (root ignores folder
+/// permissions), else directly in a child; returns the child's exit status (0 = passed).
+int inChildWithoutRoot(const std::function<int()>& fn) {
+  pid_t pid = ::fork();
+  if (pid == 0) {
+    if (::geteuid() == 0 && (::setgid(65534) != 0 || ::setuid(65534) != 0)) ::_exit(90);
+    ::_exit(fn());
+  }
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 100;
+}
+}  // namespace
+
+TEST(Hardening, LibraryInAReadOnlyFolderOpensReadOnly) {
+  TempDir dir;
+  const auto folder = dir / "shared";
+  std::filesystem::create_directories(folder);
+  const auto path = folder / "lib.rblib";
+  { auto lib = Library::create(path); rbtest::fillSmall(lib); }
+  ASSERT_FALSE(std::filesystem::exists(path.string() + "-wal"));
+  ASSERT_FALSE(std::filesystem::exists(path.string() + "-shm"));
+  ::chmod(dir.path().c_str(), 0755);
+  ::chmod(folder.c_str(), 0555);
+  ::chmod(path.c_str(), 0444);
+  const int rc = inChildWithoutRoot([&] {
+    try {
+      auto lib = Library::open(path, OpenMode::ReadOnly);
+      if (lib.media().size() != 1) return 2;
+      if (lib.exemplar(1).name != "oil-01") return 3;
+      if (!lib.check().empty()) return 4;
+      if (std::filesystem::exists(path.string() + "-shm")) return 5;
+      return 0;
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "%s\n", e.what());
+      return 1;
+    }
+  });
+  ::chmod(folder.c_str(), 0755);
+  EXPECT_EQ(rc, 0);
+}
+
+TEST(Hardening, ReadOnlyFolderWithUnfoldedWalSaysWhatToDo) {
+  TempDir dir;
+  const auto folder = dir / "shared";
+  std::filesystem::create_directories(folder);
+  const auto path = folder / "lib.rblib";
+  { auto lib = Library::create(path); rbtest::fillSmall(lib); }
+  rbtest::writeFile(path.string() + "-wal", std::vector<std::uint8_t>(4096, 1));
+  ::chmod(dir.path().c_str(), 0755);
+  ::chmod(folder.c_str(), 0555);
+  const int rc = inChildWithoutRoot([&] {
+    try {
+      Library::open(path, OpenMode::ReadOnly);
+      return 1;
+    } catch (const Error& e) {
+      return std::string(e.what()).find("holds changes not yet in the file") != std::string::npos ? 0 : 2;
+    }
+  });
+  ::chmod(folder.c_str(), 0755);
+  EXPECT_EQ(rc, 0);
+}
+
+TEST(Hardening, CreateRemovesCreationFilesOfKilledProcesses) {
+  TempDir dir;
+  pid_t dead = ::fork();
+  if (dead == 0) ::_exit(0);
+  ::waitpid(dead, nullptr, 0);
+  const auto stale = dir / ("lib.rblib.creating-" + std::to_string(dead));
+  rbtest::writeFile(stale, {1, 2, 3});
+  rbtest::writeFile(stale.string() + "-wal", {1});
+  const auto live = dir / ("lib.rblib.creating-" + std::to_string(::getppid()));  // a running process
+  rbtest::writeFile(live, {1});
+  auto lib = Library::create(dir / "lib.rblib");
+  EXPECT_FALSE(std::filesystem::exists(stale));
+  EXPECT_FALSE(std::filesystem::exists(stale.string() + "-wal"));
+  EXPECT_TRUE(std::filesystem::exists(live));
+}
