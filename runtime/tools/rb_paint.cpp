@@ -5,6 +5,8 @@
 #include <fstream>
 #include <iostream>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <unistd.h>
 
@@ -30,23 +32,27 @@ fs::path tempSibling(const fs::path& target) {
          ("." + target.stem().string() + ".tmp-" + std::to_string(::getpid()) + target.extension().string());
 }
 
-void writeAtomically(const fs::path& target, const std::function<bool(const fs::path&)>& write) {
-  const fs::path tmp = tempSibling(target);
-  bool ok = false;
-  try {
-    ok = write(tmp);
-  } catch (...) {
+/// Every output is written to a temporary sibling first; only when all are written are they
+/// renamed over their targets, so a failed run (a full disk) leaves every old output as it was.
+class Outputs {
+ public:
+  ~Outputs() {
     std::error_code ec;
-    fs::remove(tmp, ec);
-    throw;
+    for (const auto& [tmp, target] : staged_) fs::remove(tmp, ec);
   }
-  if (!ok) {
-    std::error_code ec;
-    fs::remove(tmp, ec);
-    throw std::runtime_error(target.string() + ": cannot write");
+  void stage(const fs::path& target, const std::function<bool(const fs::path&)>& write) {
+    const fs::path tmp = tempSibling(target);
+    staged_.emplace_back(tmp, target);
+    if (!write(tmp)) throw std::runtime_error(target.string() + ": cannot write (disk full, or no such folder?)");
   }
-  fs::rename(tmp, target);
-}
+  void commit() {
+    for (const auto& [tmp, target] : staged_) fs::rename(tmp, target);
+    staged_.clear();
+  }
+
+ private:
+  std::vector<std::pair<fs::path, fs::path>> staged_;
+};
 
 }  // namespace
 
@@ -104,15 +110,18 @@ int main(int argc, char** argv) {
     const PaintReport report = paintScript(script, library, *canvas, params, options);
     for (const std::string& w : report.warnings) std::cerr << "rb-paint: warning: " << w << "\n";
     const cv::Mat image = canvas->toBgr();
-    writeAtomically(out_file, [&](const fs::path& p) { return cv::imwrite(p.string(), image); });
+    Outputs outputs;
+    outputs.stage(out_file, [&](const fs::path& p) { return cv::imwrite(p.string(), image); });
     if (!trace_file.empty()) {
       const std::string text = report.traceJson(naive).dump(1);
-      writeAtomically(trace_file, [&](const fs::path& p) {
+      outputs.stage(trace_file, [&](const fs::path& p) {
         std::ofstream o(p, std::ios::binary);
         o << text << "\n";
-        return static_cast<bool>(o);
+        o.close();
+        return !o.fail();
       });
     }
+    outputs.commit();
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     std::cout << "rb-paint: wrote " << out_file << " (" << script.strokes.size() << " strokes, "
               << static_cast<int>(ms) << " ms)\n";

@@ -1,4 +1,6 @@
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <sstream>
 
@@ -24,7 +26,23 @@ float finiteNumber(const json& v, const std::string& where, const std::string& n
   return static_cast<float>(d);
 }
 
-ScriptStroke parseStroke(const json& s, int index, Polyline* svg_points) {
+/// Where a script's points may lie: the canvas and a margin of its larger side each way.
+struct Area {
+  double min_x, min_y, max_x, max_y;
+  std::string text() const {
+    char buf[200];
+    std::snprintf(buf, sizeof buf, "x %g..%g, y %g..%g (the canvas and a margin of its larger side)", min_x, max_x,
+                  min_y, max_y);
+    return buf;
+  }
+};
+
+Area areaOf(int width, int height) {
+  const double m = std::max(width, height);
+  return {-m, -m, width + m, height + m};
+}
+
+ScriptStroke parseStroke(const json& s, int index, Polyline* svg_points, const Area& area) {
   const std::string where = "stroke " + std::to_string(index);
   if (!s.is_object()) fail(where, "must be an object");
   ScriptStroke st;
@@ -72,6 +90,8 @@ ScriptStroke parseStroke(const json& s, int index, Polyline* svg_points) {
     st.brush_size = finiteNumber(s["brush_size"], where, "\"brush_size\"");
     if (st.brush_size <= 0.05f || st.brush_size > 50.f) fail(where, "\"brush_size\" must be in (0.05, 50]");
   }
+  if (st.width && *st.width * st.brush_size > 2000.f)
+    fail(where, "\"width\" x \"brush_size\" is over 2000 px");
   const bool has_points = s.contains("points"), has_svg = s.contains("svg");
   if (has_points == has_svg) fail(where, "needs exactly one of \"points\" or \"svg\"");
   if (has_points) {
@@ -86,7 +106,13 @@ ScriptStroke parseStroke(const json& s, int index, Polyline* svg_points) {
       if (!p.is_array() || p.size() < 2 || p.size() > 3) fail(pw, "must be [x, y] or [x, y, pressure]");
       if (i == 0) with_pressure = p.size() == 3;
       if ((p.size() == 3) != with_pressure) fail(pw, "pressure given on some points but not all");
-      st.points.emplace_back(finiteNumber(p[0], pw, "x"), finiteNumber(p[1], pw, "y"));
+      const float x = finiteNumber(p[0], pw, "x"), y = finiteNumber(p[1], pw, "y");
+      if (x < area.min_x || x > area.max_x || y < area.min_y || y > area.max_y) {
+        char buf[80];
+        std::snprintf(buf, sizeof buf, "(%g, %g)", x, y);
+        fail(pw, std::string(buf) + " lies outside " + area.text());
+      }
+      st.points.emplace_back(x, y);
       if (with_pressure) {
         const float pr = finiteNumber(p[2], pw, "pressure");
         if (pr < 0.f || pr > 1.f) fail(pw, "pressure must be in 0..1");
@@ -97,7 +123,14 @@ ScriptStroke parseStroke(const json& s, int index, Polyline* svg_points) {
     if (!s["svg"].is_string()) fail(where, "\"svg\" must be a string of SVG path data");
     std::vector<Polyline> paths;
     try {
-      paths = parseSvgPath(s["svg"].get<std::string>());
+      SvgLimits lim;
+      lim.min_x = area.min_x;
+      lim.min_y = area.min_y;
+      lim.max_x = area.max_x;
+      lim.max_y = area.max_y;
+      lim.max_points = static_cast<std::size_t>(Script::kMaxPointsPerStroke);
+      lim.area = "the canvas and a margin of its larger side";
+      paths = parseSvgPath(s["svg"].get<std::string>(), 2.0, lim);
     } catch (const ScriptError& e) {
       fail(where, e.what());
     }
@@ -108,6 +141,14 @@ ScriptStroke parseStroke(const json& s, int index, Polyline* svg_points) {
     if (svg_points) *svg_points = paths[0];
   }
   if (st.points.empty()) fail(where, "is empty (no points)");
+  double length = 0;
+  for (std::size_t i = 1; i < st.points.size(); ++i) {
+    length += std::hypot(double(st.points[i].x) - st.points[i - 1].x, double(st.points[i].y) - st.points[i - 1].y);
+    if (length > Script::kMaxStrokeLength)
+      fail(where, "path is longer than " + std::to_string(static_cast<long long>(Script::kMaxStrokeLength)) +
+                      " px (the limit per stroke) by point " + std::to_string(i));
+  }
+  st.length = length;
   // One point, or points within a pixel, is a tap: synthesis paints a dab.
   return st;
 }
@@ -148,12 +189,29 @@ Script parseScript(const json& j, const std::filesystem::path& base_dir) {
   const json& strokes = j["strokes"];
   if (strokes.size() > static_cast<std::size_t>(Script::kMaxStrokes))
     throw ScriptError("script: more than " + std::to_string(Script::kMaxStrokes) + " strokes");
-  for (std::size_t i = 0; i < strokes.size(); ++i)
-    script.strokes.push_back(parseStroke(strokes[i], static_cast<int>(i), nullptr));
+  const Area area = areaOf(script.width, script.height);
+  double total_length = 0;
+  long long total_points = 0;
+  for (std::size_t i = 0; i < strokes.size(); ++i) {
+    script.strokes.push_back(parseStroke(strokes[i], static_cast<int>(i), nullptr, area));
+    total_length += script.strokes.back().length;
+    total_points += static_cast<long long>(script.strokes.back().points.size());
+    if (total_length > Script::kMaxScriptLength)
+      throw ScriptError("stroke " + std::to_string(i) + ": the strokes so far are " +
+                        std::to_string(static_cast<long long>(total_length)) + " px long in all, over the " +
+                        std::to_string(static_cast<long long>(Script::kMaxScriptLength)) + " px limit per script");
+    if (total_points > Script::kMaxScriptPoints)
+      throw ScriptError("stroke " + std::to_string(i) + ": the strokes so far have " + std::to_string(total_points) +
+                        " points in all, over the " + std::to_string(Script::kMaxScriptPoints) + " limit per script");
+  }
   return script;
 }
 
 Script loadScript(const std::filesystem::path& file) {
+  std::error_code ec;
+  const auto bytes = std::filesystem::file_size(file, ec);
+  if (!ec && bytes > (64u << 20))
+    throw ScriptError(file.string() + ": " + std::to_string(bytes >> 20) + " MiB, over the 64 MiB limit for a script");
   std::ifstream in(file, std::ios::binary);
   if (!in) throw ScriptError(file.string() + ": cannot open");
   std::ostringstream ss;

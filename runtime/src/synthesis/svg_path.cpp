@@ -2,6 +2,7 @@
 #include <cctype>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 #include "realbrush/runtime/script.hpp"
@@ -66,14 +67,33 @@ int subdivisions(double control_length, double max_chord) {
 
 }  // namespace
 
-std::vector<Polyline> parseSvgPath(const std::string& d, double max_chord) {
+std::vector<Polyline> parseSvgPath(const std::string& d, double max_chord, const SvgLimits& limits) {
   if (d.size() > 10'000'000) throw ScriptError("svg path: longer than 10 MB");
   PathLexer lex(d);
   std::vector<Polyline> out;
   Polyline current;
   cv::Point2d pen(0, 0), start(0, 0), last_control(0, 0);
   char prev_cmd = 0;
-  const auto emit = [&](cv::Point2d p) { current.emplace_back(float(p.x), float(p.y)); };
+  std::size_t emitted = 0;
+  const auto emit = [&](cv::Point2d p) {
+    if (++emitted > limits.max_points)
+      throw ScriptError("svg path: more than " + std::to_string(limits.max_points) +
+                        " points once curves are flattened (the limit per stroke)");
+    current.emplace_back(float(p.x), float(p.y));
+  };
+  // Every end and control point is checked before a curve through it is flattened: a control
+  // point at 1e9 would otherwise make a curve of a billion pixels.
+  const auto inside = [&](cv::Point2d p, char c, std::size_t at) {
+    if (p.x < limits.min_x || p.x > limits.max_x || p.y < limits.min_y || p.y > limits.max_y) {
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "(%g, %g)", p.x, p.y);
+      char box[160];
+      std::snprintf(box, sizeof box, "x %g..%g, y %g..%g", limits.min_x, limits.max_x, limits.min_y, limits.max_y);
+      throw ScriptError("svg path: point " + std::string(buf) + " of command '" + std::string(1, c) + "' at offset " +
+                        std::to_string(at) + " lies outside " + limits.area + " (" + box + ")");
+    }
+    return p;
+  };
   const auto finish = [&] {
     if (current.size() >= 1) out.push_back(current);
     current.clear();
@@ -100,9 +120,10 @@ std::vector<Polyline> parseSvgPath(const std::string& d, double max_chord) {
     if (prev_cmd == 0 && up != 'M') throw ScriptError("svg path: must start with a moveto (M or m)");
     const cv::Point2d base = rel ? pen : cv::Point2d(0, 0);
     const auto point = [&] {
+      const std::size_t at = lex.pos();
       const double x = lex.number(cmd);
       const double y = lex.number(cmd);
-      return base + cv::Point2d(x, y);
+      return inside(base + cv::Point2d(x, y), cmd, at);
     };
     if (up != 'Z' && !lex.nextIsNumber()) {
       throw ScriptError("svg path: command '" + std::string(1, cmd) + "' at offset " +
@@ -119,12 +140,14 @@ std::vector<Polyline> parseSvgPath(const std::string& d, double max_chord) {
       case 'H': {
         const double x = lex.number(cmd);
         pen.x = rel ? pen.x + x : x;
+        inside(pen, cmd, lex.pos());
         emit(pen);
         break;
       }
       case 'V': {
         const double y = lex.number(cmd);
         pen.y = rel ? pen.y + y : y;
+        inside(pen, cmd, lex.pos());
         emit(pen);
         break;
       }
@@ -133,7 +156,7 @@ std::vector<Polyline> parseSvgPath(const std::string& d, double max_chord) {
         cv::Point2d c1;
         if (up == 'S') {
           const char pu = static_cast<char>(std::toupper(static_cast<unsigned char>(prev_cmd)));
-          c1 = (pu == 'C' || pu == 'S') ? pen * 2 - last_control : pen;
+          c1 = inside((pu == 'C' || pu == 'S') ? pen * 2 - last_control : pen, cmd, lex.pos());
         } else {
           c1 = point();
         }
@@ -154,7 +177,7 @@ std::vector<Polyline> parseSvgPath(const std::string& d, double max_chord) {
         cv::Point2d c1;
         if (up == 'T') {
           const char pu = static_cast<char>(std::toupper(static_cast<unsigned char>(prev_cmd)));
-          c1 = (pu == 'Q' || pu == 'T') ? pen * 2 - last_control : pen;
+          c1 = inside((pu == 'Q' || pu == 'T') ? pen * 2 - last_control : pen, cmd, lex.pos());
         } else {
           c1 = point();
         }

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -181,3 +182,59 @@ TEST(Script, DryEntryTakesNoMediumAndNoPoints) {
 }
 
 }  // namespace
+
+// Issue 18: tiny scripts that asked for huge work (74 s and 10.6 GB for a 116-byte SVG path)
+// are refused while they are read, naming the limit.
+namespace {
+json oneStroke(const json& stroke, int w = 400, int h = 300) {
+  json j = {{"canvas", {{"width", w}, {"height", h}}}, {"strokes", json::array({stroke})}};
+  return j;
+}
+}  // namespace
+
+TEST(ScriptBounds, FarControlPointInSvgIsRefusedBeforeFlattening) {
+  const auto t0 = std::chrono::steady_clock::now();
+  expectStrokeError(oneStroke({{"medium", "oil"}, {"svg", "M 10 10 Q 1e9 1e9 20 20"}}), 0,
+                    "svg path: point (1e+09, 1e+09) of command 'Q' at offset 10 lies outside the canvas and a margin");
+  EXPECT_THROW(parseSvgPath("M 10 10 Q 1e9 1e9 20 20"), ScriptError);  // standalone default bounds
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 1.0);
+  // A curve bulging off the canvas within the margin is fine.
+  EXPECT_NO_THROW(parseScript(oneStroke({{"medium", "oil"}, {"svg", "M 10 10 Q 600 -300 390 290"}})));
+}
+
+TEST(ScriptBounds, CoordinatesFarOffTheCanvasAreRefused) {
+  expectStrokeError(oneStroke({{"medium", "oil"}, {"points", {{10, 10}, {3e9, 3e9}}}}), 0,
+                    "point 1: (3e+09, 3e+09) lies outside x -400..800, y -400..700");
+  EXPECT_NO_THROW(parseScript(oneStroke({{"medium", "oil"}, {"points", {{-300, 10}, {790, 650}}}})));
+}
+
+TEST(ScriptBounds, StrokeLongerThanTheLimitIsRefused) {
+  json pts = json::array();
+  for (int i = 0; i < 20000; ++i) pts.push_back({i % 2 ? 390 : 10, 10 + (i % 280)});  // a 380 px zigzag
+  expectStrokeError(oneStroke({{"medium", "oil"}, {"points", pts}}), 0, "path is longer than 25000 px (the limit per stroke)");
+}
+
+TEST(ScriptBounds, ScriptLongerThanTheLimitIsRefusedNamingTheStroke) {
+  json stroke = {{"medium", "oil"}, {"points", json::array()}};
+  for (int i = 0; i < 60; ++i) stroke["points"].push_back({i % 2 ? 390 : 10, 150});  // 22,420 px
+  json j = oneStroke(stroke);
+  for (int k = 0; k < 30; ++k) j["strokes"].push_back(stroke);
+  try {
+    parseScript(j);
+    FAIL() << "accepted";
+  } catch (const ScriptError& e) {
+    EXPECT_NE(std::string(e.what()).find("stroke 22: the strokes so far are"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("over the 500000 px limit per script"), std::string::npos) << e.what();
+  }
+}
+
+TEST(ScriptBounds, SvgFlattenedPastThePointLimitIsRefused) {
+  std::string d = "M 0 0";
+  for (int i = 0; i < 60000; ++i) d += " L 1 1 L 0 0";
+  expectStrokeError(oneStroke({{"medium", "oil"}, {"svg", d}}), 0, "more than 100000 points once curves are flattened");
+}
+
+TEST(ScriptBounds, HugeWidthTimesBrushSizeIsRefused) {
+  expectStrokeError(oneStroke({{"medium", "oil"}, {"width", 900}, {"brush_size", 40}, {"points", {{10, 10}, {20, 20}}}}),
+                    0, "over 2000 px");
+}

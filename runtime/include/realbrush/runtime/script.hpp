@@ -22,10 +22,18 @@ class ScriptError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// Bounds checked while SVG path data is read, before any curve is flattened: every end and
+/// control point within the box, and at most max_points points in all.
+struct SvgLimits {
+  double min_x = -1e6, min_y = -1e6, max_x = 1e6, max_y = 1e6;
+  std::size_t max_points = 1'000'000;
+  std::string area = "the allowed area";  ///< how messages name the box
+};
+
 /// Flattens SVG path data (M L H V C S Q T Z, absolute and relative) into polylines, one per
 /// subpath; curves are subdivided so chords are at most `max_chord` px. Arcs (A) are refused.
 /// Throws ScriptError naming the offending command and its position.
-std::vector<Polyline> parseSvgPath(const std::string& d, double max_chord = 2.0);
+std::vector<Polyline> parseSvgPath(const std::string& d, double max_chord = 2.0, const SvgLimits& limits = {});
 
 struct ScriptStroke {
   int index = 0;             ///< position in the script's "strokes" array
@@ -40,11 +48,20 @@ struct ScriptStroke {
   float brush_size = 1.0f;   ///< multiplies the base width
   Polyline points;
   std::vector<float> pressure;  ///< empty, or one per point in 0..1
+  double length = 0;            ///< of the path, px (filled by parseScript)
 };
 
 struct Script {
   static constexpr int kMaxStrokes = 100000;
   static constexpr int kMaxPointsPerStroke = 100000;
+  /// Work bounds, checked while the script is read (before anything is allocated for it):
+  /// points (and SVG control points) lie within the canvas and a margin of its larger side
+  /// each way; a stroke's path is at most kMaxStrokeLength px long (synthesis samples it about
+  /// every pixel, and its matching grows faster than the length); all strokes together at
+  /// most kMaxScriptLength px and kMaxScriptPoints points.
+  static constexpr double kMaxStrokeLength = 25000;
+  static constexpr double kMaxScriptLength = 500000;
+  static constexpr long long kMaxScriptPoints = 2'000'000;
   int width = 0, height = 0;    ///< 1..TiledCanvas::kMaxSide
   Rgb8 paper{244, 239, 228};
   std::filesystem::path background_photo;  ///< empty: plain paper
