@@ -1,90 +1,57 @@
 // rb-paint-app: paint with photographed media (RealBrush) using the mouse or a tablet.
 #include <cstdio>
 #include <optional>
+#include <string>
+#include <vector>
 
 #include <QApplication>
-#include <QCommandLineParser>
-#include <QRegularExpression>
-#include <QStringList>
+#include <QFileInfo>
 
+#include "realbrush/app/command_line.hpp"
 #include "realbrush/app/main_window.hpp"
 
-using realbrush::app::Background;
-using realbrush::app::MainWindow;
-
-namespace {
-
-std::optional<cv::Size> parseSize(const QString& text) {
-  static const QRegularExpression re(QStringLiteral("^(\\d{1,5})[xX](\\d{1,5})$"));
-  const auto m = re.match(text.trimmed());
-  if (!m.hasMatch()) return std::nullopt;
-  const int w = m.captured(1).toInt(), h = m.captured(2).toInt();
-  if (w < 1 || h < 1 || w > 16384 || h > 16384) return std::nullopt;
-  return cv::Size(w, h);
-}
-
-}  // namespace
+using namespace realbrush::app;
 
 int main(int argc, char** argv) {
-  QApplication app(argc, argv);
+  // Options Qt would take out of argv (--session FILE) are renamed first (command_line.hpp).
+  std::vector<std::string> args = protectFromQt(argc, argv);
+  std::vector<char*> argp;
+  for (std::string& a : args) argp.push_back(a.data());
+  argp.push_back(nullptr);
+  int n = static_cast<int>(args.size());
+  QApplication app(n, argp.data());
+  QApplication::setOrganizationName(QStringLiteral("RealBrush"));
   QApplication::setApplicationName(QStringLiteral("rb-paint-app"));
-  QApplication::setApplicationVersion(QStringLiteral("0.1"));
+  QApplication::setApplicationVersion(QStringLiteral("0.2"));
 
-  QCommandLineParser parser;
-  parser.setApplicationDescription(QStringLiteral(
-      "Paint with photographed real media (RealBrush). Drag with the mouse or a tablet pen; the\n"
-      "stroke is synthesized from the library's exemplars when the pen lifts. Paint strokes smear\n"
-      "into wet paint they cross (media with smear exemplars); the Smudge tool is a finger.\n"
-      "File > Save session writes an rb-paint stroke script: `rb-paint SCRIPT --library LIBRARY\n"
-      "-o OUT.png` re-renders the same picture. File > Export PNG saves the picture."));
-  parser.addHelpOption();
-  parser.addVersionOption();
-  parser.addPositionalArgument(QStringLiteral("library"),
-                               QStringLiteral("Media library to paint with (.rblib with extracted exemplars); "
-                                              "File > Open library also opens one."),
-                               QStringLiteral("[LIBRARY]"));
-  QCommandLineOption size_opt(QStringLiteral("size"), QStringLiteral("Canvas size in px, 1..16384 each (default 800x600)."),
-                              QStringLiteral("WxH"), QStringLiteral("800x600"));
-  QCommandLineOption bg_opt(QStringLiteral("background"),
-                            QStringLiteral("Photograph to paint on, resized to the canvas; it counts as paint, so "
-                                           "strokes smear into it and the finger smudges it."),
-                            QStringLiteral("PHOTO"));
-  QCommandLineOption session_opt(QStringLiteral("session"),
-                                 QStringLiteral("rb-paint script to open once the library has loaded (its own "
-                                                "canvas size and background replace --size/--background)."),
-                                 QStringLiteral("SCRIPT"));
-  parser.addOption(size_opt);
-  parser.addOption(bg_opt);
-  parser.addOption(session_opt);
-  parser.process(app);
-
-  const auto size = parseSize(parser.value(size_opt));
-  if (!size) {
-    std::fprintf(stderr, "rb-paint-app: --size %s: expected WxH with each side 1..16384, e.g. 1024x768\n",
-                 qPrintable(parser.value(size_opt)));
-    return 2;
-  }
-  if (parser.positionalArguments().size() > 1) {
-    std::fprintf(stderr, "rb-paint-app: one library at most (got %lld arguments)\n",
-                 static_cast<long long>(parser.positionalArguments().size()));
+  const CommandLine cl = parseCommandLine(app);
+  if (!cl.error.isEmpty()) {
+    std::fprintf(stderr, "rb-paint-app: %s\n", qPrintable(cl.error));
     return 2;
   }
   Background bg;
-  if (parser.isSet(bg_opt)) bg.photo = parser.value(bg_opt).toStdString();
+  if (!cl.background.isEmpty()) bg.photo = cl.background.toStdString();
 
   std::optional<MainWindow> window;
   try {
-    window.emplace(*size, bg);
+    window.emplace(cl.size, bg);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "rb-paint-app: %s\n", e.what());
     return 1;
   }
   window->show();
-  if (!parser.positionalArguments().isEmpty()) {
-    if (parser.isSet(session_opt)) window->openSessionAfterLoad(parser.value(session_opt));
-    window->openLibrary(parser.positionalArguments().front());
-  } else if (parser.isSet(session_opt)) {
-    window->openSession(parser.value(session_opt));  // says that a library is needed first
+  // A window that died last time (crash, kill) left an autosave: offer it before this one
+  // starts autosaving.
+  const bool recovering = cl.session.isEmpty() && window->offerRecovery();
+  window->enableAutosave();
+  QString library = cl.library;
+  if (library.isEmpty() && recovering && QFileInfo::exists(window->recoveryLibrary())) library = window->recoveryLibrary();
+  if (library.isEmpty()) library = MainWindow::lastLibrary();
+  if (!library.isEmpty()) {
+    if (!cl.session.isEmpty()) window->openSessionAfterLoad(cl.session);
+    window->openLibrary(library);
+  } else if (!cl.session.isEmpty()) {
+    window->openSession(cl.session);  // says that a library is needed first
   }
   return app.exec();
 }

@@ -62,6 +62,7 @@ CanvasView::CanvasView(QWidget* parent) : QWidget(parent) {
   setAttribute(Qt::WA_OpaquePaintEvent);
   setAttribute(Qt::WA_TabletTracking, false);
   setFocusPolicy(Qt::StrongFocus);
+  setMouseTracking(true);  // the brush outline follows the pointer
   updateCursor();
 }
 
@@ -84,8 +85,32 @@ void CanvasView::canvasChanged(const QRect& rect, bool now) {
 }
 
 void CanvasView::setPreview(const QColor& colour, double width) {
+  const QRect old = brushOutline().toAlignedRect().adjusted(-2, -2, 2, 2);
   preview_colour_ = colour;
   preview_width_ = width;
+  update(old);
+  update(brushOutline().toAlignedRect().adjusted(-2, -2, 2, 2));
+}
+
+QRectF CanvasView::brushOutline() const {
+  if (!hovering_ || pick_mode_) return {};
+  const double d = preview_width_ * zoom_;
+  return {hover_.x() - d / 2, hover_.y() - d / 2, d, d};
+}
+
+void CanvasView::setHover(const QPointF& v) {
+  const QRect old = brushOutline().toAlignedRect().adjusted(-2, -2, 2, 2);
+  hovering_ = true;
+  hover_ = v;
+  update(old);
+  update(brushOutline().toAlignedRect().adjusted(-2, -2, 2, 2));
+}
+
+void CanvasView::leaveEvent(QEvent* e) {
+  const QRect old = brushOutline().toAlignedRect().adjusted(-2, -2, 2, 2);
+  hovering_ = false;
+  update(old);
+  QWidget::leaveEvent(e);
 }
 
 void CanvasView::setPaintingEnabled(bool on) {
@@ -288,6 +313,19 @@ void CanvasView::paintEvent(QPaintEvent* e) {
     p.drawPath(path);
     p.restore();
   }
+  const QRectF outline = brushOutline();
+  if (!outline.isEmpty()) {
+    // The brush at the cursor, the width it paints at this zoom: a light and a dark ring so
+    // it reads over any paint.
+    p.save();
+    p.setRenderHint(QPainter::Antialiasing);
+    p.setBrush(Qt::NoBrush);
+    p.setPen(QPen(QColor(255, 255, 255, 200), 1.0));
+    p.drawEllipse(outline.adjusted(-1, -1, 1, 1));
+    p.setPen(QPen(QColor(0, 0, 0, 200), 1.0));
+    p.drawEllipse(outline);
+    p.restore();
+  }
 }
 
 // --- strokes ------------------------------------------------------------------------------
@@ -299,27 +337,33 @@ QRect CanvasView::pathBounds(int from) const {
   return viewRect(r.toAlignedRect().adjusted(-pad, -pad, pad, pad));
 }
 
-void CanvasView::begin(const QPointF& p, float pressure, bool tablet) {
-  if (!enabled_) return;
+void CanvasView::begin(const QPointF& p, float pressure, bool tablet, QPointF tilt) {
+  if (!enabled_) {
+    emit strokeRefused();
+    return;
+  }
   drawing_ = true;
   tablet_ = tablet;
   path_ = {p};
   pressure_ = {pressure};
+  tilt_ = {tilt};
   update(pathBounds(0));
 }
 
-void CanvasView::extend(const QPointF& p, float pressure, bool last) {
+void CanvasView::extend(const QPointF& p, float pressure, bool last, QPointF tilt) {
   if (!drawing_) return;
   if (QLineF(path_.back(), p).length() < kMinStep) {
     // Keep the latest pressure, and the pen-up position exactly when it is close.
     if (last && path_.size() > 1) {
       path_.back() = p;
       pressure_.back() = pressure;
+      tilt_.back() = tilt;
     }
     return;
   }
   path_.push_back(p);
   pressure_.push_back(pressure);
+  tilt_.push_back(tilt);
   update(pathBounds(static_cast<int>(path_.size()) - 2));
 }
 
@@ -328,17 +372,22 @@ void CanvasView::finish() {
   drawing_ = false;
   const QVector<QPointF> points = path_;
   const QVector<float> pressure = tablet_ ? pressure_ : QVector<float>{};
+  const QVector<QPointF> tilt = tablet_ ? tilt_ : QVector<QPointF>{};
   const QRect dirty = pathBounds(0);
   path_.clear();
   pressure_.clear();
+  tilt_.clear();
   update(dirty);
-  emit strokeDrawn(points, pressure);
+  emit strokeDrawn(points, pressure, tilt);
 }
 
 // --- input --------------------------------------------------------------------------------
 
 void CanvasView::updateCursor() {
-  setCursor(panning_ ? Qt::ClosedHandCursor : space_ ? Qt::OpenHandCursor : Qt::CrossCursor);
+  setCursor(panning_ ? Qt::ClosedHandCursor
+            : space_  ? Qt::OpenHandCursor
+            : pick_mode_ ? Qt::PointingHandCursor
+                         : Qt::CrossCursor);
 }
 
 void CanvasView::startPan(const QPointF& global) {
@@ -368,11 +417,22 @@ void CanvasView::mousePressEvent(QMouseEvent* e) {
     return;
   }
   if (e->button() != Qt::LeftButton || panning_) return QWidget::mousePressEvent(e);
+  if (e->modifiers() & Qt::AltModifier) {  // eyedropper
+    emit colourPicked(toCanvas(e->position()));
+    e->accept();
+    return;
+  }
+  if (pick_mode_) {
+    emit clicked(toCanvas(e->position()));
+    e->accept();
+    return;
+  }
   begin(toCanvas(e->position()), 1.f, false);
   e->accept();
 }
 
 void CanvasView::mouseMoveEvent(QMouseEvent* e) {
+  setHover(e->position());
   if (panning_) {
     // Global positions: the view itself moves under the cursor as it scrolls.
     const QPointF d = e->globalPosition() - pan_from_;
@@ -411,17 +471,23 @@ void CanvasView::tabletEvent(QTabletEvent* e) {
   // Accepted, so Qt does not also synthesize mouse events for the same pen.
   const float pressure = static_cast<float>(std::clamp(e->pressure(), 0.0, 1.0));
   const QPointF at = toCanvas(e->position());  // sub-pixel: a tablet reports fractions
+  const QPointF tilt(e->xTilt(), e->yTilt());
+  if (e->type() == QEvent::TabletMove) setHover(e->position());
   switch (e->type()) {
     case QEvent::TabletPress:
-      if (e->button() == Qt::LeftButton) begin(at, pressure, true);
+      if (e->button() == Qt::LeftButton && (pick_mode_ || (e->modifiers() & Qt::AltModifier))) {
+        e->ignore();  // delivered again as a mouse press: picks as a click does
+        return;
+      }
+      if (e->button() == Qt::LeftButton) begin(at, pressure, true, tilt);
       break;
     case QEvent::TabletMove:
-      if (tablet_) extend(at, pressure, false);
+      if (tablet_) extend(at, pressure, false, tilt);
       break;
     case QEvent::TabletRelease:
       if (tablet_) {
         // A pen lifts with pressure 0: the stroke keeps the last pressure it was drawn with.
-        extend(at, pressure_.isEmpty() ? pressure : pressure_.back(), true);
+        extend(at, pressure_.isEmpty() ? pressure : pressure_.back(), true, tilt_.isEmpty() ? tilt : tilt_.back());
         finish();
       }
       break;

@@ -1,5 +1,6 @@
 #include "realbrush/app/paint_session.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <fstream>
@@ -52,7 +53,31 @@ json strokeJson(const StrokeInput& in, std::uint64_t seed) {
     pts.push_back(std::move(p));
   }
   s["points"] = std::move(pts);
+  if (!in.tilt.empty() && in.tilt.size() == in.points.size()) {
+    json tilt = json::array();
+    for (const cv::Point2f& t : in.tilt) tilt.push_back(json::array({round2(t.x), round2(t.y)}));
+    s["tilt"] = std::move(tilt);
+  }
   return s;
+}
+
+// Where `after` differs from `before` over r (colour, coverage, opacity, wetness): CV_8UC1.
+cv::Mat changedPixels(const runtime::TiledCanvas& before, const runtime::TiledCanvas& after, const cv::Rect& r) {
+  cv::Mat lab0, cov0, lab1, cov1, op0, op1, wet0, wet1;
+  before.read(r, lab0, cov0);
+  after.read(r, lab1, cov1);
+  before.readOpacity(r, op0);
+  after.readOpacity(r, op1);
+  before.readWet(r, wet0);
+  after.readWet(r, wet1);
+  cv::Mat d;
+  cv::absdiff(lab0, lab1, d);
+  cv::Mat ch[3];
+  cv::split(d, ch);
+  cv::Mat changed = (ch[0] > 0) | (ch[1] > 0) | (ch[2] > 0) | (cov0 != cov1) | (wet0 != wet1);
+  cv::absdiff(op0, op1, d);
+  changed |= d > 0;
+  return changed;
 }
 
 }  // namespace
@@ -91,6 +116,13 @@ PaintSession::PaintSession(cv::Size size, Background background) : background_(s
   }
   current_.canvas = photo_bgr_.empty() ? std::make_unique<runtime::TiledCanvas>(size, background_.paper)
                                        : std::make_unique<runtime::TiledCanvas>(size, photo_bgr_);
+  current_.rev = nextRev();
+  saved_rev_ = current_.rev;
+}
+
+std::uint64_t PaintSession::nextRev() {
+  static std::uint64_t next = 1;
+  return next++;
 }
 
 PaintSession::~PaintSession() = default;
@@ -106,9 +138,11 @@ std::unique_ptr<runtime::TiledCanvas> PaintSession::freshCanvas() const {
                             : std::make_unique<runtime::TiledCanvas>(sz, photo_bgr_);
 }
 
-PaintSession::State PaintSession::copyOfCurrent() const {
-  return State{std::make_unique<runtime::TiledCanvas>(*current_.canvas), current_.strokes};
+PaintSession::State PaintSession::copyOf(const State& s) {
+  return State{std::make_unique<runtime::TiledCanvas>(*s.canvas), s.strokes, s.info, s.rev};
 }
+
+PaintSession::State PaintSession::copyOfCurrent() const { return copyOf(current_); }
 
 void PaintSession::pushUndo(State s) {
   undo_.push_back(std::move(s));
@@ -129,51 +163,168 @@ json PaintSession::canvasJson() const {
   return c;
 }
 
-StrokeOutcome PaintSession::paint(const StrokeInput& input, const runtime::PaintOptions& options) {
-  StrokeOutcome out;
-  if (!library_) {
-    out.error = "no library is open (File > Open library)";
-    return out;
-  }
-  const std::uint64_t seed = current_.strokes.size();
-  json stroke = strokeJson(input, seed);
+std::string PaintSession::paintEntry(State& st, const json& entry, const runtime::PaintOptions& options,
+                                     StrokeOutcome* outcome, bool keep_no_op) const {
+  const std::size_t index = st.strokes.size();
   runtime::Script one;
   try {
     // The stroke goes through the script parser, so what the app paints is exactly what the
     // saved script makes rb-paint paint (and it is refused for the same reasons).
     json j{{"version", 1}, {"canvas", {{"width", size().width}, {"height", size().height}}},
-           {"strokes", json::array({stroke})}};
+           {"strokes", json::array({entry})}};
     one = runtime::parseScript(j);
   } catch (const std::exception& e) {
-    out.error = e.what();
-    return out;
+    std::string m = e.what();
+    // Messages name the stroke by its place in the session, as rb-paint will.
+    if (m.rfind("stroke 0", 0) == 0) m = "stroke " + std::to_string(index) + m.substr(8);
+    return m;
   }
-  // Messages name the stroke by its place in the session, as rb-paint will.
-  one.strokes[0].index = static_cast<int>(seed);
-  State before = copyOfCurrent();
+  one.strokes[0].index = static_cast<int>(index);
+  const runtime::ScriptStroke& ss = one.strokes[0];
+  auto info = std::make_shared<StrokeInfo>();
+  info->tool = ss.tool;
+  info->medium = ss.medium;
+  info->seed = ss.seed;
+  if (ss.tool == "dry") {
+    st.canvas->dry();
+    st.strokes.push_back(entry);
+    st.info.push_back(std::move(info));
+    return {};
+  }
+  runtime::TiledCanvas before(*st.canvas);
+  StrokeOutcome local;
+  StrokeOutcome& out = outcome ? *outcome : local;
   const auto t0 = std::chrono::steady_clock::now();
   try {
-    runtime::PaintReport report = runtime::paintScript(one, *library_, *current_.canvas, {}, options);
+    runtime::PaintReport report = runtime::paintScript(one, *library_, *st.canvas, {}, options);
     out.milliseconds = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     if (!report.strokes.empty()) {
       out.report = report.strokes.front();
       out.rect = out.report.rect;
     }
     if (out.report.skipped) {
-      out.error = report.warnings.empty() ? "stroke lies outside the canvas" : report.warnings.front();
-      current_.canvas = std::move(before.canvas);
-      return out;
+      st.canvas = std::make_unique<runtime::TiledCanvas>(before);
+      if (keep_no_op) {  // rb-paint skips it with a warning and goes on: so does a script opened here
+        st.strokes.push_back(entry);
+        st.info.push_back(std::move(info));
+        return {};
+      }
+      return report.warnings.empty() ? "stroke lies outside the canvas" : report.warnings.front();
     }
   } catch (const std::exception& e) {
-    current_.canvas = std::move(before.canvas);  // a half-applied stroke must not stay
-    out.error = e.what();
+    st.canvas = std::make_unique<runtime::TiledCanvas>(before);  // a half-applied stroke must not stay
+    return e.what();
+  }
+  const cv::Rect r = out.rect & cv::Rect(0, 0, size().width, size().height);
+  info->rect = r;
+  info->segments = out.report.segments;
+  if (!r.empty()) info->changed = changedPixels(before, *st.canvas, r);
+  if (!keep_no_op && (r.empty() || cv::countNonZero(info->changed) == 0)) {
+    // E.g. a finger through dry paint: it moves nothing, so it is no stroke.
+    st.canvas = std::make_unique<runtime::TiledCanvas>(before);
+    return ss.tool == "smudge" ? "the smudge moved no paint (the paint under it is dry, or there is none)"
+                               : "the stroke changed nothing";
+  }
+  st.strokes.push_back(entry);
+  st.info.push_back(std::move(info));
+  return {};
+}
+
+StrokeOutcome PaintSession::paint(const StrokeInput& input, const runtime::PaintOptions& options) {
+  StrokeOutcome out;
+  if (!library_) {
+    out.error = "no library is open (File > Open library)";
     return out;
   }
-  current_.strokes.push_back(std::move(stroke));
+  const json stroke = strokeJson(input, freshSeed());
+  State before = copyOfCurrent();
+  out.error = paintEntry(current_, stroke, options, &out);
+  if (!out.error.empty()) return out;
+  current_.rev = nextRev();
   pushUndo(std::move(before));
   redo_.clear();
   out.ok = true;
   return out;
+}
+
+std::uint64_t PaintSession::freshSeed() const {
+  // The entry's place, as before (so a session painted straight through has seed = index),
+  // unless a reroll already took that seed.
+  std::uint64_t seed = current_.strokes.size();
+  for (;;) {
+    bool used = false;
+    for (const auto& i : current_.info) used = used || (i->tool != "dry" && i->seed == seed);
+    if (!used) return seed;
+    seed += 1000003;  // far from the indices later strokes will take
+  }
+}
+
+std::size_t PaintSession::paintedStrokeCount() const {
+  std::size_t n = 0;
+  for (const auto& i : current_.info) n += i->tool != "dry";
+  return n;
+}
+
+int PaintSession::strokeAt(cv::Point p) const {
+  for (std::size_t k = current_.info.size(); k-- > 0;) {
+    const StrokeInfo& i = *current_.info[k];
+    if (i.changed.empty() || !i.rect.contains(p)) continue;
+    if (i.changed.at<uchar>(p.y - i.rect.y, p.x - i.rect.x)) return static_cast<int>(k);
+  }
+  return -1;
+}
+
+bool PaintSession::rebuild(std::vector<json> entries, std::size_t first, std::string* error) {
+  if (!library_) {
+    if (error) *error = "no library is open";
+    return false;
+  }
+  // Start from the newest undo snapshot whose entries are a prefix of the new ones.
+  State st;
+  for (auto it = undo_.rbegin(); it != undo_.rend() && !st.canvas; ++it) {
+    if (it->strokes.size() > first) continue;
+    if (std::equal(it->strokes.begin(), it->strokes.end(), current_.strokes.begin())) st = copyOf(*it);
+  }
+  if (!st.canvas) st = State{freshCanvas(), {}, {}, 0};
+  for (std::size_t i = st.strokes.size(); i < entries.size(); ++i) {
+    const std::string e = paintEntry(st, entries[i], {}, nullptr, true);
+    if (!e.empty()) {
+      if (error) *error = e;
+      return false;
+    }
+  }
+  st.rev = nextRev();
+  pushUndo(std::move(current_));
+  current_ = std::move(st);
+  redo_.clear();
+  return true;
+}
+
+bool PaintSession::reroll(std::size_t index, std::uint64_t seed, std::string* error) {
+  if (index >= current_.strokes.size() || current_.info[index]->tool == "dry") {
+    if (error) *error = "no stroke " + std::to_string(index) + " to reroll";
+    return false;
+  }
+  std::vector<json> entries = current_.strokes;
+  entries[index]["seed"] = seed;
+  return rebuild(std::move(entries), index, error);
+}
+
+bool PaintSession::repaintInMedium(const std::string& medium, const std::vector<std::size_t>& which,
+                                   std::string* error) {
+  std::vector<json> entries = current_.strokes;
+  std::size_t first = entries.size();
+  for (std::size_t i = 0; i < entries.size(); ++i) {
+    const bool chosen = which.empty() || std::find(which.begin(), which.end(), i) != which.end();
+    if (!chosen || current_.info[i]->tool != "paint" || entries[i]["medium"] == medium) continue;
+    entries[i]["medium"] = medium;
+    first = std::min(first, i);
+  }
+  if (first == entries.size()) {
+    if (error) *error = "no paint stroke to repaint in " + medium;
+    return false;
+  }
+  return rebuild(std::move(entries), first, error);
 }
 
 bool PaintSession::undo() {
@@ -192,16 +343,24 @@ bool PaintSession::redo() {
   return true;
 }
 
-void PaintSession::dry() {
+bool PaintSession::dry() {
+  cv::Mat wet;
+  current_.canvas->readWet(cv::Rect(0, 0, size().width, size().height), wet);
+  if (cv::countNonZero(wet) == 0) return false;
   State before = copyOfCurrent();
+  auto info = std::make_shared<StrokeInfo>();
+  info->tool = "dry";
   current_.canvas->dry();
   current_.strokes.push_back(json{{"tool", "dry"}});
+  current_.info.push_back(std::move(info));
+  current_.rev = nextRev();
   pushUndo(std::move(before));
   redo_.clear();
+  return true;
 }
 
 void PaintSession::clear() {
-  State fresh{freshCanvas(), {}};
+  State fresh{freshCanvas(), {}, {}, nextRev()};
   pushUndo(std::move(current_));
   current_ = std::move(fresh);
   redo_.clear();
@@ -259,17 +418,19 @@ std::unique_ptr<PaintSession> PaintSession::fromScript(const fs::path& file,
   auto session = std::make_unique<PaintSession>(cv::Size(script.width, script.height), bg);
   session->setLibrary(std::move(library), std::move(library_file));
   if (!session->library_) throw std::runtime_error("no library is open to paint " + file.string() + " with");
-  try {
-    runtime::paintScript(script, *session->library_, *session->current_.canvas);
-  } catch (const std::exception& e) {
-    throw runtime::ScriptError(file.string() + ": " + e.what());
-  }
-  // Seeds made explicit: strokes added later keep the saved ones' pixels whatever their place.
+  // Entry by entry, as the app paints (the same calls rb-paint makes, stroke by stroke), so
+  // every stroke's changed pixels and trace are known for picking and rerolling.
   for (std::size_t i = 0; i < script.strokes.size(); ++i) {
     json s = j["strokes"][i];
-    if (script.strokes[i].tool != "dry") s["seed"] = script.strokes[i].seed;
-    session->current_.strokes.push_back(std::move(s));
+    if (script.strokes[i].tool != "dry") {
+      // Seeds made explicit: strokes added later keep the saved ones' pixels whatever their place.
+      s["seed"] = script.strokes[i].seed;
+    }
+    const std::string e = session->paintEntry(session->current_, s, {}, nullptr, true);
+    if (!e.empty()) throw runtime::ScriptError(file.string() + ": " + e);
   }
+  session->current_.rev = nextRev();
+  session->saved_rev_ = session->current_.rev;
   return session;
 }
 

@@ -8,10 +8,21 @@ if(TARGET realbrush_app AND Qt6Test_FOUND)
   target_link_libraries(app_test_support PUBLIC realbrush::app Qt6::Test GTest::gtest opencv_imgproc)
 
   # On the synthetic test media, in memory: needs no fixture.
-  add_executable(app_tests app_synthetic_test.cpp app_zoom_test.cpp synthetic_library.cpp ${PROJECT_SOURCE_DIR}/tests/runtime/synthesis/synthetic_media.cpp)
+  add_executable(app_tests app_synthetic_test.cpp app_zoom_test.cpp app_painter_test.cpp app_crash_test.cpp synthetic_library.cpp ${PROJECT_SOURCE_DIR}/tests/runtime/synthesis/synthetic_media.cpp)
   target_include_directories(app_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/runtime/synthesis
                              ${PROJECT_SOURCE_DIR}/runtime/src/synthesis)
   target_link_libraries(app_tests PRIVATE app_test_support opencv_imgcodecs)
+
+  # The app killed at random moments (app_crash_test.cpp): this is what gets killed. Its own
+  # main, so it is linked without app_test_main.cpp.
+  add_executable(app_crash_child app_crash_child.cpp app_test_support.cpp synthetic_library.cpp
+                 ${PROJECT_SOURCE_DIR}/tests/runtime/synthesis/synthetic_media.cpp)
+  target_include_directories(app_crash_child PRIVATE ${PROJECT_SOURCE_DIR}/tests/runtime/synthesis
+                             ${PROJECT_SOURCE_DIR}/runtime/src/synthesis)
+  target_compile_definitions(app_crash_child PRIVATE REALBRUSH_APP_SHOTS_DIR="${CMAKE_CURRENT_BINARY_DIR}/shots")
+  target_link_libraries(app_crash_child PRIVATE realbrush::app Qt6::Test opencv_imgproc)
+  target_compile_definitions(app_tests PRIVATE APP_CRASH_CHILD="$<TARGET_FILE:app_crash_child>")
+  add_dependencies(app_tests app_crash_child)
   gtest_discover_tests(app_tests TEST_PREFIX "app." DISCOVERY_MODE PRE_TEST
                        PROPERTIES ENVIRONMENT QT_QPA_PLATFORM=offscreen TIMEOUT 300)
 

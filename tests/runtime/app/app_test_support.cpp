@@ -3,7 +3,10 @@
 #include <cmath>
 #include <filesystem>
 
+#include <QAbstractButton>
 #include <QApplication>
+#include <QFileDialog>
+#include <QTimer>
 #include <QImage>
 #include <QPixmap>
 #include <QPointingDevice>
@@ -29,14 +32,19 @@ void tabletDrag(QWidget* w, const std::vector<QPoint>& points, const std::vector
 }
 
 void tabletDrag(QWidget* w, const std::vector<QPointF>& points, const std::vector<double>& pressure) {
+  tabletDrag(w, points, pressure, std::vector<QPointF>(points.size()));
+}
+
+void tabletDrag(QWidget* w, const std::vector<QPointF>& points, const std::vector<double>& pressure,
+                const std::vector<QPointF>& tilt) {
   // A pen that reports pressure, as a Wacom tablet's stylus does.
   static const QPointingDevice pen(QStringLiteral("test pen"), 4242, QInputDevice::DeviceType::Stylus,
                                    QPointingDevice::PointerType::Pen,
                                    QInputDevice::Capability::Position | QInputDevice::Capability::Pressure, 1, 2);
   const auto send = [&](QEvent::Type type, std::size_t i, Qt::MouseButton button, Qt::MouseButtons buttons) {
     const QPointF pos = points[i];
-    QTabletEvent ev(type, &pen, pos, w->mapToGlobal(pos), pressure[i], 0.f, 0.f, 0.f, 0.0, 0.f, Qt::NoModifier,
-                    button, buttons);
+    QTabletEvent ev(type, &pen, pos, w->mapToGlobal(pos), pressure[i], static_cast<float>(tilt[i].x()),
+                    static_cast<float>(tilt[i].y()), 0.f, 0.0, 0.f, Qt::NoModifier, button, buttons);
     QApplication::sendEvent(w, &ev);
   };
   send(QEvent::TabletPress, 0, Qt::LeftButton, Qt::LeftButton);
@@ -79,6 +87,63 @@ cv::Mat distanceToPath(cv::Size size, const std::vector<QPoint>& points) {
   cv::Mat dist;
   cv::distanceTransform(path, dist, cv::DIST_L2, cv::DIST_MASK_PRECISE);
   return dist;
+}
+
+namespace {
+std::shared_ptr<bool> whenModal(const std::function<bool(QWidget*)>& act, int timeout_ms) {
+  auto done = std::make_shared<bool>(false);
+  auto* timer = new QTimer(qApp);
+  timer->setObjectName("rb-answer-dialog");  // the test main drops those left at a test's end
+  auto waited = std::make_shared<int>(0);
+  QObject::connect(timer, &QTimer::timeout, timer, [timer, done, waited, act, timeout_ms] {
+    *waited += 20;
+    QWidget* w = QApplication::activeModalWidget();
+    if (w && act(w)) {
+      *done = true;
+      timer->deleteLater();
+      timer->stop();
+    } else if (*waited > timeout_ms) {
+      timer->deleteLater();
+      timer->stop();
+    }
+  });
+  timer->start(20);
+  return done;
+}
+}  // namespace
+
+std::shared_ptr<bool> answerDialog(const QString& name, QMessageBox::StandardButton button, int timeout_ms) {
+  return whenModal(
+      [name, button](QWidget* w) {
+        auto* box = qobject_cast<QMessageBox*>(w);
+        if (!box || box->objectName() != name || !box->button(button)) return false;
+        box->button(button)->click();
+        return true;
+      },
+      timeout_ms);
+}
+
+std::shared_ptr<bool> answerDialog(const QString& name, const QString& button_name, int timeout_ms) {
+  return whenModal(
+      [name, button_name](QWidget* w) {
+        if (w->objectName() != name) return false;
+        auto* b = w->findChild<QAbstractButton*>(button_name);
+        if (!b) return false;
+        b->click();
+        return true;
+      },
+      timeout_ms);
+}
+
+std::shared_ptr<bool> cancelFileDialog(int timeout_ms) {
+  return whenModal(
+      [](QWidget* w) {
+        auto* d = qobject_cast<QFileDialog*>(w);
+        if (!d) return false;
+        d->reject();
+        return true;
+      },
+      timeout_ms);
 }
 
 std::string shotsDir() {

@@ -12,6 +12,7 @@
 #include <iostream>
 #include <memory>
 
+#include <QApplication>
 #include <QAction>
 #include <QLabel>
 #include <QNativeGestureEvent>
@@ -170,7 +171,11 @@ TEST(AppZoom, MouseStrokeAt200PercentPaintsAndRecordsTheCanvasPathUnderThePointe
   EXPECT_LT(pathCovered(changed, naive), 0.2);
 
   // What is on screen is drawn with the same transform: view pixel u shows canvas pixel
-  // floor((u + 0.5) / 2), nearest neighbour (crisp).
+  // floor((u + 0.5) / 2), nearest neighbour (crisp). The pointer leaves first: the brush
+  // outline drawn about it is not canvas.
+  QEvent leave(QEvent::Leave);
+  QApplication::sendEvent(z.view, &leave);
+  EXPECT_TRUE(z.view->brushOutline().isEmpty());
   const QRect visible(-z.view->pos(), vp);
   const QImage shown = z.view->grab(visible).toImage().convertToFormat(QImage::Format_RGB32);
   const QImage& canvas = z.view->image();

@@ -52,6 +52,15 @@ class CanvasView : public QWidget {
   bool drawing() const { return drawing_; }
   /// The stroke in progress, canvas px.
   const QVector<QPointF>& currentPath() const { return path_; }
+  /// A left click picks instead of drawing (clicked() is emitted; no stroke).
+  void setPickMode(bool on) {
+    pick_mode_ = on;
+    updateCursor();
+    update();
+  }
+  /// Where the brush outline is drawn (view px), empty when the pointer is not over the
+  /// canvas: a circle of the brush width at the current zoom about the pointer.
+  QRectF brushOutline() const;
 
   // --- zoom and pan ---------------------------------------------------------------------
   double zoom() const { return zoom_; }
@@ -76,7 +85,13 @@ class CanvasView : public QWidget {
 
  signals:
   /// Pen-up: the path in canvas px; pressure is empty (mouse) or one per point, 0..1.
-  void strokeDrawn(const QVector<QPointF>& points, const QVector<float>& pressure);
+  void strokeDrawn(const QVector<QPointF>& points, const QVector<float>& pressure, const QVector<QPointF>& tilt);
+  /// A press that could not start a stroke (painting is disabled: no library yet).
+  void strokeRefused();
+  /// Alt+click: the colour under canvas point p is wanted (eyedropper).
+  void colourPicked(const QPointF& canvas_point);
+  /// A left click in pick mode, canvas px.
+  void clicked(const QPointF& canvas_point);
   void zoomChanged(double zoom);
 
  protected:
@@ -90,10 +105,11 @@ class CanvasView : public QWidget {
   void keyPressEvent(QKeyEvent* e) override;
   void keyReleaseEvent(QKeyEvent* e) override;
   void focusOutEvent(QFocusEvent* e) override;
+  void leaveEvent(QEvent* e) override;
 
  private:
-  void begin(const QPointF& p, float pressure, bool tablet);
-  void extend(const QPointF& p, float pressure, bool last);
+  void begin(const QPointF& p, float pressure, bool tablet, QPointF tilt = {});
+  void extend(const QPointF& p, float pressure, bool last, QPointF tilt = {});
   void finish();
   QRect pathBounds(int from) const;
   /// View px covering a rectangle of canvas pixels.
@@ -118,6 +134,11 @@ class CanvasView : public QWidget {
   bool tablet_ = false;
   QVector<QPointF> path_;
   QVector<float> pressure_;
+  QVector<QPointF> tilt_;
+  bool pick_mode_ = false;
+  bool hovering_ = false;
+  QPointF hover_;         // view px of the pointer
+  void setHover(const QPointF& view_px);
 
   bool space_ = false;    // Space held: a left drag pans
   bool panning_ = false;

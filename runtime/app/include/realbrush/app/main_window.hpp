@@ -10,14 +10,22 @@
 
 #include <QColor>
 #include <QFutureWatcher>
+#include <QList>
 #include <QMainWindow>
 #include <QString>
 
+#include "realbrush/app/autosave.hpp"
 #include "realbrush/app/library_loader.hpp"
 #include "realbrush/app/paint_session.hpp"
 
 class QAction;
 class QCheckBox;
+class QCloseEvent;
+class QDockWidget;
+class QDoubleSpinBox;
+class QListWidget;
+class QTimer;
+class QToolButton;
 class QComboBox;
 class QLabel;
 class QProgressBar;
@@ -29,7 +37,9 @@ namespace realbrush::app {
 
 class CanvasView;
 
-enum class Tool { Paint, Smudge };
+/// Paint and Smudge draw strokes; Pick selects the stroke under a click (for Reroll, Repaint
+/// and the panel of the exemplar pieces that made it).
+enum class Tool { Paint, Smudge, Pick };
 
 class MainWindow : public QMainWindow {
   Q_OBJECT
@@ -59,6 +69,52 @@ class MainWindow : public QMainWindow {
   void setBrushWidth(int px);
   int brushWidth() const;
   void setSmear(bool on);
+  /// Pressure curve: the tablet's pressure p is used as p^gamma (1 linear; above 1 a light
+  /// touch paints lighter, below 1 heavier). 0.25..4, remembered.
+  void setPressureCurve(double gamma);
+  double pressureCurve() const;
+  /// Colours painted with lately, newest first (at most kRecentColours), remembered.
+  static constexpr int kRecentColours = 8;
+  const QList<QColor>& recentColours() const { return recent_colours_; }
+  /// The eyedropper (Alt+click): the paint colour becomes the canvas colour at p (canvas px).
+  void pickColourAt(const QPointF& p);
+
+  // --- picking a stroke: reroll, repaint, its exemplars --------------------------------
+  /// Selects the entry (-1: none) and shows its pieces in the Stroke panel.
+  void selectStroke(int entry);
+  int selectedStroke() const { return selected_; }
+  /// The top-most stroke at canvas point p becomes the selection (Pick tool click).
+  void pickStrokeAt(const QPointF& p);
+  /// Re-synthesizes the selected stroke with a fresh seed (Ctrl+R); undoable.
+  bool rerollSelected();
+  /// Repaints with `medium` the selected stroke, or every paint stroke when none is selected
+  /// or `all`; paths, colours, widths, seeds and order are kept. Undoable.
+  bool repaintInMedium(const QString& medium, bool all = false);
+  /// The Stroke panel's list of pieces (one row per trace segment, thumbnail as icon).
+  QListWidget* piecesList() const { return pieces_; }
+
+  // --- nothing lost ------------------------------------------------------------------------
+  /// Autosaves into a folder of its own under `root` at most interval_ms after a change
+  /// (the app: AppDataLocation/autosave, 10 s). Returns false with a message when the folder
+  /// cannot be made.
+  bool enableAutosave(const QString& root = Autosave::defaultRoot(), int interval_ms = 10000);
+  Autosave* autosave() const { return autosave_.get(); }
+  /// Writes the autosave now if the session changed since the last one.
+  bool autosaveNow();
+  /// On start: when a window under the autosave root died with an autosave, asks whether
+  /// to recover the newest (dialog "recoverBox": Recover / Discard / Not now). Recovering
+  /// shows its canvas at once and paints its script once a library is in (now when one is).
+  /// Returns true when the user chose to recover.
+  bool offerRecovery(const QString& root = Autosave::defaultRoot());
+  /// The library the recovered session names (to open when none was given).
+  const QString& recoveryLibrary() const { return recovery_library_; }
+  /// With unsaved work, asks (dialog "unsavedBox": Save / Discard / Cancel) before `doing`
+  /// ("closing", "opening another session", ...). True when the work is saved or may go.
+  bool maybeKeepWork(const QString& doing);
+  /// The session file Save writes to (empty until saved or opened).
+  const QString& sessionFile() const { return session_file_; }
+  /// Library opened last (QSettings), empty if none or gone.
+  static QString lastLibrary();
 
   bool savePng(const QString& file);
   bool saveSession(const QString& file);
@@ -82,17 +138,27 @@ class MainWindow : public QMainWindow {
 
  signals:
   void libraryLoaded(bool ok);
+  /// Around every autosave write: painted strokes in it (the crash test logs these).
+  void autosaveStarting(int painted_strokes);
+  void autosaved(int painted_strokes);
   /// After every pen-up: ok false when the stroke was refused (lastMessage() says why).
   void strokeFinished(bool ok);
 
  private slots:
-  void onStroke(const QVector<QPointF>& points, const QVector<float>& pressure);
+  void onStroke(const QVector<QPointF>& points, const QVector<float>& pressure, const QVector<QPointF>& tilt);
   void onLibraryLoaded();
   void onProgress(int done, int total, const QString& medium);
   void showZoom(double zoom);
 
  private:
+  void closeEvent(QCloseEvent* e) override;
   void buildUi();
+  void buildStrokePanel();
+  void showStrokePanel();
+  void noteChange();
+  void rememberColour(const QColor& c);
+  void updateRecentColours();
+  void changeWidth(double factor);
   void refreshAll();
   void refreshRect(const cv::Rect& rect);
   void updateControls();
@@ -102,6 +168,8 @@ class MainWindow : public QMainWindow {
   void chooseColour();
   void openLibraryDialog();
   void openSessionDialog();
+  void openLibraryPrompted();
+  bool saveSessionPrompted();
   void saveSessionDialog();
   void savePngDialog();
 
@@ -125,6 +193,28 @@ class MainWindow : public QMainWindow {
   QAction* redo_action_ = nullptr;
   QAction* clear_action_ = nullptr;
   QAction* dry_action_ = nullptr;
+  QAction* pick_action_ = nullptr;
+  QAction* reroll_action_ = nullptr;
+  QAction* repaint_action_ = nullptr;
+  QAction* repaint_all_action_ = nullptr;
+  QDoubleSpinBox* pressure_box_ = nullptr;
+  QList<QToolButton*> recent_buttons_;
+  QList<QAction*> recent_actions_;
+  QList<QColor> recent_colours_;
+  bool width_chosen_ = false;  // the user set a width: choosing a medium keeps it
+  bool applying_medium_width_ = false;
+
+  QDockWidget* stroke_dock_ = nullptr;
+  QLabel* stroke_label_ = nullptr;
+  QListWidget* pieces_ = nullptr;
+  int selected_ = -1;
+
+  std::unique_ptr<Autosave> autosave_;
+  QTimer* autosave_timer_ = nullptr;
+  std::uint64_t autosaved_rev_ = 0;
+  QString session_file_;
+  QString pending_recovery_dir_;  // a crashed session's folder, removed once recovered
+  QString recovery_library_;
 
   Tool tool_ = Tool::Paint;
   QColor colour_{160, 48, 32};

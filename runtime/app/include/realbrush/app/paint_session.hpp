@@ -37,6 +37,21 @@ struct StrokeInput {
   float width = 20.f;             ///< base width, px
   runtime::Polyline points;
   std::vector<float> pressure;    ///< empty (mouse) or one per point, 0..1 (tablet)
+  /// Empty (mouse) or one per point: the pen's tilt, degrees (x right, y towards the user),
+  /// as Qt reports it. Saved as the stroke's "tilt" array, which rb-paint ignores.
+  std::vector<cv::Point2f> tilt;
+};
+
+/// What the app knows of one painted entry of the session besides its script JSON: where it
+/// changed the canvas (for picking a stroke by a click) and the trace of its synthesis
+/// (which exemplar pieces made it).
+struct StrokeInfo {
+  std::string tool;                ///< "paint", "smudge" or "dry"
+  std::string medium;
+  std::uint64_t seed = 0;
+  cv::Rect rect;                   ///< canvas px; empty for "dry"
+  cv::Mat changed;                 ///< CV_8UC1 over rect, 255 where the entry changed the canvas
+  std::vector<runtime::SegmentTrace> segments;
 };
 
 struct StrokeOutcome {
@@ -72,6 +87,24 @@ class PaintSession {
   /// session, so the saved script gives the same pixels. On failure nothing changes.
   StrokeOutcome paint(const StrokeInput& input, const runtime::PaintOptions& options = {});
 
+  /// The entry on top at canvas pixel p: the last one that changed that pixel (dry entries
+  /// change none). -1 when no entry did.
+  int strokeAt(cv::Point p) const;
+  const StrokeInfo& info(std::size_t entry) const { return *current_.info.at(entry); }
+  const nlohmann::json& entry(std::size_t i) const { return current_.strokes.at(i); }
+
+  /// Re-synthesizes entry `index` (a paint or smudge stroke) with `seed`; the entries after
+  /// it are repainted in order on the result. Undoable. Returns false with `error` set when
+  /// the entry cannot be rerolled (the session is then unchanged).
+  bool reroll(std::size_t index, std::uint64_t seed, std::string* error = nullptr);
+  /// Repaints the paint strokes listed (all of them when `entries` is empty) with `medium`,
+  /// keeping their paths, colours, widths, seeds and order; smudges keep their medium.
+  /// Undoable; on failure nothing changes.
+  bool repaintInMedium(const std::string& medium, const std::vector<std::size_t>& entries = {},
+                       std::string* error = nullptr);
+  /// A seed no entry of the session uses (for a reroll).
+  std::uint64_t freshSeed() const;
+
   bool canUndo() const { return !undo_.empty(); }
   bool canRedo() const { return !redo_.empty(); }
   bool undo();
@@ -80,12 +113,23 @@ class PaintSession {
   void clear();
   /// The paint so far dries: later strokes paint over it but neither smear nor smudge it
   /// (undoable; saved as a {"tool": "dry"} entry, which rb-paint also reads).
-  void dry();
+  /// Returns false (and records nothing) when no paint is wet.
+  bool dry();
 
   const runtime::TiledCanvas& canvas() const { return *current_.canvas; }
   cv::Size size() const { return current_.canvas->size(); }
   const Background& background() const { return background_; }
+  /// Entries of the script: strokes and "dry" entries.
   std::size_t strokeCount() const { return current_.strokes.size(); }
+  /// Paint and smudge strokes only (what the status bar counts).
+  std::size_t paintedStrokeCount() const;
+  /// Has the session changed since it was last saved or opened (markSaved)? Undoing back to
+  /// the saved state makes it unmodified again.
+  bool modified() const { return current_.rev != saved_rev_; }
+  void markSaved() { saved_rev_ = current_.rev; }
+  void markUnsaved() { saved_rev_ = 0; }
+  /// Changes with every edit, undo and redo (autosave compares it).
+  std::uint64_t revision() const { return current_.rev; }
   std::size_t undoDepth() const { return undo_.size(); }
 
   /// The session as an rb-paint script (runtime/README.md, version 1). A photo background is
@@ -106,8 +150,21 @@ class PaintSession {
   struct State {
     std::unique_ptr<runtime::TiledCanvas> canvas;
     std::vector<nlohmann::json> strokes;
+    std::vector<std::shared_ptr<const StrokeInfo>> info;  // one per stroke
+    std::uint64_t rev = 0;
   };
   State copyOfCurrent() const;
+  static State copyOf(const State& s);
+  /// Paints one entry (through a one-stroke script) on st as its next entry; on failure
+  /// st.canvas is as it was and the message is returned. An entry that changes nothing (a
+  /// finger through dry paint, a stroke off the canvas) is refused unless keep_no_op (a script
+  /// opened from a file, a rebuild: kept, as rb-paint keeps them).
+  std::string paintEntry(State& st, const nlohmann::json& entry, const runtime::PaintOptions& options,
+                         StrokeOutcome* outcome = nullptr, bool keep_no_op = false) const;
+  /// The current strokes with `entries` replaced, painted from the first entry that differs
+  /// (starting from an undo snapshot that shares the prefix when there is one).
+  bool rebuild(std::vector<nlohmann::json> entries, std::size_t first_changed, std::string* error);
+  static std::uint64_t nextRev();
   std::unique_ptr<runtime::TiledCanvas> freshCanvas() const;
   nlohmann::json canvasJson() const;
   void pushUndo(State s);
@@ -119,6 +176,7 @@ class PaintSession {
   State current_;
   std::deque<State> undo_;
   std::vector<State> redo_;
+  std::uint64_t saved_rev_ = 0;
 };
 
 /// Writes `file` by calling write(temp) on a temporary sibling (same extension) and renaming
