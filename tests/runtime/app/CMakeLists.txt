@@ -26,6 +26,12 @@ if(TARGET realbrush_app AND Qt6Test_FOUND)
   gtest_discover_tests(app_tests TEST_PREFIX "app." DISCOVERY_MODE PRE_TEST
                        PROPERTIES ENVIRONMENT QT_QPA_PLATFORM=offscreen TIMEOUT 300)
 
+  # The command line through a real QApplication per case (its own main: no shared app).
+  add_executable(app_cli_tests app_cli_test.cpp)
+  target_link_libraries(app_cli_tests PRIVATE realbrush::app GTest::gtest)
+  gtest_discover_tests(app_cli_tests TEST_PREFIX "app." DISCOVERY_MODE PRE_TEST
+                       PROPERTIES ENVIRONMENT QT_QPA_PLATFORM=offscreen TIMEOUT 60)
+
   # On the extracted sample media: needs the sample_extracted fixture; compares with rb-paint.
   add_executable(app_sample_tests app_sample_test.cpp)
   target_compile_definitions(app_sample_tests PRIVATE RB_PAINT="$<TARGET_FILE:rb-paint>")
@@ -37,7 +43,7 @@ if(TARGET realbrush_app AND Qt6Test_FOUND)
 
   add_test(NAME app.HelpDescribesTheCommandLine COMMAND rb-paint-app --help)
   set_tests_properties(app.HelpDescribesTheCommandLine PROPERTIES ENVIRONMENT QT_QPA_PLATFORM=offscreen
-                       PASS_REGULAR_EXPRESSION "\\[LIBRARY\\](.|\n)*--size <WxH>(.|\n)*--background <PHOTO>(.|\n)*--session <SCRIPT>")
+                       PASS_REGULAR_EXPRESSION "\\[LIBRARY\\](.|\n)*--size <WxH>(.|\n)*--background <PHOTO>(.|\n)*--open <SCRIPT>(.|\n)*--session <SCRIPT>")
   add_test(NAME app.BadSizeIsRefused COMMAND rb-paint-app --size 0x5)
   set_tests_properties(app.BadSizeIsRefused PROPERTIES ENVIRONMENT QT_QPA_PLATFORM=offscreen
                        PASS_REGULAR_EXPRESSION "--size 0x5: expected WxH")

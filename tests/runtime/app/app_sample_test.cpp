@@ -11,6 +11,7 @@
 
 #include <QApplication>
 #include <QElapsedTimer>
+#include <QListWidget>
 #include <QSignalSpy>
 #include <QTest>
 #include <QTimer>
@@ -227,4 +228,43 @@ TEST(AppOnSampleMedia, PaintsSmearsSmudgesAndRbPaintReRendersTheSession) {
   std::cout << "[app] screenshot at 200% " << test::saveShot(&win, "sample-painting-200") << "\n";
   cv_view->actualSize();
   EXPECT_EQ(cv_view->size(), QSize(640, 440));
+
+  // A finger through dried paint moves nothing: refused, not counted.
+  win.dryCanvas();
+  const std::size_t entries = win.session().strokeCount(), painted = win.session().paintedStrokeCount();
+  const cv::Mat dried = win.session().canvas().toBgr();
+  win.selectTool(app::Tool::Smudge);
+  win.setBrushWidth(26);
+  mouseDrag(view, segment({485, 200}, {600, 200}));
+  EXPECT_FALSE(win.lastOutcome().ok);
+  EXPECT_NE(win.lastMessage().indexOf("moved no paint"), -1) << win.lastMessage().toStdString();
+  EXPECT_EQ(win.session().strokeCount(), entries);
+  EXPECT_EQ(win.session().paintedStrokeCount(), painted);
+  EXPECT_EQ(test::maxAbsDiff(dried, win.session().canvas().toBgr()), 0);
+
+  // Pick the first oil stroke where nothing lies over it: its pieces, with thumbnails from
+  // the library; reroll it; rb-paint renders the rerolled session to the app's pixels.
+  win.selectTool(app::Tool::Pick);
+  mouseDrag(view, {QPoint(226, 270), QPoint(226, 270)});
+  ASSERT_EQ(win.selectedStroke(), 2) << win.lastMessage().toStdString();
+  ASSERT_GT(win.piecesList()->count(), 0);
+  for (int i = 0; i < win.piecesList()->count(); ++i) {
+    const QImage icon = win.piecesList()->item(i)->icon().pixmap(120, 72).toImage();
+    int dark = 0;  // a photographed exemplar has paint in it; the placeholder is flat grey
+    for (int y = 0; y < icon.height(); ++y)
+      for (int x = 0; x < icon.width(); ++x) dark += qGray(icon.pixel(x, y)) < 120;
+    EXPECT_GT(dark, 20) << "piece " << i << " has a thumbnail of its exemplar";
+  }
+  QTest::qWait(50);
+  std::cout << "[app] pieces panel " << test::saveShot(&win, "sample-pieces-panel") << "\n";
+  ASSERT_TRUE(win.rerollSelected()) << win.lastMessage().toStdString();
+  QTest::qWait(50);
+  std::cout << "[app] rerolled " << test::saveShot(&win, "sample-rerolled") << "\n";
+  ASSERT_TRUE(win.saveSession(QString::fromStdString(script.string())));
+  ASSERT_TRUE(win.savePng(QString::fromStdString(app_png.string())));
+  fs::remove(cli_png);
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  EXPECT_EQ(test::maxAbsDiff(cv::imread(app_png.string(), cv::IMREAD_COLOR), cv::imread(cli_png.string(), cv::IMREAD_COLOR)), 0)
+      << "rb-paint on the rerolled session";
+  win.selectTool(app::Tool::Paint);
 }

@@ -7,6 +7,8 @@ set -euo pipefail
 app=$1 rbpaint=$2 library=$3 work=$4
 export QT_QPA_PLATFORM=xcb  # a real X server, even when the caller set offscreen for the other tests
 rm -rf "$work" && mkdir -p "$work" && cd "$work"
+# Settings and autosaves here, not in the user's folders (and none from an earlier run).
+export XDG_CONFIG_HOME="$work/config" XDG_DATA_HOME="$work/data"
 "$app" "$library" --size 600x400 > app.log 2>&1 &
 pid=$!
 trap 'kill $pid 2>/dev/null || true' EXIT
@@ -39,4 +41,34 @@ import -window root screen.png || true
 strokes=$(python3 -c 'import json,sys; print(len(json.load(open("painting.json"))["strokes"]))')
 [ "$strokes" = 1 ] || { echo "expected 1 stroke in painting.json, got $strokes"; exit 1; }
 "$rbpaint" painting.json --library "$library" -o painting.png
-echo "e2e: 1 stroke painted through X, saved, re-rendered by rb-paint"
+
+# Unsaved work: Ctrl+Q asks; Escape (Cancel) keeps the app running.
+xdotool mousemove $((cx - 150)) $((cy + 60)) mousedown 1
+for i in $(seq 0 30); do xdotool mousemove $((cx - 150 + i * 10)) $((cy + 60 - i)); sleep 0.01; done
+xdotool mouseup 1
+sleep 1
+xdotool key ctrl+q
+asked=""
+for _ in $(seq 1 20); do
+  asked=$(xdotool search --name "Unsaved painting" 2>/dev/null | head -1 || true)
+  [ -n "$asked" ] && break
+  sleep 0.5
+done
+[ -n "$asked" ] || { echo "Ctrl+Q with an unsaved stroke did not ask"; cat app.log; exit 1; }
+import -window root unsaved-prompt.png || true
+xdotool key Escape
+sleep 1
+kill -0 $pid 2>/dev/null || { echo "Cancel quit anyway"; exit 1; }
+kill $pid; wait $pid 2>/dev/null || true
+
+# The documented `--session FILE` (a spelling Qt would take for itself) opens the session.
+"$app" "$library" --session painting.json > app2.log 2>&1 &
+pid=$!
+opened=""
+for _ in $(seq 1 120); do  # the title names the session once it is painted
+  opened=$(xdotool search --name "painting.json" 2>/dev/null | head -1 || true)
+  [ -n "$opened" ] && break
+  sleep 0.5
+done
+[ -n "$opened" ] || { echo "--session painting.json was not opened"; cat app2.log; exit 1; }
+echo "e2e: 1 stroke painted through X, saved, re-rendered by rb-paint; Ctrl+Q asked; --session FILE opened"
