@@ -23,7 +23,7 @@ if [ ! -f "$library" ]; then
 fi
 mkdir -p "$out/samples"
 
-step "Realism study on the sample media ($library)"
+step "Realism study on the sample media ($library): single strokes, smear and smudge pairs"
 "$rbeval" realism "$library" -o "$out/samples" --title "Sample media (\`$library\`), commit $commit$dirty"
 
 step "Coverage of the sample media against runtime/scripts/demo.json"
@@ -46,7 +46,9 @@ if [ -d "$shared/sheets" ]; then
     "$build/annotate/rb-annotate" extract "$tmp" || echo "(some exemplars failed to extract; the others are used)"
     mv "$tmp" "$real"
   fi
-  "$rbeval" realism "$real" -o "$out/real" --title "Real flat-brush ink scans (\`flatbrush-ink-400dpi.jpg\`), commit $commit$dirty"
+  # A guide of each target's 6 nearest real strokes by shape (16 very different strokes
+  # make too wide a guide: eval/README.md).
+  "$rbeval" realism "$real" --guide-pool 6 --guide 5 -o "$out/real" --title "Real flat-brush ink scans (\`flatbrush-ink-400dpi.jpg\`), commit $commit$dirty"
   if [ -d "$shared/paths" ]; then
     cyn=()
     for f in "$shared"/paths/*.cyn; do cyn+=(--paths "$f"); done

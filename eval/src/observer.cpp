@@ -108,8 +108,14 @@ FrameGrid presentationGrid(std::mt19937_64& rng) {
 
 FrameGrid controlGrid(std::mt19937_64& rng) { return presentationGrid(rng); }
 
+cv::Mat prefilter(const cv::Mat& opacity) {
+  cv::Mat pre;
+  cv::GaussianBlur(opacity, pre, {0, 0}, 0.6);
+  return pre;
+}
+
 cv::Mat straighten(const cv::Mat& opacity, const runtime::Polyline& spine, double half_height, double margin,
-                   const FrameGrid& grid) {
+                   const FrameGrid& grid, bool prefiltered) {
   if (opacity.empty() || opacity.type() != CV_32FC1) throw std::invalid_argument("straighten: opacity must be CV_32FC1");
   if (spine.size() < 2 || runtime::polylineLength(spine) < 2.0)
     throw runtime::GeometryError("straighten: the spine is shorter than 2 px");
@@ -152,8 +158,8 @@ cv::Mat straighten(const cv::Mat& opacity, const runtime::Polyline& spine, doubl
   // A light prefilter makes the bilinear resampling's smoothing nearly the same whatever the
   // grid's sub-pixel phase (unfiltered, a pixel-aligned grid keeps the top octave and a
   // half-pixel one halves it: the observer would see the grid, not the stroke).
-  cv::Mat pre, out;
-  cv::GaussianBlur(opacity, pre, {0, 0}, 0.6);
+  cv::Mat out;
+  const cv::Mat pre = prefiltered ? opacity : prefilter(opacity);
   cv::remap(pre, out, mx, my, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(0));
   return out;
 }

@@ -16,6 +16,7 @@
 #include "realbrush/runtime/exemplar_data.hpp"
 #include "realbrush/runtime/library_index.hpp"
 #include "realbrush/runtime/synthesis.hpp"
+#include "study_detail.hpp"
 
 namespace realbrush::eval {
 
@@ -31,10 +32,8 @@ const char* toString(Condition c) {
   return "?";
 }
 
-namespace {
+namespace detail {
 
-// Paint extent along a rib from x towards `side`: the farthest mask pixel before the
-// stroke is left for good (a gap shorter than 3 px is crossed).
 float extentAlong(const cv::Mat& mask, cv::Point2f x, cv::Point2f side) {
   const cv::Point2f d = side - x;
   const float len = std::hypot(d.x, d.y);
@@ -58,6 +57,108 @@ std::uint64_t hashName(const std::string& s) {
   std::uint64_t h = 1469598103934665603ull;
   for (unsigned char c : s) h = (h ^ c) * 1099511628211ull;
   return h;
+}
+
+void runTrials(const cv::Mat& real_img, const std::array<cv::Mat, 3>& candidates, const runtime::Polyline& spine,
+               const TargetFrame& fr, const std::vector<const std::vector<double>*>& pool_in,
+               const RealismParams& params, std::mt19937_64& rng, TargetResult& res, RealismReport& rep,
+               std::array<int, kConditions>& giveaway_n) {
+  const std::size_t nf = featureNames().size();
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  // Each image is shown many times: prefiltered once.
+  const cv::Mat real_pre = prefilter(real_img);
+  std::array<cv::Mat, 3> cand_pre;
+  for (int c = 0; c < 3; ++c)
+    if (!candidates[c].empty()) cand_pre[c] = prefilter(candidates[c]);
+  const auto feats = [&](const cv::Mat& a, const FrameGrid& g) {
+    return strokeFeatures(straighten(a, spine, fr.half_height, fr.margin, g, true));
+  };
+  std::vector<const std::vector<double>*> pool = pool_in;
+  const int trials = params.control_only ? 0 : params.trials_per_target;
+  const int ctrials = params.control_trials > 0 ? params.control_trials : 4 * params.trials_per_target;
+  const double cap = params.observer.clip_z * params.observer.clip_z;
+  for (int trial = 0; trial < std::max(trials, ctrials); ++trial) {
+    std::shuffle(pool.begin(), pool.end(), rng);
+    const int gs = std::min<int>(std::max(3, params.guide_size), pool.size());
+    std::vector<std::vector<double>> guide;
+    for (int k = 0; k < gs; ++k) guide.push_back(*pool[k]);
+    const Observer obs(guide, params.observer);
+    const std::vector<double> real = feats(real_pre, presentationGrid(rng));
+    const auto zr = obs.zScores(real);
+    for (int c = 0; c < kConditions; ++c) {
+      const bool control = c == static_cast<int>(Condition::Control);
+      if (control ? trial >= ctrials : (trial >= trials || candidates[c].empty())) continue;
+      const std::vector<double> cand =
+          control ? feats(real_pre, controlGrid(rng)) : feats(cand_pre[c], presentationGrid(rng));
+      // The pair is shown in a random order; the observer does not know which is real.
+      const bool real_first = unit(rng) < 0.5;
+      const int pick = real_first ? obs.choose(real, cand, rng) : obs.choose(cand, real, rng);
+      res.correct[c].push_back((pick == 0) == real_first ? 1 : 0);
+      const auto zc = obs.zScores(cand);
+      for (std::size_t k = 0; k < nf; ++k) {
+        const double x = std::isfinite(zc[k]) ? std::min(cap, zc[k] * zc[k]) : cap;
+        const double y = std::isfinite(zr[k]) ? std::min(cap, zr[k] * zr[k]) : cap;
+        rep.giveaway[c][k] += x - y;
+      }
+      ++giveaway_n[c];
+    }
+  }
+}
+
+void finishReport(RealismReport& rep, const std::array<int, kConditions>& giveaway_n, const RealismParams& params) {
+  for (int c = 0; c < kConditions; ++c) {
+    std::vector<std::vector<int>> per;
+    for (const auto& t : rep.targets) per.push_back(t.correct[c]);
+    rep.accuracy[c] = bootstrapAccuracy(per, 2000, params.seed + c);
+    if (giveaway_n[c] > 0)
+      for (double& g : rep.giveaway[c]) g /= giveaway_n[c];
+  }
+}
+
+}  // namespace detail
+
+const char* toString(Study s) {
+  switch (s) {
+    case Study::Shape: return "single stroke";
+    case Study::Smear: return "smear";
+    case Study::Smudge: return "smudge";
+  }
+  return "?";
+}
+
+std::string studyLabel(const RealismReport& r) {
+  return r.study == Study::Shape ? r.medium : r.medium + " " + toString(r.study);
+}
+
+std::string studyKey(const RealismReport& r) {
+  return r.study == Study::Shape ? r.medium : r.medium + "-" + toString(r.study);
+}
+
+namespace {
+
+using detail::extentAlong;
+using detail::hashName;
+
+// What a repainted stroke shares with its target (its spine and widths): log paint width,
+// log length, log width / length, turning per width, end taper. The guide pool's distance.
+std::array<double, 5> shapeDescriptor(const ShapeTarget& t) {
+  std::array<double, 5> d{};
+  const std::vector<float>& w = t.paint_widths;
+  if (w.size() < 3 || t.spine.size() < 3) return d;
+  std::vector<float> ws = w;
+  std::nth_element(ws.begin(), ws.begin() + ws.size() / 2, ws.end());
+  const double mw = std::max(1.f, ws[ws.size() / 2]);
+  const double len = std::max(1.0, runtime::polylineLength(t.spine));
+  double turn = 0;
+  for (std::size_t i = 1; i + 1 < t.spine.size(); ++i) {
+    const cv::Point2f a = t.spine[i] - t.spine[i - 1], b = t.spine[i + 1] - t.spine[i];
+    if (cv::norm(a) < 1e-3 || cv::norm(b) < 1e-3) continue;
+    turn += std::abs(std::atan2(a.x * b.y - a.y * b.x, a.x * b.x + a.y * b.y));
+  }
+  const std::size_t e = std::max<std::size_t>(1, w.size() / 10);
+  const double taper = 0.5 * (w[e] + w[w.size() - 1 - e]) / mw;
+  d = {std::log(mw), std::log(len), std::log(mw / len), turn * mw / len, taper};
+  return d;
 }
 
 cv::Mat placed(const rt::SynthesizedStroke& s, cv::Size size) {
@@ -148,10 +249,21 @@ RealismReport runRealism(const db::Library& library, const std::string& medium, 
 
   // Every real stroke as a guide shows it (on its own presentation grid).
   std::vector<std::vector<double>> guide_features;
+  std::vector<std::array<double, 5>> desc;
   for (const ShapeTarget& t : targets) {
     const TargetFrame fr = frameFor(t);
     std::mt19937_64 g(params.seed ^ hashName(t.name) ^ 0x9e3779b97f4a7c15ull);
     guide_features.push_back(strokeFeatures(straighten(t.opacity, t.spine, fr.half_height, fr.margin, presentationGrid(g))));
+    desc.push_back(shapeDescriptor(t));
+  }
+  // Descriptor spreads over the library, so each counts alike in the guide pool's distance.
+  std::array<double, 5> dspread{};
+  for (int k = 0; k < 5; ++k) {
+    double m = 0, v = 0;
+    for (const auto& d : desc) m += d[k];
+    m /= desc.size();
+    for (const auto& d : desc) v += (d[k] - m) * (d[k] - m);
+    dspread[k] = std::sqrt(v / desc.size()) + 1e-6;
   }
 
   const int n = params.max_targets > 0 ? std::min<int>(params.max_targets, targets.size()) : targets.size();
@@ -161,69 +273,52 @@ RealismReport runRealism(const db::Library& library, const std::string& medium, 
     res.name = T.name;
     std::mt19937_64 rng(params.seed ^ hashName(T.name));
     try {
-      const rt::MediumIndex rest = full.without(T.name);
-      rt::StrokeQuery q;
-      q.points = T.spine;
-      q.widths = T.paint_widths;
-      q.seed = params.seed;
-      const cv::Rect frame(0, 0, T.opacity.cols, T.opacity.rows);
-      rt::SynthesisParams sp;
-      const rt::SynthesizedStroke dp = rt::synthesizeStroke(rest, q, rt::Rgb8(0, 0, 0), sp, frame);
-      rt::SynthesisParams np;
-      np.naive = true;
-      const rt::SynthesizedStroke nv = rt::synthesizeStroke(rest, q, rt::Rgb8(0, 0, 0), np, frame);
-      res.segments = static_cast<int>(dp.segments.size());
-      const cv::Mat a_dp = placed(dp, T.opacity.size());
-      const cv::Mat a_nv = placed(nv, T.opacity.size());
-      cv::Mat a_fl = cv::Mat::zeros(T.opacity.size(), CV_32F);
-      {
-        std::vector<float> v;
-        for (int y = 0; y < T.mask.rows; ++y)
-          for (int x = 0; x < T.mask.cols; ++x)
-            if (T.mask.at<uchar>(y, x)) v.push_back(T.opacity.at<float>(y, x));
-        float flat = 0.5f;
-        if (!v.empty()) {
-          std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-          flat = v[v.size() / 2];
+      cv::Mat a_dp, a_nv, a_fl;
+      if (!params.control_only) {
+        const rt::MediumIndex rest = full.without(T.name);
+        rt::StrokeQuery q;
+        q.points = T.spine;
+        q.widths = T.paint_widths;
+        q.seed = params.seed;
+        const cv::Rect frame(0, 0, T.opacity.cols, T.opacity.rows);
+        rt::SynthesisParams sp;
+        const rt::SynthesizedStroke dp = rt::synthesizeStroke(rest, q, rt::Rgb8(0, 0, 0), sp, frame);
+        rt::SynthesisParams np;
+        np.naive = true;
+        const rt::SynthesizedStroke nv = rt::synthesizeStroke(rest, q, rt::Rgb8(0, 0, 0), np, frame);
+        res.segments = static_cast<int>(dp.segments.size());
+        a_dp = placed(dp, T.opacity.size());
+        a_nv = placed(nv, T.opacity.size());
+        a_fl = cv::Mat::zeros(T.opacity.size(), CV_32F);
+        {
+          std::vector<float> v;
+          for (int y = 0; y < T.mask.rows; ++y)
+            for (int x = 0; x < T.mask.cols; ++x)
+              if (T.mask.at<uchar>(y, x)) v.push_back(T.opacity.at<float>(y, x));
+          float flat = 0.5f;
+          if (!v.empty()) {
+            std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+            flat = v[v.size() / 2];
+          }
+          a_fl.setTo(flat, T.mask);
         }
-        a_fl.setTo(flat, T.mask);
       }
-      const TargetFrame fr = frameFor(T);
-      std::uniform_real_distribution<double> unit(0.0, 1.0);
-      const auto presentGrid = [&] { return presentationGrid(rng); };
-      const auto feats = [&](const cv::Mat& a, const FrameGrid& g) {
-        return strokeFeatures(straighten(a, T.spine, fr.half_height, fr.margin, g));
-      };
       std::vector<int> others;
       for (int k = 0; k < static_cast<int>(targets.size()); ++k)
         if (k != ti) others.push_back(k);
-      for (int trial = 0; trial < params.trials_per_target; ++trial) {
-        std::shuffle(others.begin(), others.end(), rng);
-        const int gs = std::min<int>(std::max(3, params.guide_size), others.size());
-        std::vector<std::vector<double>> guide;
-        for (int k = 0; k < gs; ++k) guide.push_back(guide_features[others[k]]);
-        const Observer obs(guide, params.observer);
-        const std::vector<double> real = feats(T.opacity, presentGrid());
-        const std::array<std::vector<double>, kConditions> cand = {
-            feats(a_dp, presentGrid()), feats(a_nv, presentGrid()), feats(a_fl, presentGrid()),
-            feats(T.opacity, controlGrid(rng))};
-        const auto zr = obs.zScores(real);
-        for (int c = 0; c < kConditions; ++c) {
-          // The pair is shown in a random order; the observer does not know which is real.
-          const bool real_first = unit(rng) < 0.5;
-          const int pick = real_first ? obs.choose(real, cand[c], rng) : obs.choose(cand[c], real, rng);
-          res.correct[c].push_back((pick == 0) == real_first ? 1 : 0);
-          const auto zc = obs.zScores(cand[c]);
-          const double cap = params.observer.clip_z * params.observer.clip_z;
-          for (std::size_t k = 0; k < nf; ++k) {
-            const double a = std::isfinite(zc[k]) ? std::min(cap, zc[k] * zc[k]) : cap;
-            const double b = std::isfinite(zr[k]) ? std::min(cap, zr[k] * zr[k]) : cap;
-            rep.giveaway[c][k] += a - b;
-          }
-          ++giveaway_n[c];
-        }
+      if (params.guide_pool > 0 && params.guide_pool < static_cast<int>(others.size())) {
+        const auto dist = [&](int k) {
+          double s = 0;
+          for (int j = 0; j < 5; ++j) s += std::pow((desc[k][j] - desc[ti][j]) / dspread[j], 2);
+          return s;
+        };
+        std::stable_sort(others.begin(), others.end(), [&](int x, int y) { return dist(x) < dist(y); });
+        others.resize(params.guide_pool);
       }
-      if (params.keep_images) {
+      std::vector<const std::vector<double>*> pool;
+      for (int k : others) pool.push_back(&guide_features[k]);
+      detail::runTrials(T.opacity, {a_dp, a_nv, a_fl}, T.spine, frameFor(T), pool, params, rng, res, rep, giveaway_n);
+      if (params.keep_images && !params.control_only) {
         res.real = T.opacity;
         res.realbrush = a_dp;
         res.naive = a_nv;
@@ -235,13 +330,7 @@ RealismReport runRealism(const db::Library& library, const std::string& medium, 
     rep.targets.push_back(std::move(res));
     if (progress) progress(ti + 1, n);
   }
-  for (int c = 0; c < kConditions; ++c) {
-    std::vector<std::vector<int>> per;
-    for (const auto& t : rep.targets) per.push_back(t.correct[c]);
-    rep.accuracy[c] = bootstrapAccuracy(per, 2000, params.seed + c);
-    if (giveaway_n[c] > 0)
-      for (double& g : rep.giveaway[c]) g /= giveaway_n[c];
-  }
+  detail::finishReport(rep, giveaway_n, params);
   rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return rep;
 }

@@ -69,12 +69,10 @@ std::vector<std::pair<std::string, double>> topGiveaways(const RealismReport& r,
   return v;
 }
 
-const char* paperFigure(int c) {
-  switch (c) {
-    case 0: return "49%";
-    case 1: return "63%";
-    default: return "-";
-  }
+// Table 1 (people): single stroke 49% / 63%, smearing 64% / 93%, smudging 60% / 98%.
+const char* paperFigure(Study s, int c) {
+  static const char* const fig[3][2] = {{"49%", "63%"}, {"64%", "93%"}, {"60%", "98%"}};
+  return c < 2 ? fig[static_cast<int>(s)][c] : "-";
 }
 
 }  // namespace
@@ -83,12 +81,13 @@ std::string realismSummary(const RealismReport& r) {
   std::ostringstream o;
   int ok = 0, failed = 0;
   for (const auto& t : r.targets) (t.error.empty() ? ok : failed)++;
-  o << "medium " << r.medium << ": " << ok << " targets repainted hold-one-out";
+  o << "medium " << studyLabel(r) << ": " << ok << " targets repainted hold-one-out";
   if (failed) o << ", " << failed << " could not be";
   o << " (" << std::lround(r.seconds) << " s)\n";
   o << "  observer accuracy (50% = indistinguishable), 95% bootstrap interval over targets:\n";
   for (int c = 0; c < kConditions; ++c) {
     const Accuracy& a = r.accuracy[c];
+    if (a.trials == 0) continue;  // not measured (--control-only)
     char line[256];
     std::snprintf(line, sizeof line, "  %-26s %s  (%d targets, %d trials)", toString(static_cast<Condition>(c)),
                   interval(a).c_str(), a.targets, a.trials);
@@ -116,8 +115,9 @@ std::string realismTable(const std::vector<RealismReport>& reports) {
   for (const auto& r : reports)
     for (int c = 0; c < kConditions; ++c) {
       const Accuracy& a = r.accuracy[c];
-      o << "| " << r.medium << " | " << toString(static_cast<Condition>(c)) << " | " << interval(a) << " | "
-        << a.targets << " | " << a.trials << " | " << paperFigure(c) << " | ";
+      if (a.trials == 0) continue;
+      o << "| " << studyLabel(r) << " | " << toString(static_cast<Condition>(c)) << " | " << interval(a) << " | "
+        << a.targets << " | " << a.trials << " | " << paperFigure(r.study, c) << " | ";
       if (c != static_cast<int>(Condition::Control)) {
         bool first = true;
         for (const auto& [n, v] : topGiveaways(r, c, 3)) {
@@ -140,9 +140,9 @@ void writeRealismReport(const std::vector<RealismReport>& reports, const fs::pat
   for (const auto& r : reports) {
     const cv::Mat sheet = contactSheet(r);
     if (sheet.empty()) continue;
-    const std::string name = "contact-" + r.medium + ".png";
+    const std::string name = "contact-" + studyKey(r) + ".png";
     writePngAtomically(dir / name, sheet);
-    md << "- [" << r.medium << "](" << name << ")\n";
+    md << "- [" << studyLabel(r) << "](" << name << ")\n";
   }
   md << "\n## Accuracy\n\nShare of trials in which the observer picked the real stroke out of a pair "
         "(real T vs candidate), shown a guide of other real strokes of the medium. 50% = it cannot tell; "
@@ -154,6 +154,7 @@ void writeRealismReport(const std::vector<RealismReport>& reports, const fs::pat
   for (const auto& r : reports) {
     nlohmann::json jm;
     jm["medium"] = r.medium;
+    jm["study"] = toString(r.study);
     jm["seconds"] = r.seconds;
     for (int c = 0; c < kConditions; ++c) {
       const Accuracy& a = r.accuracy[c];
@@ -161,7 +162,7 @@ void writeRealismReport(const std::vector<RealismReport>& reports, const fs::pat
           {"mean", a.mean}, {"low", a.low}, {"high", a.high}, {"targets", a.targets}, {"trials", a.trials}};
     }
     for (const auto& t : r.targets) {
-      md << "| " << r.medium << " | " << t.name << " | ";
+      md << "| " << studyLabel(r) << " | " << t.name << " | ";
       if (!t.error.empty()) {
         md << "not repainted: " << t.error << " | | | | |\n";
         continue;

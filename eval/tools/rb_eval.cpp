@@ -1,5 +1,6 @@
 // rb-eval: the automatic realism study (paper §7, Table 1) and a library's coverage report.
 // eval/README.md.
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -12,6 +13,7 @@
 #include "realbrush/capture/sheet.hpp"
 #include "realbrush/db/library.hpp"
 #include "realbrush/eval/coverage.hpp"
+#include "realbrush/eval/interaction_study.hpp"
 #include "realbrush/eval/realism.hpp"
 #include "realbrush/eval/report.hpp"
 #include "realbrush/runtime/library_index.hpp"
@@ -57,6 +59,16 @@ int main(int argc, char** argv) {
   re->add_option("--max-targets", rp.max_targets, "study only the first N exemplars (0 = all)")
       ->check(CLI::Range(0, 1000000));
   re->add_option("--seed", rp.seed, "seed of trials, guides and grids");
+  std::vector<std::string> studies;
+  re->add_option("--study", studies,
+                 "shape, smear, smudge (repeatable; default all three: smear and smudge where the medium has >= 3 pairs)")
+      ->check(CLI::IsMember({"shape", "smear", "smudge"}));
+  re->add_option("--control-trials", rp.control_trials, "control trials per target (default 4 x --trials)")
+      ->check(CLI::Range(0, 10000));
+  re->add_flag("--control-only", rp.control_only, "measure only the resampled-real control (no synthesis)");
+  re->add_option("--guide-pool", rp.guide_pool,
+                 "draw each guide from the target's N nearest real strokes by shape (0 = all; single strokes)")
+      ->check(CLI::Range(0, 100000));
   re->add_option("--title", title, "a line naming what was measured (e.g. the commit)");
 
   std::string cov_library, cov_out = "out/eval", cov_title;
@@ -87,10 +99,29 @@ int main(int argc, char** argv) {
         std::cerr << "rb-eval: " << library << " has no medium with three extracted shape exemplars\n";
         return 1;
       }
+      const auto want = [&](const char* s) {
+        return studies.empty() || std::find(studies.begin(), studies.end(), s) != studies.end();
+      };
       for (const std::string& m : ms) {
-        auto r = eval::runRealism(lib, m, rp, [&](int d, int t) { progressBar(m, d, t); });
-        std::cout << eval::realismSummary(r);
-        reports.push_back(std::move(r));
+        if (want("shape")) {
+          auto r = eval::runRealism(lib, m, rp, [&](int d, int t) { progressBar(m, d, t); });
+          std::cout << eval::realismSummary(r);
+          reports.push_back(std::move(r));
+        }
+        for (const eval::Study st : {eval::Study::Smear, eval::Study::Smudge}) {
+          if (!want(eval::toString(st))) continue;
+          // A medium with fewer than three pairs is skipped (said), unless both it and the
+          // study were asked for by name: then it is an error.
+          if (!(media.size() && !studies.empty()) && eval::loadPairTargets(lib, m, st).size() < 3) {
+            std::cerr << "rb-eval: " << m << " has fewer than 3 " << eval::toString(st) << " pairs: no "
+                      << eval::toString(st) << " study\n";
+            continue;
+          }
+          const std::string label = m + " " + eval::toString(st);
+          auto r = eval::runInteractionRealism(lib, m, st, rp, [&](int d, int t) { progressBar(label, d, t); });
+          std::cout << eval::realismSummary(r);
+          reports.push_back(std::move(r));
+        }
       }
       const std::string t = title.empty() ? "Library: `" + fs::path(library).filename().string() + "`" : title;
       eval::writeRealismReport(reports, out, t);

@@ -3,6 +3,7 @@
 // strokes with visible cross-fades), and must not tell it from its own resampled copy.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <vector>
@@ -104,7 +105,18 @@ cv::Mat patchwork(const std::vector<cv::Mat>& sources, std::mt19937_64& rng) {
 struct Study {
   std::vector<cv::Mat> strokes;
   std::vector<std::vector<double>> features;
+  std::vector<double> widths;  ///< median painted height of each stroke's columns, px
 };
+
+double medianWidth(const cv::Mat& a) {
+  std::vector<int> h;
+  for (int x = 0; x < a.cols; ++x) {
+    const int n = cv::countNonZero(a.col(x) > 0.3f);
+    if (n > 0) h.push_back(n);
+  }
+  std::nth_element(h.begin(), h.begin() + h.size() / 2, h.end());
+  return h.empty() ? 0.0 : h[h.size() / 2];
+}
 
 const Study& study() {
   static const Study s = [] {
@@ -113,6 +125,7 @@ const Study& study() {
       st.strokes.push_back(syntheticStroke(100 + i));
       std::mt19937_64 rng(i);
       st.features.push_back(strokeFeatures(straighten(st.strokes.back(), spine(), 48, 20, presentationGrid(rng))));
+      st.widths.push_back(medianWidth(st.strokes.back()));
     }
     return st;
   }();
@@ -120,9 +133,10 @@ const Study& study() {
 }
 
 // Accuracy of the observer on real vs make(target, rng) over every target, 6 trials each, a
-// guide of 8 other strokes, presentation grids as rb-eval uses them.
+// guide of 8 other strokes, presentation grids as rb-eval uses them. pool > 0: each guide is
+// 5 strokes drawn from the target's `pool` nearest by width (rb-eval --guide-pool).
 template <class Make>
-double accuracy(Make make, bool control_grid = false) {
+double accuracy(Make make, bool control_grid = false, int pool = 0) {
   const Study& st = study();
   std::mt19937_64 rng(7);
   int hits = 0, n = 0;
@@ -130,10 +144,17 @@ double accuracy(Make make, bool control_grid = false) {
     std::vector<int> others;
     for (std::size_t k = 0; k < st.strokes.size(); ++k)
       if (k != t) others.push_back(static_cast<int>(k));
+    if (pool > 0) {
+      std::stable_sort(others.begin(), others.end(), [&](int a, int b) {
+        return std::abs(st.widths[a] - st.widths[t]) < std::abs(st.widths[b] - st.widths[t]);
+      });
+      others.resize(pool);
+    }
+    const int gs = pool > 0 ? 5 : 8;
     for (int trial = 0; trial < 6; ++trial) {
       std::shuffle(others.begin(), others.end(), rng);
       std::vector<std::vector<double>> guide;
-      for (int k = 0; k < 8; ++k) guide.push_back(st.features[others[k]]);
+      for (int k = 0; k < gs; ++k) guide.push_back(st.features[others[k]]);
       const Observer obs(guide);
       const cv::Mat cand = make(static_cast<int>(t), rng);
       const auto real = strokeFeatures(straighten(st.strokes[t], spine(), 48, 20, presentationGrid(rng)));
@@ -232,6 +253,38 @@ TEST(EvalObserver, CannotTellAStrokeFromItsResampledCopy) {
   std::printf("real vs resampled real: %.1f%%\n", 100 * acc);
   EXPECT_GE(acc, 0.38);
   EXPECT_LE(acc, 0.62);
+}
+
+// The same four validations with a guide of the nearest strokes (rb-eval --guide-pool): a
+// narrower guide must still catch what is wrong and still not tell a stroke from its copy.
+TEST(EvalObserver, WithANearestGuideStillTellsWhatIsWrongAndNotTheCopy) {
+  const auto blurred = [](int t, std::mt19937_64&) {
+    cv::Mat b;
+    cv::GaussianBlur(study().strokes[t], b, {0, 0}, 1.5);
+    return b;
+  };
+  const auto flat = [](int t, std::mt19937_64&) {
+    const cv::Mat& s = study().strokes[t];
+    cv::Mat f = cv::Mat::zeros(s.size(), CV_32F);
+    f.setTo(cv::mean(s, s > 0.05f)[0], s > 0.05f);
+    return f;
+  };
+  const auto patch = [](int t, std::mt19937_64& rng) {
+    std::vector<cv::Mat> src;
+    for (std::size_t k = 0; k < study().strokes.size(); ++k)
+      if (static_cast<int>(k) != t) src.push_back(study().strokes[k]);
+    return patchwork(src, rng);
+  };
+  const auto copy = [](int t, std::mt19937_64&) { return study().strokes[t]; };
+  const double b = accuracy(blurred, false, 7), f = accuracy(flat, false, 7), p = accuracy(patch, false, 7),
+               c = accuracy(copy, true, 7);
+  std::printf("nearest guide: blurred %.1f%%, flat %.1f%%, patchwork %.1f%%, resampled copy %.1f%%\n", 100 * b,
+              100 * f, 100 * p, 100 * c);
+  EXPECT_GE(b, 0.9);
+  EXPECT_GE(f, 0.95);
+  EXPECT_GE(p, 0.7);
+  EXPECT_GE(c, 0.38);
+  EXPECT_LE(c, 0.62);
 }
 
 TEST(EvalObserver, BootstrapIntervalCoversTheMeanAndNarrowsWithTargets) {

@@ -38,9 +38,13 @@ FrameGrid controlGrid(std::mt19937_64& rng);
 /// A stroke's opacity (CV_32FC1, 0..1, image frame) resampled into its frame: column k is
 /// the point at arc length -margin + (k + offset_u) * scale along `spine` (extended straight
 /// past its ends), row j the point (j - half_rows + offset_v) * scale along the left normal.
-/// Prefiltered (Gaussian, sigma 0.6 px) and bilinear, 0 outside the image. Throws runtime::GeometryError for a spine shorter than 2 px.
+/// Prefiltered (Gaussian, sigma 0.6 px: prefilter()) and bilinear, 0 outside the image; an
+/// image shown many times may be prefiltered once and passed with `prefiltered` true.
+/// Throws runtime::GeometryError for a spine shorter than 2 px.
 cv::Mat straighten(const cv::Mat& opacity, const runtime::Polyline& spine, double half_height,
-                   double margin, const FrameGrid& grid = {});
+                   double margin, const FrameGrid& grid = {}, bool prefiltered = false);
+/// straighten's prefilter.
+cv::Mat prefilter(const cv::Mat& opacity);
 
 /// Names of the statistics strokeFeatures returns, in order.
 const std::vector<std::string>& featureNames();

@@ -51,7 +51,16 @@ struct RealismParams {
   int version = 1;
   int trials_per_target = 12; ///< each with a fresh guide and fresh sampling grids
   int guide_size = 10;        ///< real strokes in a guide (other exemplars, at most all)
+  /// A trial's guide is drawn from the target's `guide_pool` nearest other real strokes by
+  /// shape (paint width, length, width / length, turning, end taper: what the repainted
+  /// stroke shares with T), so the guide shows strokes like T, as a person would compare a
+  /// stroke with its kind. 0 = from all other strokes.
+  int guide_pool = 0;
   int max_targets = 0;        ///< 0 = every exemplar
+  /// Control trials per target (0 = 4 x trials_per_target). The control needs no synthesis,
+  /// and its expected accuracy is exactly 50%: more trials make it a sharper noise gauge.
+  int control_trials = 0;
+  bool control_only = false;  ///< measure only the control (no synthesis; seeds studies of the noise)
   std::uint64_t seed = 1;
   ObserverParams observer;
   bool keep_images = true;    ///< keep each target's grey renderings (contact sheet)
@@ -65,8 +74,14 @@ struct TargetResult {
   int segments = 0;                                   ///< RealBrush pieces
 };
 
+/// Which of Table 1's studies a report is: single strokes, smearing (a stroke across wet
+/// paint) or smudging (a finger through it). interaction_study.hpp runs the other two.
+enum class Study { Shape = 0, Smear = 1, Smudge = 2 };
+const char* toString(Study s);
+
 struct RealismReport {
   std::string medium;
+  Study study = Study::Shape;
   std::vector<TargetResult> targets;
   std::array<Accuracy, kConditions> accuracy;
   /// Per condition: mean over trials of z^2(candidate) - z^2(real), per feature (what gave
@@ -79,6 +94,11 @@ struct RealismReport {
 /// for an unknown medium or one with fewer than three usable shape exemplars.
 RealismReport runRealism(const db::Library& library, const std::string& medium, const RealismParams& params = {},
                          const std::function<void(int, int)>& progress = {});
+
+/// "oil", "oil smear", "oil smudge": the report's row label.
+std::string studyLabel(const RealismReport& r);
+/// "oil", "oil-smear", "oil-smudge": the report's file names.
+std::string studyKey(const RealismReport& r);
 
 /// The stroke frame used for a target: spine, half height and margin (px).
 struct TargetFrame {
