@@ -4,7 +4,7 @@ BUILD_ASAN ?= build-asan
 JOBS       ?= $(shell nproc)
 DEMO_DIR   ?= out/demo
 
-.PHONY: all deps configure build test test-asan demo bench eval clean
+.PHONY: all deps configure build test test-asan demo bench eval soak clean
 
 all: build
 
@@ -38,6 +38,12 @@ bench: build
 # data when ../shared is present. Writes out/eval/.
 eval: build
 	bash scripts/eval.sh $(BUILD) out/eval $(DEMO_DIR)
+
+# kill -9 soak (issue 18): SOAK random kills during rb-capture import --role and rb-annotate
+# extract, each followed by rb-media check, a rerun and a count (scripts/soak.sh).
+SOAK ?= 1000
+soak: build
+	bash scripts/soak.sh $(SOAK) $(BUILD)/capture/rb-capture $(BUILD)/annotate/rb-annotate $(BUILD)/db/rb-media
 
 clean:
 	rm -rf $(BUILD) $(BUILD_ASAN) out

@@ -1,5 +1,6 @@
 # db/: the media library. Targets: realbrush_db (alias realbrush::db) and the rb-media CLI.
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)  # SHA-256 of capture bytes
+find_package(JPEG REQUIRED)  # libjpeg's warnings find JPEGs cut short (checkDecodeWork)
 
 # Numbered migrations are embedded at build time; adding a file re-runs the glob.
 file(GLOB REALBRUSH_DB_MIGRATIONS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/migrations/[0-9][0-9][0-9][0-9]_*.sql)
@@ -29,7 +30,7 @@ add_library(realbrush::db ALIAS realbrush_db)
 target_include_directories(realbrush_db PUBLIC include PRIVATE src)
 target_link_libraries(realbrush_db
   PUBLIC opencv_core
-  PRIVATE SQLite::SQLite3 opencv_imgcodecs opencv_imgproc nlohmann_json::nlohmann_json OpenSSL::Crypto)
+  PRIVATE SQLite::SQLite3 opencv_imgcodecs opencv_imgproc nlohmann_json::nlohmann_json OpenSSL::Crypto JPEG::JPEG)
 
 add_executable(rb-media tools/rb_media.cpp)
 target_link_libraries(rb-media PRIVATE realbrush::db CLI11::CLI11 nlohmann_json::nlohmann_json)

@@ -8,7 +8,7 @@ PACKAGES=(
   libgphoto2-dev gphoto2 libv4l-dev v4l-utils
   libeigen3-dev libsqlite3-dev sqlite3 libssl-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  nlohmann-json3-dev libcli11-dev libraw-dev libnanoflann-dev libtiff-dev libexif-dev
+  nlohmann-json3-dev libcli11-dev libraw-dev libnanoflann-dev libtiff-dev libexif-dev libjpeg-dev
   xvfb xauth imagemagick xdotool
 )
 missing=()

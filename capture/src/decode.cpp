@@ -13,6 +13,7 @@
 #include <tiffio.h>
 
 #include "realbrush/capture/import.hpp"
+#include "realbrush/db/library.hpp"
 
 namespace realbrush::capture {
 namespace {
@@ -377,6 +378,19 @@ cv::Mat decodePhoto(const std::vector<std::uint8_t>& bytes, const std::string& n
   if (h.format == "raw") {
     img = decodeRaw(bytes, name);
   } else {
+    // The work the header asks for (decoded bytes, JPEG scans and pixels per file byte, TIFF
+    // tiles) before anything is allocated, and a JPEG cut short refused on libjpeg's warning.
+    try {
+      db::BlobLimits bl;
+      bl.max_blob_bytes = lim.max_file_bytes;
+      bl.max_image_side = lim.max_side;
+      bl.max_image_pixels = lim.max_pixels;
+      db::checkDecodeWork(bytes, bl, name);
+    } catch (const db::Error& e) {
+      std::string msg = e.what();
+      if (msg.rfind(name + ": ", 0) == 0) msg = msg.substr(name.size() + 2);
+      bad(name, msg);
+    }
     try {
       const cv::Mat buf(1, static_cast<int>(bytes.size()), CV_8UC1, const_cast<std::uint8_t*>(bytes.data()));
       img = cv::imdecode(buf, cv::IMREAD_COLOR | cv::IMREAD_ANYDEPTH | cv::IMREAD_IGNORE_ORIENTATION);

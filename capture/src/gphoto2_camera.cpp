@@ -42,13 +42,20 @@ std::string gphoto2ErrorMessage(int r, const std::string& op) {
                   "or unmount the camera in the file manager, then try again";
     case CameraErrorKind::Busy:
       return op + ": camera is busy (still writing the last photo or focusing); try again in a moment";
-    case CameraErrorKind::NotSupported: return "this camera does not support " + op;
-    case CameraErrorKind::NotFound: return op + ": " + gp_result_as_string(r);
+    case CameraErrorKind::NotSupported:
+      return "this camera does not support " + op +
+             " through libgphoto2. A real camera: put it in PC/PTP (remote) mode and check `gphoto2 --abilities` "
+             "lists capture; a 'Directory Browse' camera: check its folder exists";
+    case CameraErrorKind::NotFound:
+      return op + ": " + gp_result_as_string(r) + "; run `rb-capture detect` to see the connected cameras and ports";
     case CameraErrorKind::Timeout: return op + ": camera did not answer in time (" + gp_result_as_string(r) + ")";
     case CameraErrorKind::Disconnected:
       return op + ": camera disconnected or the transfer broke off (" + std::string(gp_result_as_string(r)) +
              "); nothing was stored. Check the cable, then detect again";
-    default: return op + ": " + gp_result_as_string(r) + " (libgphoto2 error " + std::to_string(r) + ")";
+    default:
+      return op + ": " + gp_result_as_string(r) + " (libgphoto2 error " + std::to_string(r) +
+             "). Is the camera connected, switched on and in PC/PTP mode? `rb-capture detect` lists the cameras "
+             "libgphoto2 sees, with the --camera 'MODEL@PORT' to give";
   }
 }
 

@@ -75,6 +75,15 @@ std::vector<std::uint8_t> readWhole(const std::filesystem::path& file, const Dec
 
 ImportOutcome storePhoto(db::Library& lib, std::int64_t medium_id, const Photo& photo, const DecodeLimits& limits,
                          Polarity polarity) {
+  ImportOptions o;
+  o.limits = limits;
+  o.polarity = polarity;
+  return storePhoto(lib, medium_id, photo, o);
+}
+
+ImportOutcome storePhoto(db::Library& lib, std::int64_t medium_id, const Photo& photo, const ImportOptions& options) {
+  const DecodeLimits& limits = options.limits;
+  const Polarity polarity = options.polarity;
   const std::string name = photo.original_name.empty() ? std::string("photo") : photo.original_name;
   ImportOutcome out;
   out.file = name;
@@ -120,8 +129,31 @@ ImportOutcome storePhoto(db::Library& lib, std::int64_t medium_id, const Photo& 
   c.port = photo.port;
   c.taken_at = !h.taken_at.empty() ? h.taken_at : photo.taken_at;
   c.original_name = photo.original_name;
+  if (!options.exemplar_role.empty()) meta["exemplar_role"] = options.exemplar_role;
   c.metadata_json = meta.dump();
-  out.capture_id = lib.addCapture(c);
+  const auto duplicate = [&](std::int64_t existing) {
+    out.status = ImportOutcome::Status::Duplicate;
+    out.capture_id = existing;
+    out.message = name + ": already in the library as capture " + std::to_string(existing) + " (same bytes); skipped";
+    return out;
+  };
+  try {
+    lib.transaction([&] {
+      // Looked up again under the write lock: another import may have stored it meanwhile.
+      if (auto existing = lib.findCaptureBySha256(medium_id, sha)) {
+        out.capture_id = existing;
+        return;
+      }
+      out.capture_id = lib.addCapture(c);
+      out.status = ImportOutcome::Status::Imported;
+      if (options.with_capture) options.with_capture(*out.capture_id);
+    });
+  } catch (const db::Error&) {
+    // Stored by another process between our look and our write: a duplicate, not a failure.
+    if (auto existing = lib.findCaptureBySha256(medium_id, sha)) return duplicate(*existing);
+    throw;
+  }
+  if (out.status != ImportOutcome::Status::Imported) return duplicate(*out.capture_id);
   out.status = ImportOutcome::Status::Imported;
   out.message = name + ": imported as capture " + std::to_string(*out.capture_id) + " (" + h.format + ", " +
                 std::to_string(h.width) + "x" + std::to_string(h.height) +
@@ -143,7 +175,7 @@ ImportOutcome importFile(db::Library& lib, std::int64_t medium_id, const std::fi
     p.port = std::filesystem::absolute(file, ec).string();
     // storePhoto names the photo by its file name; errors should name the path given.
     try {
-      out = storePhoto(lib, medium_id, p, options.limits, options.polarity);
+      out = storePhoto(lib, medium_id, p, options);
     } catch (const ImportError& e) {
       std::string msg = e.what();
       const std::string prefix = p.original_name + ": ";

@@ -56,13 +56,20 @@ cv::Mat toGray8(const cv::Mat& photo) {
 // Rename over the target only once the whole file is written.
 void writeAtomically(const std::string& path, const std::vector<unsigned char>& bytes) {
   const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw std::runtime_error(path + ": cannot write");
-    out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-    if (!out) throw std::runtime_error(path + ": write failed");
+  try {
+    {
+      std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+      if (!out) throw std::runtime_error(path + ": cannot write");
+      out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+      out.flush();
+      if (!out) throw std::runtime_error(path + ": write failed (disk full?)");
+    }
+    std::filesystem::rename(tmp, path);
+  } catch (...) {
+    std::error_code ec;
+    std::filesystem::remove(tmp, ec);  // no empty .tmp left behind on a full disk
+    throw;
   }
-  std::filesystem::rename(tmp, path);
 }
 
 // One page, one image XObject; JPEG bytes go in as-is (DCTDecode), so no compressor is needed.

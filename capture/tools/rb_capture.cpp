@@ -3,6 +3,8 @@
 #include <chrono>
 #include <filesystem>
 #include <iostream>
+#include <optional>
+#include <set>
 #include <thread>
 
 #include <CLI/CLI.hpp>
@@ -24,7 +26,13 @@ namespace {
 db::Library openOrCreate(const fs::path& file) {
   if (fs::exists(file)) return db::Library::open(file);
   std::cerr << "[capture] creating library " << file << "\n";
-  return db::Library::create(file);
+  try {
+    return db::Library::create(file);
+  } catch (const db::Error&) {
+    // Another process created it a moment ago (two imports starting at once): use theirs.
+    if (fs::exists(file)) return db::Library::open(file);
+    throw;
+  }
 }
 
 std::int64_t mediumId(db::Library& lib, const std::string& name) {
@@ -32,7 +40,12 @@ std::int64_t mediumId(db::Library& lib, const std::string& name) {
   db::Medium m;
   m.name = name;
   std::cerr << "[capture] new medium '" << name << "'\n";
-  return lib.addMedium(m);
+  try {
+    return lib.addMedium(m);
+  } catch (const db::Error&) {
+    if (auto again = lib.findMedium(name)) return again->id;  // added by a concurrent import
+    throw;
+  }
 }
 
 cv::Mat readPhoto(const fs::path& file) {
@@ -43,8 +56,22 @@ cv::Mat readPhoto(const fs::path& file) {
 }
 
 void writeImage(const fs::path& out, const cv::Mat& img) {
+  if (out.extension().empty())
+    throw std::runtime_error(out.string() + ": give the file an extension (.png, .jpg or .tif) so the format is known");
   const fs::path tmp = out.string() + ".tmp" + out.extension().string();
-  if (!cv::imwrite(tmp.string(), img)) throw std::runtime_error(out.string() + ": cannot write the image");
+  bool ok = false;
+  try {
+    ok = cv::imwrite(tmp.string(), img);
+  } catch (const cv::Exception& e) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    throw std::runtime_error(out.string() + ": cannot write the image (" + e.err + ")");
+  }
+  if (!ok) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    throw std::runtime_error(out.string() + ": cannot write the image (disk full, or no such folder?)");
+  }
   fs::rename(tmp, out);
 }
 
@@ -64,7 +91,8 @@ void addWholeFrameExemplar(db::Library& lib, std::int64_t medium, std::int64_t c
 
 std::string stemOf(const std::string& name, std::int64_t capture) {
   const std::string s = fs::path(name).stem().string();
-  return s.empty() ? "capture-" + std::to_string(capture) : s;
+  // A camera's file name may be anything: exemplar names are single path components.
+  return s.empty() || !db::nameProblem(s).empty() ? "capture-" + std::to_string(capture) : s;
 }
 
 }  // namespace
@@ -91,7 +119,7 @@ int main(int argc, char** argv) {
   cap->add_option("--medium", medium, "medium name (created if missing)")->required();
   cap->add_option("--role", role, "what the photos show: shape, smear or smudge")
       ->check(CLI::IsMember({"shape", "smear", "smudge"}));
-  cap->add_option("--count", count, "number of photos in the series")->check(CLI::PositiveNumber);
+  cap->add_option("--count", count, "number of photos in the series (1..10000)")->check(CLI::Range(1, 10000));
   cap->add_option("--interval", interval, "seconds between photos")->check(CLI::NonNegativeNumber);
   cap->add_option("--set", sets, "camera property before shooting, NAME=VALUE (e.g. iso=200)");
   cap->add_option("--calibration", calibration_id, "calibration id to reference from each capture");
@@ -214,6 +242,7 @@ int main(int argc, char** argv) {
       db::Library lib = openOrCreate(lib_file);
       const std::int64_t mid = mediumId(lib, medium);
       const db::Role r = db::roleFromString(role);
+      int photo_failures = 0;
       for (int i = 0; i < count; ++i) {
         if (i > 0) std::this_thread::sleep_for(std::chrono::duration<double>(interval));
         rc::Photo photo;
@@ -228,14 +257,26 @@ int main(int argc, char** argv) {
           }
         }
         // One transaction per photo: the capture and its exemplar land together or not at all.
+        // A bad photo (cut short, undecodable) is reported and the series goes on.
         rc::ImportOutcome o;
-        lib.transaction([&] {
-          o = rc::storePhoto(lib, mid, photo);
-          if (o.status != rc::ImportOutcome::Status::Imported) return;
-          if (calibration_id) lib.setCaptureCalibration(*o.capture_id, calibration_id);
-          if (!no_exemplar) addWholeFrameExemplar(lib, mid, *o.capture_id, r, stemOf(photo.original_name, *o.capture_id));
-        });
+        try {
+          lib.transaction([&] {
+            o = rc::storePhoto(lib, mid, photo);
+            if (o.status != rc::ImportOutcome::Status::Imported) return;
+            if (calibration_id) lib.setCaptureCalibration(*o.capture_id, calibration_id);
+            if (!no_exemplar) addWholeFrameExemplar(lib, mid, *o.capture_id, r, stemOf(photo.original_name, *o.capture_id));
+          });
+        } catch (const rc::ImportError& e) {
+          ++photo_failures;
+          std::cerr << "[" << (i + 1) << "/" << count << "] not stored: " << e.what()
+                    << " (the camera's file is unchanged; the series goes on)\n";
+          continue;
+        }
         std::cout << "[" << (i + 1) << "/" << count << "] " << o.message << "\n";
+      }
+      if (photo_failures) {
+        std::cerr << "rb-capture: " << photo_failures << " of " << count << " photos could not be stored\n";
+        return 1;
       }
       return 0;
     }
@@ -248,21 +289,46 @@ int main(int argc, char** argv) {
       if (!quiet)
         opt.progress = [](int done, int total, const fs::path& f) { rc::drawProgressBar(std::cerr, done, total, f.filename().string()); };
       const bool with_role = imp->count("--role") > 0;
-      int imported = 0, dup = 0, failed = 0;
-      for (const auto& o : rc::importFiles(lib, mid, paths, opt)) {
+      // Each photo is committed with its calibration reference and its whole-frame exemplar in
+      // one transaction: a kill between them cannot leave a capture without its exemplar.
+      fs::path current;
+      if (with_role) opt.exemplar_role = role;
+      opt.with_capture = [&](std::int64_t capture) {
+        if (calibration_id) lib.setCaptureCalibration(capture, calibration_id);
+        if (with_role) addWholeFrameExemplar(lib, mid, capture, db::roleFromString(role), stemOf(current.string(), capture));
+      };
+      int imported = 0, dup = 0, failed = 0, repaired = 0;
+      const auto files = rc::expandImportPaths(paths);
+      for (std::size_t i = 0; i < files.size(); ++i) {
+        current = files[i];
+        rc::ImportOutcome o = rc::importFile(lib, mid, files[i], opt);
         if (o.status == rc::ImportOutcome::Status::Imported) {
           ++imported;
-          if (calibration_id) lib.setCaptureCalibration(*o.capture_id, calibration_id);
-          if (with_role)
-            addWholeFrameExemplar(lib, mid, *o.capture_id, db::roleFromString(role), stemOf(o.file.string(), *o.capture_id));
         } else if (o.status == rc::ImportOutcome::Status::Duplicate) {
           ++dup;
+          // A capture an older, killed import stored without the exemplar --role asked for.
+          // Looked up and added in one transaction: a concurrent import may be adding it too.
+          if (with_role && o.capture_id) {
+            bool added = false;
+            lib.transaction([&] {
+              if (!lib.exemplarIdsOfCapture(*o.capture_id).empty()) return;
+              addWholeFrameExemplar(lib, mid, *o.capture_id, db::roleFromString(role), stemOf(files[i].string(), *o.capture_id));
+              added = true;
+            });
+            if (added) {
+              o.message += "; added its missing " + role + " exemplar";
+              ++repaired;
+            }
+          }
         } else {
           ++failed;
         }
+        if (opt.progress) opt.progress(static_cast<int>(i + 1), static_cast<int>(files.size()), files[i]);
         (o.status == rc::ImportOutcome::Status::Failed ? std::cerr : std::cout) << o.message << "\n";
       }
-      std::cout << imported << " imported, " << dup << " duplicates skipped, " << failed << " failed\n";
+      std::cout << imported << " imported, " << dup << " duplicates skipped, " << failed << " failed";
+      if (repaired) std::cout << ", " << repaired << " missing exemplars added";
+      std::cout << "\n";
       return failed ? 1 : 0;
     }
     if (*cal) {

@@ -138,6 +138,7 @@ cv::Mat decodeImage(const std::vector<std::uint8_t>& bytes, const BlobLimits& li
   checkImageHeader(bytes, limits, what, &h);
   if (h.format == "jpeg" && !hasJpegEnd(bytes))
     throw Error(what + ": jpeg is truncated (no end-of-image marker)");
+  checkDecodeWork(bytes, limits, what);
   cv::Mat img;
   try {
     img = cv::imdecode(bytes, flags);
@@ -157,6 +158,133 @@ cv::Mat decodeImage(const std::vector<std::uint8_t>& bytes, const BlobLimits& li
 cv::Mat decodeImage(const std::vector<std::uint8_t>& bytes, const BlobLimits& limits,
                     const std::string& what) {
   return decodeImage(bytes, limits, what, cv::IMREAD_UNCHANGED);
+}
+
+}  // namespace realbrush::db
+
+// --- decode work ------------------------------------------------------------------------------
+
+#include <csetjmp>
+#include <cstdio>
+
+#include <jpeglib.h>
+
+namespace realbrush::db {
+
+namespace {
+
+struct JpegGuard {
+  jpeg_error_mgr mgr{};
+  std::jmp_buf jump{};
+  std::string first_warning;
+  char message[JMSG_LENGTH_MAX] = {};
+};
+
+void jpegErrorExit(j_common_ptr c) {
+  auto* g = reinterpret_cast<JpegGuard*>(c->err);
+  (*c->err->format_message)(c, g->message);
+  std::longjmp(g->jump, 1);
+}
+
+void jpegEmit(j_common_ptr c, int level) {
+  auto* g = reinterpret_cast<JpegGuard*>(c->err);
+  if (level < 0 && g->first_warning.empty()) {
+    char buf[JMSG_LENGTH_MAX];
+    (*c->err->format_message)(c, buf);
+    g->first_warning = buf;
+  }
+}
+
+/// Decodes the JPEG at 1/8 scale (every entropy-coded byte is still read) and fails on any
+/// libjpeg warning: premature end of data, corrupt data, extraneous bytes.
+void verifyJpeg(const std::vector<std::uint8_t>& b, const std::string& what) {
+  jpeg_decompress_struct d{};
+  JpegGuard g;
+  d.err = jpeg_std_error(&g.mgr);
+  g.mgr.error_exit = jpegErrorExit;
+  g.mgr.emit_message = jpegEmit;
+  if (setjmp(g.jump)) {
+    jpeg_destroy_decompress(&d);
+    throw Error(what + ": jpeg does not decode (libjpeg: " + std::string(g.message) + ")");
+  }
+  jpeg_create_decompress(&d);
+  jpeg_mem_src(&d, b.data(), static_cast<unsigned long>(b.size()));
+  jpeg_read_header(&d, TRUE);
+  d.scale_num = 1;
+  d.scale_denom = 8;
+  d.dct_method = JDCT_IFAST;
+  jpeg_start_decompress(&d);
+  std::vector<JSAMPLE> row(static_cast<std::size_t>(d.output_width) * static_cast<std::size_t>(d.output_components));
+  JSAMPROW rows[1] = {row.data()};
+  while (d.output_scanline < d.output_height) jpeg_read_scanlines(&d, rows, 1);
+  jpeg_finish_decompress(&d);
+  jpeg_destroy_decompress(&d);
+  if (!g.first_warning.empty())
+    throw Error(what + ": jpeg is truncated or corrupt (libjpeg: " + g.first_warning + ")");
+}
+
+std::uint32_t be32at(const std::vector<std::uint8_t>& b, std::size_t o) {
+  return (std::uint32_t{b[o]} << 24) | (std::uint32_t{b[o + 1]} << 16) | (std::uint32_t{b[o + 2]} << 8) | b[o + 3];
+}
+
+}  // namespace
+
+void checkDecodeWork(const std::vector<std::uint8_t>& b, const BlobLimits& limits, const std::string& what) {
+  ImageHeader h;
+  checkImageHeader(b, limits, what, &h);
+  const std::int64_t pixels = std::int64_t{h.width} * h.height;
+  std::int64_t channels = 3, sample_bytes = 1;
+  auto over = [&](std::int64_t v, std::int64_t cap, const std::string& of) {
+    if (v > cap)
+      throw Error(what + ": " + h.format + " " + std::to_string(h.width) + "x" + std::to_string(h.height) + " " + of +
+                  " (" + std::to_string(v) + "), over the limit of " + std::to_string(cap));
+  };
+  if (h.format == "png" && b.size() >= 26) {
+    const int depth = b[24], type = b[25];
+    channels = type == 0 ? 1 : type == 4 ? 2 : type == 6 ? 4 : 3;
+    sample_bytes = depth == 16 ? 2 : 1;
+  } else if (h.format == "jpeg") {
+    // Scans: FF DA only occurs as a marker (entropy data stuffs FF as FF 00).
+    int scans = 0;
+    for (std::size_t i = 0; i + 1 < b.size(); ++i)
+      if (b[i] == 0xFF && b[i + 1] == 0xDA) ++scans;
+    over(scans, limits.max_jpeg_scans, "has scans");
+    over(pixels * std::max(scans, 1) / 8, limits.max_decoded_bytes, "pixels x scans / 8");
+    over(pixels / static_cast<std::int64_t>(b.size()), limits.max_pixels_per_byte,
+         "claims pixels per byte of file (" + std::to_string(b.size()) + " bytes)");
+    if (scans > 1) channels = 3 * 2;  // progressive: libjpeg keeps every coefficient (2 bytes)
+  } else if (h.format == "tiff" && b.size() >= 8) {
+    const bool le = b[0] == 'I';
+    auto u16 = [&](std::size_t o) -> std::uint32_t { return le ? (b[o] | (b[o + 1] << 8)) : ((b[o] << 8) | b[o + 1]); };
+    auto u32 = [&](std::size_t o) -> std::uint32_t {
+      return le ? (std::uint32_t{b[o]} | (std::uint32_t{b[o + 1]} << 8) | (std::uint32_t{b[o + 2]} << 16) |
+                   (std::uint32_t{b[o + 3]} << 24))
+                : be32at(b, o);
+    };
+    const std::uint64_t ifd = u32(4);
+    std::int64_t tw = 0, tl = 0, rows = 0, spp = 1, bps = 8;
+    if (ifd + 2 <= b.size()) {
+      const std::uint32_t n = u16(ifd);
+      for (std::uint32_t k = 0; k < n; ++k) {
+        const std::uint64_t e = ifd + 2 + 12ull * k;
+        if (e + 12 > b.size()) break;
+        const std::uint32_t tag = u16(e), type = u16(e + 2), count = u32(e + 4);
+        const std::int64_t v = type == 3 ? u16(e + 8) : type == 4 ? u32(e + 8) : 0;
+        if (tag == 322) tw = v;
+        if (tag == 323) tl = v;
+        if (tag == 278) rows = v;
+        if (tag == 277) spp = std::max<std::int64_t>(v, 1);
+        if (tag == 258 && count == 1) bps = std::max<std::int64_t>(v, 1);
+      }
+    }
+    channels = spp;
+    sample_bytes = bps > 8 ? 2 : 1;
+    const std::int64_t px = spp * sample_bytes;
+    if (tw > 0 || tl > 0) over(tw * tl * px, limits.max_tile_bytes, "has tiles of " + std::to_string(tw) + "x" + std::to_string(tl) + " bytes");
+    if (rows > 0) over(std::min<std::int64_t>(rows, h.height) * h.width * px, limits.max_tile_bytes, "has strips of bytes");
+  }
+  over(pixels * std::max<std::int64_t>(channels, 3) * sample_bytes, limits.max_decoded_bytes, "decodes to bytes");
+  if (h.format == "jpeg") verifyJpeg(b, what);
 }
 
 }  // namespace realbrush::db

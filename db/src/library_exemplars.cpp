@@ -221,6 +221,16 @@ std::vector<Exemplar> Library::exemplars(std::int64_t medium_id, std::optional<R
   return out;
 }
 
+std::vector<std::int64_t> Library::exemplarIdsOfCapture(std::int64_t capture_id) const {
+  auto s = impl_->stmt("SELECT id FROM exemplars WHERE capture_id = ? OR id IN "
+                       "(SELECT exemplar_id FROM annotations WHERE before_capture_id = ?) ORDER BY id",
+                       "exemplars of capture " + std::to_string(capture_id));
+  s.bind(1, capture_id).bind(2, capture_id);
+  std::vector<std::int64_t> out;
+  while (s.step()) out.push_back(s.int64(0));
+  return out;
+}
+
 void Library::updateAnnotation(std::int64_t exemplar_id, const Annotation& a) {
   std::string what = impl_->exemplarLabel(exemplar_id);
   AnnotationRow row = prepareAnnotation(a, impl_->ctx(what + ": annotation"));

@@ -8,6 +8,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <opencv2/imgcodecs.hpp>
+
 #include "helpers.hpp"
 #include "realbrush/db/library.hpp"
 
@@ -229,4 +231,78 @@ TEST(Hardening, CreateRemovesCreationFilesOfKilledProcesses) {
   EXPECT_FALSE(std::filesystem::exists(stale));
   EXPECT_FALSE(std::filesystem::exists(stale.string() + "-wal"));
   EXPECT_TRUE(std::filesystem::exists(live));
+}
+
+// --- image bombs: decode work checked from the header, before anything is allocated ---------
+
+namespace {
+std::vector<std::uint8_t> jpegOf(int w, int h, std::uint64_t seed, bool progressive = false) {
+  std::vector<std::uint8_t> out;
+  std::vector<int> params{cv::IMWRITE_JPEG_QUALITY, 90};
+  if (progressive) params.insert(params.end(), {cv::IMWRITE_JPEG_PROGRESSIVE, 1});
+  cv::imencode(".jpg", rbtest::noiseImage(w, h, CV_8UC3, seed), out, params);
+  return out;
+}
+/// Sets the SOF frame header's dimensions (a header claiming more than the data holds).
+void setJpegSize(std::vector<std::uint8_t>& b, int w, int h) {
+  for (std::size_t i = 2; i + 9 < b.size(); ++i)
+    if (b[i] == 0xFF && (b[i + 1] == 0xC0 || b[i + 1] == 0xC2)) {
+      b[i + 5] = static_cast<std::uint8_t>(h >> 8), b[i + 6] = static_cast<std::uint8_t>(h & 255);
+      b[i + 7] = static_cast<std::uint8_t>(w >> 8), b[i + 8] = static_cast<std::uint8_t>(w & 255);
+      return;
+    }
+}
+void put16le(std::vector<std::uint8_t>& b, std::uint32_t v) { b.push_back(v & 255), b.push_back((v >> 8) & 255); }
+void put32le(std::vector<std::uint8_t>& b, std::uint32_t v) { put16le(b, v & 0xffff), put16le(b, v >> 16); }
+}  // namespace
+
+TEST(Hardening, JpegClaimingFarMorePixelsThanItsBytesHoldIsRefused) {
+  auto b = jpegOf(16, 16, 1);
+  setJpegSize(b, 16000, 7500);
+  ASSERT_LT(b.size(), 2000u);
+  const std::string msg = errorOf([&] { decodeImage(b, BlobLimits{}, "capture 3 'bomb.jpg'"); });
+  EXPECT_HAS(msg, "capture 3 'bomb.jpg': jpeg 16000x7500 claims pixels per byte of file");
+  EXPECT_HAS(msg, "over the limit of 4096");
+}
+
+TEST(Hardening, JpegWithTooManyScansIsRefused) {
+  auto b = jpegOf(64, 64, 2, true);
+  // 100 more start-of-scan markers (as a progressive file of thousands of scans has), in a COM segment.
+  std::vector<std::uint8_t> com{0xFF, 0xFE, 0x00, 0x00};
+  for (int i = 0; i < 100; ++i) com.insert(com.end(), {0xFF, 0xDA});
+  com[2] = static_cast<std::uint8_t>((com.size() - 2) >> 8), com[3] = static_cast<std::uint8_t>((com.size() - 2) & 255);
+  b.insert(b.begin() + 2, com.begin(), com.end());
+  EXPECT_HAS(errorOf([&] { checkDecodeWork(b, BlobLimits{}, "x.jpg"); }), "has scans");
+  EXPECT_NO_THROW(checkDecodeWork(jpegOf(64, 64, 2, true), BlobLimits{}, "ok.jpg"));  // an ordinary progressive file
+}
+
+TEST(Hardening, TruncatedJpegWithAnEndMarkerAppendedIsRefused) {
+  auto b = jpegOf(256, 256, 3);
+  ASSERT_NO_THROW(decodeImage(b, BlobLimits{}, "whole.jpg"));
+  b.resize(b.size() * 6 / 10);
+  b.insert(b.end(), {0xFF, 0xD9});
+  EXPECT_HAS(errorOf([&] { decodeImage(b, BlobLimits{}, "cut.jpg"); }), "cut.jpg: jpeg is truncated or corrupt (libjpeg:");
+}
+
+TEST(Hardening, TiffWithAHugeTileIsRefused) {
+  std::vector<std::uint8_t> b{'I', 'I', 42, 0};
+  put32le(b, 8);
+  const std::vector<std::pair<int, std::uint32_t>> tags{{256, 100}, {257, 100}, {258, 8}, {277, 3}, {322, 16384}, {323, 16384}};
+  put16le(b, static_cast<std::uint32_t>(tags.size()));
+  for (const auto& [tag, v] : tags) {
+    put16le(b, static_cast<std::uint32_t>(tag));
+    put16le(b, 4);  // LONG
+    put32le(b, 1);
+    put32le(b, v);
+  }
+  put32le(b, 0);
+  EXPECT_HAS(errorOf([&] { checkDecodeWork(b, BlobLimits{}, "tile.tif"); }), "tile.tif: tiff 100x100 has tiles of 16384x16384");
+}
+
+TEST(Hardening, SixteenBitPngDecodingPastTheByteLimitIsRefused) {
+  std::vector<std::uint8_t> b{0x89, 'P', 'N', 'G', 0x0D, 0x0A, 0x1A, 0x0A, 0, 0, 0, 13, 'I', 'H', 'D', 'R'};
+  for (std::uint32_t v : {16384u, 7300u})
+    for (int s = 24; s >= 0; s -= 8) b.push_back(static_cast<std::uint8_t>(v >> s));
+  b.insert(b.end(), {16, 2, 0, 0, 0, 0, 0, 0, 0});
+  EXPECT_HAS(errorOf([&] { checkDecodeWork(b, BlobLimits{}, "deep.png"); }), "deep.png: png 16384x7300 decodes to bytes (717619200)");
 }

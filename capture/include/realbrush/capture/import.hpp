@@ -74,6 +74,12 @@ struct ImportOptions {
   Polarity polarity = Polarity::Auto;
   /// Called after each file: done (1-based), total, the file.
   std::function<void(int, int, const std::filesystem::path&)> progress;
+  /// Run inside the transaction that adds each new capture (its whole-frame exemplar, its
+  /// calibration): the photo and what it asked for are committed together or not at all.
+  std::function<void(std::int64_t capture_id)> with_capture;
+  /// Recorded in each new capture's metadata as "exemplar_role" (rb-media check then finds a
+  /// capture left without the exemplar it was imported for).
+  std::string exemplar_role;
 };
 
 struct ImportOutcome {
@@ -100,6 +106,9 @@ std::vector<ImportOutcome> importFiles(db::Library& lib, std::int64_t medium_id,
 /// (header EXIF plus the device's properties). Throws ImportError for an undecodable photo.
 ImportOutcome storePhoto(db::Library& lib, std::int64_t medium_id, const Photo& photo,
                          const DecodeLimits& limits = {}, Polarity polarity = Polarity::Auto);
+/// The same with every import option (with_capture runs in the capture's transaction). A
+/// photo another process stored a moment before is a Duplicate, not a failure.
+ImportOutcome storePhoto(db::Library& lib, std::int64_t medium_id, const Photo& photo, const ImportOptions& options);
 
 /// "[#####.....]  12/40  name" on one line, redrawn in place (for stderr).
 void drawProgressBar(std::ostream& out, int done, int total, const std::string& label);

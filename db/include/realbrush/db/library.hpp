@@ -33,6 +33,11 @@ struct BlobLimits {
   std::int64_t max_blob_bytes = 256ll << 20;  ///< any single blob
   int max_image_side = 16384;                 ///< width or height of a decoded image
   std::int64_t max_image_pixels = 120'000'000;
+  /// Decode work, checked from the header before decoding (a small file may ask for a lot):
+  std::int64_t max_decoded_bytes = 512ll << 20;  ///< pixels x channels x bytes per sample
+  int max_jpeg_scans = 64;                       ///< progressive JPEG scans (libjpeg decodes each)
+  std::int64_t max_pixels_per_byte = 4096;       ///< JPEG: a blank 12 Mpx page is ~250 px/byte
+  std::int64_t max_tile_bytes = 64ll << 20;      ///< one TIFF tile or strip, decoded
 };
 
 enum class OpenMode { ReadWrite, ReadOnly };
@@ -127,6 +132,8 @@ class Library {
   std::optional<Exemplar> findExemplar(std::int64_t medium_id, const std::string& name) const;
   std::vector<Exemplar> exemplars(std::int64_t medium_id,
                                   std::optional<Role> role = std::nullopt) const;
+  /// Ids of the exemplars made from this capture (cheap: reads no annotation).
+  std::vector<std::int64_t> exemplarIdsOfCapture(std::int64_t capture_id) const;
   /// Replaces the exemplar's marks, in one transaction with: its derived data is dropped and
   /// its state goes back to annotated (it is extracted again from the new marks).
   void updateAnnotation(std::int64_t exemplar_id, const Annotation& a);
@@ -172,6 +179,11 @@ std::vector<std::uint8_t> encodePng(const cv::Mat& image);
 /// Reads a PNG/JPEG/TIFF header's width and height without decoding; nullopt if unknown.
 struct ImageHeader { int width = 0; int height = 0; std::string format; };
 std::optional<ImageHeader> peekImageHeader(const std::vector<std::uint8_t>& bytes);
+/// Checks the decode work the header asks for (BlobLimits: decoded bytes, JPEG scans and
+/// pixels per file byte, TIFF tile size) and, for a JPEG, that libjpeg reads its whole entropy
+/// data without a warning (a JPEG cut short with an end marker appended decodes grey without an
+/// error otherwise). Throws Error naming `what`. decodeImage runs it; capture/ runs it on import.
+void checkDecodeWork(const std::vector<std::uint8_t>& bytes, const BlobLimits& limits, const std::string& what);
 /// Checks size and header against limits, then decodes (IMREAD_UNCHANGED). `what` names the
 /// record in error messages.
 cv::Mat decodeImage(const std::vector<std::uint8_t>& bytes, const BlobLimits& limits,
