@@ -55,6 +55,8 @@ struct IndexedExemplar {
   /// raggedness (a query with explicit widths keeps only the raggedness, rib / course).
   std::vector<float> course_left, course_right;
   float median_rib_width = 1;  ///< px, |l - x| + |r - x|
+  /// Per sample: 1 where the ribs fold next to it (matching pays SynthesisParams::fold_cost).
+  std::vector<float> folded;
 };
 
 struct KdTree;  // nanoflann, in library_index.cpp

@@ -11,6 +11,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "../geometry/internal.hpp"
 #include "index_data.hpp"
 #include "realbrush/db/library.hpp"
 #include "realbrush/runtime/exemplar_data.hpp"
@@ -340,6 +341,23 @@ IndexedExemplar prepareFromImages(std::int64_t id, const std::string& name, cons
     if (x.summary.median_width > 600.f) throw GeometryError("median width over 600 px");
     x.samples.ref_width = x.summary.median_width;
   }
+  // Where the ribs fold (a rib crosses its neighbour, or the outline runs backwards: a spine
+  // along an edge, a hook, a turn tighter than the ribs are long), the grid maps one photo
+  // area twice and the piece paints it twisted. Matching avoids those samples.
+  x.folded.assign(static_cast<std::size_t>(n), 0.f);
+  for (int k = 0; k + 1 < n; ++k) {
+    const Sample& a = x.samples.t[k];
+    const Sample& b = x.samples.t[k + 1];
+    const cv::Point2f dir = b.x - a.x;
+    bool fold = false;
+    for (const bool left : {true, false}) {
+      const cv::Point2f A = a.x + ((left ? a.l : a.r) - a.x) * kVMargin;
+      const cv::Point2f B = b.x + ((left ? b.l : b.r) - b.x) * kVMargin;
+      fold |= segmentsCross(a.x, A, b.x, B) || (B - A).dot(dir) < 0.f;
+    }
+    if (fold) x.folded[k] = x.folded[k + 1] = 1.f;
+  }
+  x.summary.folded_samples = static_cast<int>(std::count(x.folded.begin(), x.folded.end(), 1.f));
   x.summary.samples = n;
   return x;
 }

@@ -89,7 +89,8 @@ nlohmann::json PaintReport::traceJson(bool naive) const {
                       {"exemplar_id", t.exemplar_id},
                       {"query_samples", {t.query_first, t.query_last}},
                       {"exemplar_samples", {t.exemplar_first, t.exemplar_last}},
-                      {"scale", t.scale}});
+                      {"scale", t.scale},
+                      {"mirrored", t.mirrored}});
     }
     strokes_j.push_back({{"index", s.index},
                          {"medium", s.medium},

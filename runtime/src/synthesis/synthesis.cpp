@@ -158,6 +158,8 @@ struct Segment {
   float ex_first = 0;       // exemplar sample at `first`
   float step = 1;           // exemplar samples per query sample
   float scale = 1;          // query px per exemplar px
+  bool mirror = false;      // used mirrored across its spine: v -> -v, left and right ribs swapped
+  float vOf(float v) const { return mirror ? -v : v; }
   // Cross-dissolve at the left and right joins: centre and half-width in query samples.
   float left_p = -1e9f, left_h = 0, right_p = 1e9f, right_h = 0;
   // Seam merge: per v row, the query sample where the join's seam runs (empty: dissolve).
@@ -197,33 +199,48 @@ float dist2(const Feature& a, const Feature& b) {
   for (int i = 0; i < detail::kFeatureDims; ++i) s += sq(a[i] - b[i]);
   return s;
 }
-float appearanceJump(const std::vector<float>& a, const std::vector<float>& b) {
+// Across-profile difference of two samples, each read mirrored (bins reversed) if so used.
+float appearanceJump(const std::vector<float>& a, bool ma, const std::vector<float>& b, bool mb) {
+  const std::size_t n = a.size();
   float s = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) s += sq(a[i] - b[i]);
+  for (std::size_t i = 0; i < n; ++i) s += sq(a[ma ? n - 1 - i : i] - b[mb ? n - 1 - i : i]);
   return s;
 }
+// A sample's feature as used mirrored: it turns the other way.
+detail::Feature mirrored(detail::Feature f) {
+  f[0] = -f[0];
+  return f;
+}
 
-// Viterbi over the query samples: each state is an exemplar sample. Staying on the same
-// exemplar at the next sample is free; another move pays switch + appearance jump and is
-// allowed only after min_piece samples. The first sample must be an exemplar's start and
-// the last an exemplar's end, so the stroke's ends are photographed ends. Each state
-// remembers its path's pieces, so repeating a range already used costs reuse_cost a sample.
+// Viterbi over the query samples: each state is an exemplar sample, used as photographed or
+// mirrored across its spine (when params.mirror_pieces). Staying on the same exemplar at the
+// next sample is free; another move pays switch + appearance jump and is allowed only after
+// min_piece samples. The first sample must be an exemplar's start and the last an exemplar's
+// end, so the stroke's ends are photographed ends. Each state remembers its path's pieces, so
+// repeating a range already used costs reuse_cost a sample (half that when the range was
+// used the other way round: a mirrored copy is less plain to see, but still a copy).
 std::vector<Segment> matchPiecewise(const IndexData& d, const Samples& q, const SynthesisParams& p,
                                     std::uint64_t seed, double& total_cost) {
   const int N = static_cast<int>(q.t.size());
   const int E = static_cast<int>(d.exemplars.size());
+  const int M = p.mirror_pieces ? 2 : 1;  // orientations
   SplitMix rng{seed * 0x2545F4914F6CDD1Dull + 0x1234567ull};
-  std::vector<float> bias(static_cast<std::size_t>(E));
-  for (float& b : bias) b = static_cast<float>(rng.uniform()) * p.variety;
+  std::vector<float> bias(static_cast<std::size_t>(2 * E), 0.f);
+  // A mirrored piece costs a little more than the same piece as photographed: mirroring is
+  // for fresh material where the photographed one is used up, not a coin toss.
+  for (int e = 0; e < E; ++e) {
+    bias[2 * e] = static_cast<float>(rng.uniform()) * p.variety;
+    bias[2 * e + 1] = bias[2 * e] + p.mirror_cost;
+  }
   const int min_piece = std::clamp(N / 2 - 1, 1, std::max(1, p.min_piece));
   constexpr int kEndSlack = 1;  // samples an end state may sit from the exemplar's very end
 
   struct Piece {
-    int e, i_start, parent, parent_end;
+    int e, m, i_start, parent, parent_end;
   };
   std::vector<Piece> pieces;
   struct State {
-    int e, i;
+    int e, m, i;
     float cost;
     int back, run, piece;
   };
@@ -232,90 +249,117 @@ std::vector<Segment> matchPiecewise(const IndexData& d, const Samples& q, const 
   std::vector<float> d2;
   const int K = std::max(1, std::min<int>(p.candidates, static_cast<int>(d.points.size())));
   const auto nsamples = [&](int e) { return d.exemplars[e].summary.samples; };
-  // Whether (e, i) lies in (or next to) a range that the path through piece `piece`,
-  // now at sample `end` of it, already used; `current` includes that piece itself.
-  const auto used = [&](int piece, int end, int e, int i, bool current) {
+  // The reuse cost of (e, m, i) on the path through piece `piece`, now at sample `end` of
+  // it; `current` includes that piece itself. Same orientation: reuse_cost; mirrored: half.
+  const auto reuse = [&](int piece, int end, int e, int m, int i, bool current) {
+    float c = 0;
     for (int j = piece; j >= 0; end = pieces[j].parent_end, j = pieces[j].parent) {
       if (j == piece && !current) continue;
-      if (pieces[j].e == e && i >= pieces[j].i_start - 1 && i <= end + 1) return true;
+      if (pieces[j].e == e && i >= pieces[j].i_start - 1 && i <= end + 1) {
+        if (pieces[j].m == m) return p.reuse_cost;
+        c = 0.5f * p.reuse_cost;
+      }
     }
-    return false;
+    return c;
   };
   for (int k = 0; k < N; ++k) {
     std::vector<State>& cur = states[k];
     std::unordered_map<std::uint64_t, int> seen;
-    const auto add = [&](int e, int i) {
-      if (i < 0 || i >= nsamples(e)) return;
-      const std::uint64_t key = (std::uint64_t(e) << 32) | std::uint32_t(i);
-      if (seen.emplace(key, static_cast<int>(cur.size())).second) cur.push_back({e, i, 0.f, -1, 0, -1});
+    const auto add = [&](int e, int m, int i) {
+      if (i < 0 || i >= nsamples(e) || m >= M) return;
+      const std::uint64_t key = (std::uint64_t(e) << 33) | (std::uint64_t(m) << 32) | std::uint32_t(i);
+      if (seen.emplace(key, static_cast<int>(cur.size())).second) cur.push_back({e, m, i, 0.f, -1, 0, -1});
     };
     if (k == 0) {
-      for (int e = 0; e < E; ++e) add(e, 0);
+      for (int e = 0; e < E; ++e)
+        for (int m = 0; m < M; ++m) add(e, m, 0);
     } else {
-      d.knn(q.feature[k], K, idx, d2);
-      for (std::uint32_t id : idx) add(d.points[id].first, d.points[id].second);
+      for (int m = 0; m < M; ++m) {
+        // Mirrored candidates (samples whose mirror image has the query's feature), half as
+        // many: they are the fallback when the photographed ones are used up.
+        d.knn(m ? mirrored(q.feature[k]) : q.feature[k], m ? std::max(1, K / 2) : K, idx, d2);
+        for (std::uint32_t id : idx) add(d.points[id].first, m, d.points[id].second);
+      }
       const auto& prev = states[k - 1];
       std::vector<int> order(prev.size());
       for (std::size_t j = 0; j < order.size(); ++j) order[j] = static_cast<int>(j);
       // Continuations: of every state while pieces are young, else of the best.
-      const int M = k < 2 * min_piece + 2 ? static_cast<int>(order.size())
+      const int S = k < 2 * min_piece + 2 ? static_cast<int>(order.size())
                                           : std::min<int>(p.successors, static_cast<int>(order.size()));
-      std::partial_sort(order.begin(), order.begin() + M, order.end(),
+      std::partial_sort(order.begin(), order.begin() + S, order.end(),
                         [&](int a, int b) { return prev[a].cost < prev[b].cost; });
-      for (int j = 0; j < M; ++j)
-        if (std::isfinite(prev[order[j]].cost)) add(prev[order[j]].e, prev[order[j]].i + 1);
+      for (int j = 0; j < S; ++j)
+        if (std::isfinite(prev[order[j]].cost)) add(prev[order[j]].e, prev[order[j]].m, prev[order[j]].i + 1);
       // Near the end, every exemplar's end aligned with the query's.
       if (N - 1 - k <= min_piece + 2)
-        for (int e = 0; e < E; ++e) add(e, nsamples(e) - 1 - (N - 1 - k));
+        for (int e = 0; e < E; ++e)
+          for (int m = 0; m < M; ++m) add(e, m, nsamples(e) - 1 - (N - 1 - k));
     }
-    for (State& s : cur) {
-      const IndexedExemplar& x = d.exemplars[s.e];
-      const float unary = dist2(q.feature[k], x.samples.feature[s.i]) + bias[s.e];
-      if (k == 0) {
-        s.cost = unary;
+    const auto unaryOf = [&](const State& s) {
+      const detail::Feature& f = d.exemplars[s.e].samples.feature[s.i];
+      return dist2(q.feature[k], s.m ? mirrored(f) : f) + bias[2 * s.e + s.m] +
+             p.fold_cost * d.exemplars[s.e].folded[s.i];
+    };
+    if (k == 0) {
+      for (State& s : cur) {
+        s.cost = unaryOf(s);
         s.run = 1;
         s.piece = static_cast<int>(pieces.size());
-        pieces.push_back({s.e, s.i, -1, 0});
-        continue;
+        pieces.push_back({s.e, s.m, s.i, -1, 0});
       }
-      const auto& prev = states[k - 1];
+      continue;
+    }
+    const auto& prev = states[k - 1];
+    // A switch only out of a piece at least min_piece long; only if no state at this sample
+    // can be reached so (a query too twisted for the candidates) is any switch allowed.
+    const auto relax = [&](State& s, int pass) {
+      const IndexedExemplar& x = d.exemplars[s.e];
       float best = std::numeric_limits<float>::infinity();
       int best_j = -1;
       bool best_cont = false;
-      for (int pass = 0; pass < 2 && best_j < 0; ++pass) {
-        for (std::size_t j = 0; j < prev.size(); ++j) {
-          const State& r = prev[j];
-          if (!std::isfinite(r.cost)) continue;
-          float c = r.cost;
-          const bool cont = r.e == s.e && r.i + 1 == s.i;
-          if (!cont) {
-            // A switch only out of a piece long enough (second pass: any, if none is).
-            if (pass == 0 && r.run < min_piece) continue;
-            const IndexedExemplar& rx = d.exemplars[r.e];
-            const int next = std::min(r.i + 1, rx.summary.samples - 1);
-            c += p.switch_cost + p.appearance_weight * appearanceJump(rx.appearance[next], x.appearance[s.i]);
-          }
-          // Reuse only adds: walk the path's pieces only for a move that can still win.
-          if (c < best && used(r.piece, r.i, s.e, s.i, !cont)) c += p.reuse_cost;
-          if (c < best) {
-            best = c;
-            best_j = static_cast<int>(j);
-            best_cont = cont;
-          }
+      for (std::size_t j = 0; j < prev.size(); ++j) {
+        const State& r = prev[j];
+        if (!std::isfinite(r.cost)) continue;
+        float c = r.cost;
+        const bool cont = r.e == s.e && r.m == s.m && r.i + 1 == s.i;
+        if (!cont) {
+          if (pass == 0 && r.run < min_piece) continue;
+          const IndexedExemplar& rx = d.exemplars[r.e];
+          const int next = std::min(r.i + 1, rx.summary.samples - 1);
+          c += p.switch_cost + p.appearance_weight * appearanceJump(rx.appearance[next], r.m, x.appearance[s.i], s.m);
+        }
+        // Reuse only adds: walk the path's pieces only for a move that can still win.
+        if (c < best) c += reuse(r.piece, r.i, s.e, s.m, s.i, !cont);
+        if (c < best) {
+          best = c;
+          best_j = static_cast<int>(j);
+          best_cont = cont;
         }
       }
-      s.cost = unary + best;
+      s.cost = best_j < 0 ? std::numeric_limits<float>::infinity() : unaryOf(s) + best;
       s.back = best_j;
-      if (best_j < 0) continue;
+      s.run = 0;
+      s.piece = -1;
+      if (best_j < 0) return false;
       const State& r = prev[best_j];
       if (best_cont) {
         s.run = r.run + 1;
         s.piece = r.piece;
       } else {
         s.run = 1;
-        s.piece = static_cast<int>(pieces.size());
-        pieces.push_back({s.e, s.i, r.piece, r.i});
+        s.piece = -2 - best_j;  // a new piece, made below once the sample is settled
       }
+      return true;
+    };
+    bool any = false;
+    for (State& s : cur) any |= relax(s, 0);
+    if (!any)
+      for (State& s : cur) relax(s, 1);
+    for (State& s : cur) {
+      if (s.piece > -2) continue;
+      const State& r = prev[static_cast<std::size_t>(-2 - s.piece)];
+      s.piece = static_cast<int>(pieces.size());
+      pieces.push_back({s.e, s.m, s.i, r.piece, r.i});
     }
   }
   // The best end state: an exemplar's end, after a piece long enough when one is.
@@ -332,23 +376,27 @@ std::vector<Segment> matchPiecewise(const IndexData& d, const Samples& q, const 
   }
   if (j < 0) throw GeometryError("no exemplar piece fits the stroke");
   total_cost = states[N - 1][j].cost;
-  std::vector<std::pair<int, int>> path(static_cast<std::size_t>(N));
+  struct At {
+    int e, m, i;
+  };
+  std::vector<At> path(static_cast<std::size_t>(N));
   for (int k = N - 1; k >= 0; --k) {
     const State& s = states[k][j];
-    path[k] = {s.e, s.i};
+    path[k] = {s.e, s.m, s.i};
     j = s.back;
   }
   std::vector<Segment> segs;
   for (int k = 0; k < N; ++k) {
-    if (!segs.empty() && segs.back().exemplar == path[k].first &&
-        std::lround(segs.back().ex_first) + (k - segs.back().first) == path[k].second) {
+    if (!segs.empty() && segs.back().exemplar == path[k].e && segs.back().mirror == (path[k].m != 0) &&
+        std::lround(segs.back().ex_first) + (k - segs.back().first) == path[k].i) {
       segs.back().last = k;
       continue;
     }
     Segment s;
-    s.exemplar = path[k].first;
+    s.exemplar = path[k].e;
+    s.mirror = path[k].m != 0;
     s.first = s.last = k;
-    s.ex_first = static_cast<float>(path[k].second);
+    s.ex_first = static_cast<float>(path[k].i);
     segs.push_back(s);
   }
   return segs;
@@ -375,7 +423,7 @@ std::vector<Segment> matchNaive(const IndexData& d, int N, std::uint64_t seed) {
 
 // A dab: one whole exemplar, among the three stubbiest (seeded): its start and its end
 // pressed a little, its body pressed along to fit between them, scaled to the brush across.
-std::vector<Segment> matchDab(const IndexData& d, int N, std::uint64_t seed) {
+std::vector<Segment> matchDab(const IndexData& d, int N, std::uint64_t seed, bool mirror_ok) {
   std::vector<int> order(d.exemplars.size());
   for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
   const auto aspect = [&](int e) { return d.exemplars[e].summary.length / d.exemplars[e].summary.median_width; };
@@ -384,6 +432,7 @@ std::vector<Segment> matchDab(const IndexData& d, int N, std::uint64_t seed) {
   const int e = order[static_cast<std::size_t>(rng.next() % std::min<std::size_t>(3, order.size()))];
   Segment s;
   s.exemplar = e;
+  s.mirror = mirror_ok && (rng.next() & 1) != 0;
   s.first = 0;
   s.last = N - 1;
   const int n = d.exemplars[e].summary.samples;
@@ -470,17 +519,20 @@ Samples ribsFromPieces(const IndexData& d, const Samples& q, std::vector<Segment
       if (w <= 0.f) continue;
       const IndexedExemplar& x = d.exemplars[s.exemplar];
       const float ie = s.exemplarAt(float(k));
+      // A mirrored piece's left side is the exemplar's right.
+      const auto& rib_l = s.mirror ? x.rib_right : x.rib_left;
+      const auto& rib_r = s.mirror ? x.rib_left : x.rib_right;
       if (explicit_widths) {
         // The query's own width profile, with the piece's raggedness on it.
         const float hq = 0.5f * course[k] / d.paint_fraction;
-        wl += w * hq * lerpAt(x.rib_left, ie) / lerpAt(x.course_left, ie);
-        wr += w * hq * lerpAt(x.rib_right, ie) / lerpAt(x.course_right, ie);
+        wl += w * hq * lerpAt(rib_l, ie) / lerpAt(s.mirror ? x.course_right : x.course_left, ie);
+        wr += w * hq * lerpAt(rib_r, ie) / lerpAt(s.mirror ? x.course_left : x.course_right, ie);
       } else {
         // Across, the piece scales with the query's width over the exemplar's (not the
         // spacings' ratio: a query under 15 px wide has its spacing clamped at 1.5 px).
         const float across = q.ref_width / d.paint_fraction / x.median_rib_width;
-        wl += w * across * lerpAt(x.rib_left, ie);
-        wr += w * across * lerpAt(x.rib_right, ie);
+        wl += w * across * lerpAt(rib_l, ie);
+        wr += w * across * lerpAt(rib_r, ie);
       }
       ws += w;
     }
@@ -527,8 +579,8 @@ void planSeams(const IndexData& d, std::vector<Segment>& segs) {
       const float v = -1.f + 2.f * r / (kRows - 1);
       for (int c = 0; c < cols; ++c) {
         const float k = k0 + (k1 - k0) * c / (cols - 1);
-        const float oa = sampleOpacity(d.exemplars[a.exemplar], a.exemplarAt(k), v);
-        const float ob = sampleOpacity(d.exemplars[b.exemplar], b.exemplarAt(k), v);
+        const float oa = sampleOpacity(d.exemplars[a.exemplar], a.exemplarAt(k), a.vOf(v));
+        const float ob = sampleOpacity(d.exemplars[b.exemplar], b.exemplarAt(k), b.vOf(v));
         cost[r * cols + c] = std::abs(oa - ob);
       }
     }
@@ -664,7 +716,7 @@ struct PieceSampler {
       const Segment& sg = segs[s];
       const float w = segs.size() == 1 ? 1.f : sg.weight(k, v);
       if (w <= 0.f) continue;
-      acc += w * sampleOpacity(d.exemplars[sg.exemplar], sg.exemplarAt(k), v);
+      acc += w * sampleOpacity(d.exemplars[sg.exemplar], sg.exemplarAt(k), sg.vOf(v));
       wsum += w;
     }
     return wsum > 0 ? acc / wsum : 0.f;
@@ -696,7 +748,7 @@ void blendSeamsInGradientDomain(const IndexData& d, const std::vector<Segment>& 
       }
     if (px.size() < 4) continue;
     const auto piece = [&](const Segment& s, int x, int y) {
-      return sampleOpacity(d.exemplars[s.exemplar], s.exemplarAt(k_of.at<float>(y, x)), v_of.at<float>(y, x));
+      return sampleOpacity(d.exemplars[s.exemplar], s.exemplarAt(k_of.at<float>(y, x)), s.vOf(v_of.at<float>(y, x)));
     };
     std::vector<float> oa(px.size()), ob(px.size());
     std::vector<char> own_a(px.size());
@@ -756,7 +808,7 @@ SynthesizedStroke synthesizeStroke(const MediumIndex& index, const StrokeQuery& 
   if (params.naive) {
     segs = matchNaive(d, N, query.seed);
   } else if (path.dab) {
-    segs = matchDab(d, N, query.seed);
+    segs = matchDab(d, N, query.seed, params.mirror_pieces);
   } else {
     segs = matchPiecewise(d, q0, params, query.seed, out.cost);
   }
@@ -766,7 +818,7 @@ SynthesizedStroke synthesizeStroke(const MediumIndex& index, const StrokeQuery& 
   for (const Segment& s : segs) {
     const IndexedExemplar& x = d.exemplars[s.exemplar];
     out.segments.push_back({x.summary.name, x.summary.id, s.first, s.last, s.ex_first,
-                            s.ex_first + (s.last - s.first) * s.step, s.scale});
+                            s.ex_first + (s.last - s.first) * s.step, s.scale, s.mirror});
   }
 
   const float vmax = detail::kVMargin;

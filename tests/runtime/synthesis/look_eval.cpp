@@ -1,5 +1,5 @@
 // rb-look-eval: issue 11's measures on any library, for real scans (scripts/eval-look.sh).
-//   rb-look-eval LIBRARY MEDIUM [--paths FILE.cyn ...] [--out DIR]
+//   rb-look-eval LIBRARY MEDIUM [--paths FILE.cyn ...] [--out DIR] [--verbose] [--no-mirror]
 // Paints the test strokes (straight, S-curve, flick, 3 px drag, tap at 1x, 0.5x, 0.25x of
 // the medium's width) and reports their end taper and end roughness against the medium's
 // exemplars; replays real tablet pen paths (HelpingHand .cyn) and reports the pieces the DP
@@ -80,18 +80,22 @@ void writePng(const cv::Mat& f, const fs::path& p) {
 
 int main(int argc, char** argv) {
   if (argc < 3) {
-    std::fprintf(stderr, "usage: %s LIBRARY MEDIUM [--paths FILE.cyn ...] [--out DIR]\n", argv[0]);
+    std::fprintf(stderr, "usage: %s LIBRARY MEDIUM [--paths FILE.cyn ...] [--out DIR] [--verbose] [--no-mirror]\n", argv[0]);
     return 2;
   }
   try {
     const fs::path lib_file = argv[1];
     const std::string medium = argv[2];
     std::vector<fs::path> paths;
+    bool verbose = false;
+    SynthesisParams params;
     fs::path out = "out/eval-look";
     for (int i = 3; i < argc; ++i) {
       const std::string a = argv[i];
       if (a == "--paths" && i + 1 < argc) paths.push_back(argv[++i]);
       else if (a == "--out" && i + 1 < argc) out = argv[++i];
+      else if (a == "--verbose") verbose = true;
+      else if (a == "--no-mirror") params.mirror_pieces = false;
       else throw std::runtime_error("unknown argument '" + a + "'");
     }
     fs::create_directories(out);
@@ -104,6 +108,10 @@ int main(int argc, char** argv) {
                 "end roughness %.3f\n",
                 lib_file.string().c_str(), medium.c_str(), index.exemplars().size(), index.skipped().size(),
                 index.typicalWidth(), ex.ratio.lo, ex.ratio.hi, ex.min_roughness);
+    for (const ExemplarSummary& e : index.exemplars())
+      if (e.folded_samples > 0)
+        std::printf("  %s: ribs fold at %d of %d samples (matching avoids them)\n", e.name.c_str(), e.folded_samples,
+                    e.samples);
     // Test strokes, laid out in rows of three widths.
     const float w0 = index.typicalWidth();
     cv::Mat sheet(static_cast<int>(w0 * 8.5f), static_cast<int>(w0 * 30), CV_32F, cv::Scalar(1));
@@ -119,7 +127,7 @@ int main(int argc, char** argv) {
         q.pressure = t.pressure;
         q.width = w;
         q.seed = static_cast<std::uint64_t>(seed++);
-        SynthesizedStroke s = synthesizeStroke(index, q, Rgb8(0, 0, 0));
+        SynthesizedStroke s = synthesizeStroke(index, q, Rgb8(0, 0, 0), params);
         const test::StrokeShape sh = test::measure(s, w);
         const test::Range r = ex.ratioAt(0.03 * sh.length / std::max(1.0, sh.mid_width));
         const bool ok = sh.ok && sh.start_ratio >= r.lo - 0.03 && sh.start_ratio <= r.hi + 0.03 &&
@@ -127,6 +135,16 @@ int main(int argc, char** argv) {
                         sh.start_roughness > 0.9 * ex.min_roughness && sh.end_roughness > 0.9 * ex.min_roughness;
         pass += ok;
         ++total;
+        if (verbose) {
+          std::printf("    profile (px from the start):");
+          for (std::size_t i = 0; i < sh.profile.size(); i += std::max<std::size_t>(1, sh.profile.size() / 40))
+            std::printf(" %.0f", sh.profile[i]);
+          std::printf("\n    pieces:");
+          for (const SegmentTrace& g : s.segments)
+            std::printf(" %s%s[%.0f..%.0f]@%d", g.exemplar.c_str(), g.mirrored ? "~" : "", g.exemplar_first,
+                        g.exemplar_last, g.query_first);
+          std::printf("\n");
+        }
         std::printf("  %-9s %.2fx: %s ratio %.2f / %.2f (exemplars %.2f..%.2f), end roughness %.3f / %.3f, %zu pieces\n",
                     t.name.c_str(), f, ok ? "ok  " : "FAIL", sh.start_ratio, sh.end_ratio, r.lo, r.hi,
                     sh.start_roughness, sh.end_roughness, s.segments.size());
@@ -147,7 +165,7 @@ int main(int argc, char** argv) {
       const auto pen = readCyn(p, scale);
       cv::Mat canvas(static_cast<int>(scale), static_cast<int>(scale), CV_32F, cv::Scalar(1));
       std::vector<int> lengths;
-      long samples = 0, repeated = 0;
+      long samples = 0, repeated = 0, mirror_reused = 0;
       int dabs = 0, strokes = 0, failed = 0;
       double ms = 0;
       for (std::size_t i = 0; i < pen.size(); ++i) {
@@ -159,7 +177,7 @@ int main(int argc, char** argv) {
         SynthesizedStroke s;
         try {
           const auto t0 = std::chrono::steady_clock::now();
-          s = synthesizeStroke(index, q, Rgb8(0, 0, 0));
+          s = synthesizeStroke(index, q, Rgb8(0, 0, 0), params);
           ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
         } catch (const std::exception& e) {
           std::printf("  stroke %zu: %s\n", i, e.what());
@@ -167,7 +185,10 @@ int main(int argc, char** argv) {
           continue;
         }
         ++strokes;
-        std::map<std::string, std::vector<std::pair<float, float>>> used;
+        // Ranges used, per exemplar and orientation: a range again the same way round is a
+        // repeat; a range used before the other way round (mirrored) is counted apart.
+        std::map<std::pair<std::string, bool>, std::vector<std::pair<float, float>>> used;
+        const long repeated_before = repeated;
         for (const SegmentTrace& g : s.segments) {
           const int len = g.query_last - g.query_first + 1;
           lengths.push_back(len);
@@ -175,21 +196,34 @@ int main(int argc, char** argv) {
           const float step = len > 1 ? (g.exemplar_last - g.exemplar_first) / float(len - 1) : 1.f;
           for (int k = 0; k < len; ++k) {
             const float e = g.exemplar_first + k * step;
-            bool again = false;
-            for (const auto& r : used[g.exemplar]) again |= e >= r.first && e <= r.second;
-            repeated += again;
+            const auto in = [&](bool m) {
+              bool again = false;
+              for (const auto& r : used[{g.exemplar, m}]) again |= e >= r.first && e <= r.second;
+              return again;
+            };
+            const bool same = in(g.mirrored);
+            repeated += same;
+            mirror_reused += !same && in(!g.mirrored);
           }
-          used[g.exemplar].push_back({g.exemplar_first, g.exemplar_last});
+          used[{g.exemplar, g.mirrored}].push_back({g.exemplar_first, g.exemplar_last});
         }
         dabs += s.segments.size() == 1 && s.query_samples < 2 * 10 + 2;
+        if (verbose) {
+          std::printf("  stroke %zu: %d samples, %zu pieces, %ld repeated:", i, s.query_samples, s.segments.size(),
+                      repeated - repeated_before);
+          for (const SegmentTrace& g : s.segments)
+            std::printf(" %s%s[%.0f..%.0f]", g.exemplar.substr(g.exemplar.size() - 2).c_str(), g.mirrored ? "~" : "",
+                        g.exemplar_first, g.exemplar_last);
+          std::printf("\n");
+        }
         composite(canvas, s);
       }
       std::sort(lengths.begin(), lengths.end());
       std::printf("%s: %d strokes painted (%d failed, %d dabs), %zu pieces, median piece %d samples, %.1f%% of samples "
-                  "repeat a range the stroke used, %.1f ms per stroke\n",
+                  "repeat a range the stroke used the same way round (%.1f%% more reuse one mirrored), %.1f ms per stroke\n",
                   p.filename().string().c_str(), strokes, failed, dabs, lengths.size(),
                   lengths.empty() ? 0 : lengths[lengths.size() / 2], samples ? 100.0 * repeated / samples : 0.0,
-                  strokes ? ms / strokes : 0.0);
+                  samples ? 100.0 * mirror_reused / samples : 0.0, strokes ? ms / strokes : 0.0);
       writePng(canvas, out / (medium + "-" + p.stem().string() + ".png"));
     }
     return 0;

@@ -4,6 +4,7 @@
 #include <cstdlib>
 #include <limits>
 #include <set>
+#include <tuple>
 
 #include <nlohmann/json.hpp>
 
@@ -492,4 +493,122 @@ TEST(Synthesis, GradientDomainCompositingSoftensTheStepAtSeams) {
   std::printf("mean opacity step at a join: seam %.4f, seam + gradient domain %.4f (%d joins)\n", s_plain / joins,
               s_poisson / joins, joins);
   EXPECT_LT(s_poisson, s_plain);
+}
+
+namespace {
+// Share of a stroke's samples that repeat an exemplar range it already used; `same_way`
+// counts only ranges used again in the same orientation (mirrored or not).
+double repeatedShare(const SynthesizedStroke& s, bool same_way) {
+  std::vector<std::tuple<std::string, bool, float, float>> used;
+  long n = 0, again = 0;
+  for (const SegmentTrace& g : s.segments) {
+    const int len = g.query_last - g.query_first + 1;
+    for (int k = 0; k < len; ++k) {
+      const float e = g.exemplar_first + (len > 1 ? k * (g.exemplar_last - g.exemplar_first) / (len - 1) : 0.f);
+      bool hit = false;
+      for (const auto& [name, m, lo, hi] : used)
+        hit |= name == g.exemplar && (!same_way || m == g.mirrored) && e >= lo && e <= hi;
+      again += hit;
+      ++n;
+    }
+    used.emplace_back(g.exemplar, g.mirrored, g.exemplar_first, g.exemplar_last);
+  }
+  return n ? double(again) / n : 0.0;
+}
+}  // namespace
+
+TEST(Synthesis, AMirroredPieceIsItsExemplarFlippedAcrossTheSpine) {
+  // One straight exemplar painted on the left of its travel only (the right half is paper).
+  SyntheticStroke s = paintSynthetic("half", line({0, 0}, {300, 0}), taper(301, 30.f), 7);
+  float spine_y = 0;
+  for (const auto& p : s.spine) spine_y += p.y / float(s.spine.size());
+  // Travel is +x, so left of travel (geometry.hpp) is -y in image rows.
+  for (int y = 0; y < s.L.rows; ++y)
+    if (y > spine_y + 1) s.L.row(y).setTo(cv::Scalar(95.f));
+  const MediumIndex half = indexOf({s}, "half");
+  // As photographed when both fit equally (the default), mirrored when that is made cheaper.
+  SynthesisParams prefer_mirrored;
+  prefer_mirrored.mirror_cost = -2.f;
+  int mirrored = 0, plain = 0;
+  for (std::uint64_t seed = 1; seed <= 8; ++seed) {
+    StrokeQuery q = queryOf(line({40, 200}, {340, 200}), seed);
+    q.width = 30.f;
+    const SynthesizedStroke out =
+        synthesizeStroke(half, q, Rgb8(0, 0, 0), seed % 2 ? SynthesisParams{} : prefer_mirrored);
+    // The piece over the middle sample decides the orientation there.
+    const int mid_k = out.query_samples / 2;
+    const SegmentTrace* at_mid = nullptr;
+    for (const auto& g : out.segments)
+      if (g.query_first <= mid_k && mid_k <= g.query_last) at_mid = &g;
+    ASSERT_NE(at_mid, nullptr);
+    // Paint above (left of travel) vs below the query line, about the middle.
+    double above = 0, below = 0;
+    for (int y = 0; y < out.alpha.rows; ++y)
+      for (int x = 0; x < out.alpha.cols; ++x)
+        if (std::abs(x + out.rect.x - 190) < 30) (y + out.rect.y < 200 ? above : below) += out.alpha.at<float>(y, x);
+    EXPECT_EQ(at_mid->mirrored, seed % 2 == 0) << "seed " << seed;
+    if (at_mid->mirrored) {
+      ++mirrored;
+      EXPECT_GT(below, 4 * above) << "seed " << seed;
+    } else {
+      ++plain;
+      EXPECT_GT(above, 4 * below) << "seed " << seed;
+    }
+  }
+  EXPECT_GT(mirrored, 0);
+  EXPECT_GT(plain, 0);
+  // Off, pieces are only used as photographed.
+  SynthesisParams off;
+  off.mirror_pieces = false;
+  for (std::uint64_t seed = 1; seed <= 8; ++seed) {
+    StrokeQuery q = queryOf(line({40, 200}, {340, 200}), seed);
+    q.width = 30.f;
+    for (const auto& g : synthesizeStroke(half, q, Rgb8(0, 0, 0), off).segments) EXPECT_FALSE(g.mirrored);
+  }
+}
+
+TEST(Synthesis, ALongStrokeUsesMirroredPiecesBeforeRepeatingOne) {
+  // Far longer than the twelve exemplars' middles: without mirroring it must repeat.
+  const Polyline p = sCurve({20, 400}, 1500, 60);
+  SynthesisParams off;
+  off.mirror_pieces = false;
+  double with = 0, without = 0;
+  for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+    with += repeatedShare(synthesizeStroke(index(), queryOf(p, seed), Rgb8(0, 0, 0)), true);
+    without += repeatedShare(synthesizeStroke(index(), queryOf(p, seed), Rgb8(0, 0, 0), off), true);
+  }
+  std::printf("repeated the same way round: %.1f%% with mirrored pieces, %.1f%% without\n", 100 * with / 3,
+              100 * without / 3);
+  EXPECT_GT(without, 0.05 * 3) << "the test stroke is not long enough to need repeats";
+  EXPECT_LT(with, 0.5 * without) << with / 3 << " vs " << without / 3;
+}
+
+TEST(Synthesis, EveryPieceIsAtLeastMinPieceSamplesLong) {
+  SynthesisParams p;
+  for (int i = 0; i < 8; ++i) {
+    const Polyline q = i % 2 ? arc({300, 300}, 100.f + 20 * i, 0.2f * i, 0.2f * i + 2.f)
+                             : sCurve({20, 300}, 400.f + 60 * i, 40.f + 5 * i);
+    const SynthesizedStroke s = synthesizeStroke(index(), queryOf(q, 40 + i), Rgb8(0, 0, 0), p);
+    ASSERT_GE(s.query_samples, 2 * p.min_piece + 2);
+    for (const SegmentTrace& g : s.segments)
+      EXPECT_GE(g.query_last - g.query_first + 1, p.min_piece) << "stroke " << i << " piece at " << g.query_first;
+  }
+}
+
+TEST(SynthesisIndex, FoldedRibsAreFound) {
+  std::vector<SyntheticStroke> set = strokes();
+  // Cross two neighbouring ribs of one straight exemplar's middle, as a spine along an edge
+  // or a hook does: the index must see the fold there and nowhere else.
+  SyntheticStroke& s = set[0];
+  const std::size_t mid = s.vec.samples.size() / 2;
+  ASSERT_GE(s.vec.samples.size(), 12u);
+  for (std::size_t i = mid - 3; i <= mid + 3; i += 2) std::swap(s.vec.samples[i].l, s.vec.samples[i + 1].l);
+  const MediumIndex folded = indexOf(set, "folded");
+  int with_fold = 0;
+  for (const auto& e : folded.exemplars()) {
+    if (e.name == s.name) EXPECT_GT(e.folded_samples, 0);
+    with_fold += e.folded_samples > 0;
+  }
+  EXPECT_EQ(with_fold, 1) << "only the damaged exemplar folds";
+  for (const auto& e : index().exemplars()) EXPECT_EQ(e.folded_samples, 0) << e.name;
 }

@@ -42,6 +42,7 @@ struct ExemplarSummary {
   float median_width = 0;   ///< px
   double turning = 0;       ///< total absolute turning, radians
   float paper_lightness = 0, ink_lightness = 0;
+  int folded_samples = 0;   ///< samples where the ribs cross or run backwards (matching avoids them)
 };
 
 namespace detail {

@@ -39,7 +39,7 @@ enum class MergeMode { Alpha, Seam };
 /// (features are scale free: a quarter width of width error ~ 2 units); samples are a
 /// tenth of a width apart.
 struct SynthesisParams {
-  int version = 2;
+  int version = 3;
   int candidates = 24;            ///< kNN per query sample
   int successors = 24;            ///< best states at a sample whose continuations are kept
   float switch_cost = 30.f;       ///< per new segment
@@ -52,6 +52,13 @@ struct SynthesisParams {
   /// Seeded per-exemplar cost per sample, 0..variety: a different seed takes a different
   /// near-best path, not only a different tie-break.
   float variety = 1.5f;
+  /// Pieces may also be used mirrored across their spine (what was left of the spine on the
+  /// right): twice the material, so a long stroke repeats less. Off: only as photographed.
+  bool mirror_pieces = true;
+  float mirror_cost = 0.5f;  ///< per sample of a mirrored piece, over the same piece as photographed
+  /// Per sample taken where the exemplar's ribs fold (a spine along an edge, a hook): such a
+  /// piece paints its photo twisted, so it is used only where nothing else fits.
+  float fold_cost = 15.f;
   int overlap_samples = 3;        ///< cross-dissolve half-width at a join, samples
   int smooth_iterations = 6;      ///< Laplacian passes on the query spine (2 px spacing)
   MergeMode merge = MergeMode::Alpha;
@@ -71,6 +78,7 @@ struct SegmentTrace {
   int query_first = 0, query_last = 0;        ///< query samples, inclusive
   float exemplar_first = 0, exemplar_last = 0;  ///< exemplar samples they map to
   float scale = 1;  ///< query px per exemplar px (the piece is scaled by this, both ways)
+  bool mirrored = false;  ///< used mirrored across its spine (its left side on the stroke's right)
 };
 
 /// The synthesized stroke over `rect` (canvas px; may reach outside the canvas).
