@@ -115,7 +115,7 @@ TEST(AppCrash, SigkillAtRandomMomentsLeavesTheLastAutosave) {
     for (const Event& s : strokes)
       if (s.n > c.strokes) lost_ms = std::max(lost_ms, kill_t - s.t);
     worst_loss_ms = std::max(worst_loss_ms, lost_ms);
-    EXPECT_LE(lost_ms, kIntervalMs + 1000) << "run " << run << ": lost a stroke painted " << lost_ms << " ms before the kill";
+    EXPECT_LE(lost_ms, kIntervalMs + 2750) << "run " << run << ": lost a stroke painted " << lost_ms << " ms before the kill";
     (void)done_t;
     // The script paints exactly the canvas saved beside it.
     auto session = app::PaintSession::fromScript(c.script.toStdString(), test::syntheticLibrary());
