@@ -1,6 +1,7 @@
 #include "realbrush/runtime/painting.hpp"
 
 #include <chrono>
+#include <set>
 
 #include <algorithm>
 
@@ -123,6 +124,20 @@ PaintReport paintScript(const Script& script, LibraryIndex& library, Canvas& can
   }
   PaintReport report;
   const cv::Rect bounds(0, 0, canvas.size().width, canvas.size().height);
+  // Exemplars a medium's index could not use (a broken blob, a bad vectorization) are named
+  // once per medium a stroke uses, before painting; the medium paints with the rest.
+  std::set<std::string> told;
+  for (const ScriptStroke& s : script.strokes) {
+    if (s.tool != "dry" && told.insert(s.medium).second) {
+      try {
+        for (const std::string& why : library.medium(s.medium).skipped())
+          if (why.find(": not extracted (") == std::string::npos)  // failed or suspect: said at extraction
+            report.warnings.push_back("medium '" + s.medium + "': " + why + "; painting without it");
+      } catch (const std::exception&) {
+        // An unusable medium is the stroke's error, below.
+      }
+    }
+  }
   for (const ScriptStroke& s : script.strokes) {
     const auto t0 = std::chrono::steady_clock::now();
     StrokeReport r;

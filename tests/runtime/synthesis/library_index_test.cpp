@@ -10,7 +10,9 @@
 
 #include "realbrush/db/library.hpp"
 #include "realbrush/runtime/exemplar_data.hpp"
+#include "realbrush/runtime/canvas.hpp"
 #include "realbrush/runtime/library_index.hpp"
+#include "realbrush/runtime/painting.hpp"
 #include "synthetic_media.hpp"
 
 using namespace realbrush;
@@ -105,6 +107,29 @@ TEST(MediumIndexLoad, BrokenExemplarsAreSkippedAndNamedTheRestIndexed) {
   EXPECT_TRUE(has("off-crop", "outside")) << ::testing::PrintToString(skipped);
   EXPECT_TRUE(has("blank", "paper")) << ::testing::PrintToString(skipped);
   EXPECT_TRUE(has("not-extracted", "not extracted")) << ::testing::PrintToString(skipped);
+  // Painting with the medium works, and names each broken exemplar once (not the one that
+  // was never extracted: extraction said so), however many strokes use it.
+  LibraryIndex lib(f.path);
+  Script script;
+  script.width = 400;
+  script.height = 300;
+  ScriptStroke a;
+  a.medium = "oil";
+  a.points = test::line({30, 50}, {350, 90});
+  ScriptStroke b = a;
+  b.index = 1;
+  b.points = test::line({30, 150}, {350, 190});
+  script.strokes = {a, b};
+  TiledCanvas canvas({400, 300}, script.paper);
+  const PaintReport r = paintScript(script, lib, canvas);
+  ASSERT_EQ(r.strokes.size(), 2u);
+  EXPECT_FALSE(r.strokes[0].segments.empty());
+  ASSERT_EQ(r.warnings.size(), 4u) << ::testing::PrintToString(r.warnings);
+  for (const std::string name : {"bad-json", "bad-mask", "off-crop", "blank"}) {
+    int n = 0;
+    for (const auto& w : r.warnings) n += w.find("'" + name + "'") != std::string::npos;
+    EXPECT_EQ(n, 1) << name;
+  }
 }
 
 TEST(MediumIndexLoad, MediumWithoutUsableExemplarsIsAnErrorNamingIt) {
