@@ -201,9 +201,9 @@ TEST(AppNothingLost, AFailedAutosaveKeepsTheLastGoodOne) {
 
 // --- strokes that are no strokes, Ctrl+Y -------------------------------------------------------
 
-TEST(AppStrokes, SmudgeOnDryPaintChangesNothingAndIsNotAStrokeAndLetDryIsNotCounted) {
-  // The sample media have smudge exemplars; the synthetic ones do not, so the refusal is
-  // checked by the "changed nothing" rule on a paint stroke off the canvas's paint instead...
+TEST(AppStrokes, LetDryIsNotCountedAndDryingNothingRecordsNothing) {
+  // (A finger through dried paint, refused as a stroke that changed nothing, is checked in
+  // app.OnSampleMedia: the synthetic medium has no smudge exemplars.)
   Window w;
   ASSERT_TRUE(w.stroke({60, 100}, {400, 120}));
   w.win.dryCanvas();
