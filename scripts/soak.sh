@@ -16,17 +16,20 @@ for k in 0 1 2 3 4 5; do
     -draw "path 'M 40,$((100 + k * 4)) C 120,40 220,160 320,$((90 + k * 3))'" -blur 0x1.2 photos/s$k.png
 done
 NPHOTOS=6
-import() { "$CAP" import photos --library lib.rblib --medium ink --role shape -q; }
-extract() { "$ANN" extract lib.rblib; }
+IMPORT=("$CAP" import photos --library lib.rblib --medium ink --role shape -q)
+EXTRACT=("$ANN" extract lib.rblib)
+import() { "${IMPORT[@]}"; }
+extract() { "${EXTRACT[@]}"; }
+q() { sqlite3 -cmd ".timeout 5000" lib.rblib "$1"; }
 ms() { date +%s%3N; }
 # Clean durations set the window the kills fall in.
 t0=$(ms); import >/dev/null 2>&1; t1=$(ms); extract >/dev/null 2>&1 || true; t2=$(ms)
-clean_extract=$(sqlite3 lib.rblib "SELECT group_concat(name || ':' || state, ',') FROM (SELECT name, state FROM exemplars ORDER BY name)")
+clean_extract=$(q "SELECT group_concat(name || ':' || state, ',') FROM (SELECT name, state FROM exemplars ORDER BY name)")
 IMPORT_MS=$((t1 - t0)) EXTRACT_MS=$((t2 - t1))
 echo "soak: clean import ${IMPORT_MS} ms, extract ${EXTRACT_MS} ms; ${N} kills"
 killed_import=0 killed_extract=0 finished=0
 RANDOM=42
-killrun() {  # killrun WINDOW_MS CMD...: runs CMD, kill -9 after a random moment in the window
+killrun() {  # killrun WINDOW_MS PROGRAM ARGS...: runs it (no subshell between), kill -9 at a random moment in the window
   local window=$1; shift
   "$@" >/dev/null 2>&1 & local pid=$!
   local wait_ms=$(( (RANDOM * 32768 + RANDOM) % (window + 1) ))
@@ -38,18 +41,18 @@ for ((i = 1; i <= N; i++)); do
   if (( i % 2 )); then
     # Kill an import into a fresh library (half the time) or one holding part of the photos.
     if (( RANDOM % 2 )); then rm -f lib.rblib lib.rblib-wal lib.rblib-shm lib.rblib.creating-*; fi
-    if killrun "$IMPORT_MS" import; then killed_import=$((killed_import + 1)); else finished=$((finished + 1)); fi
+    if killrun "$IMPORT_MS" "${IMPORT[@]}"; then killed_import=$((killed_import + 1)); else finished=$((finished + 1)); fi
     if [ -f lib.rblib ]; then
       "$MEDIA" check lib.rblib > check.txt 2>&1 || fail "check after a killed import: $(cat check.txt)"
     fi
     import > rerun.txt 2>&1 || fail "rerun of the import: $(cat rerun.txt)"
-    [ "$(sqlite3 lib.rblib 'SELECT count(*) FROM captures')" -eq $NPHOTOS ] || fail "captures after rerun"
-    [ "$(sqlite3 lib.rblib 'SELECT count(*) FROM exemplars')" -eq $NPHOTOS ] || fail "exemplars after rerun"
+    [ "$(q 'SELECT count(*) FROM captures')" -eq $NPHOTOS ] || fail "captures after rerun"
+    [ "$(q 'SELECT count(*) FROM exemplars')" -eq $NPHOTOS ] || fail "exemplars after rerun"
   else
-    if killrun "$EXTRACT_MS" extract; then killed_extract=$((killed_extract + 1)); else finished=$((finished + 1)); fi
+    if killrun "$EXTRACT_MS" "${EXTRACT[@]}"; then killed_extract=$((killed_extract + 1)); else finished=$((finished + 1)); fi
     "$MEDIA" check lib.rblib > check.txt 2>&1 || fail "check after a killed extraction: $(cat check.txt)"
     extract > rerun.txt 2>&1 || true
-    got=$(sqlite3 lib.rblib "SELECT group_concat(name || ':' || state, ',') FROM (SELECT name, state FROM exemplars ORDER BY name)")
+    got=$(q "SELECT group_concat(name || ':' || state, ',') FROM (SELECT name, state FROM exemplars ORDER BY name)")
     [ "$got" = "$clean_extract" ] || fail "after the rerun: $got, a clean run: $clean_extract"
   fi
   [ -z "$(ls | grep -E 'creating-|\.tmp' || true)" ] || fail "left-over files: $(ls)"

@@ -194,9 +194,12 @@ TEST(GPhoto2, UnsupportedOperationsSaySoClearly) {
   TempDir card("card2");
   rc::Camera cam(rc::makeGPhoto2Camera("Directory Browse", "disk:" + card.path().string()));
   cam.open().get();
-  EXPECT_EQ(messageOf([&] { cam.captureOne().get(); }), "this camera does not support capture");
-  EXPECT_EQ(messageOf([&] { cam.liveViewFrame().get(); }), "this camera does not support live view");
-  EXPECT_EQ(messageOf([&] { cam.properties().get(); }), "this camera does not support reading properties");
+  // Each says what it cannot do, then what to check (issue 18).
+  const std::string cap = messageOf([&] { cam.captureOne().get(); });
+  EXPECT_EQ(cap.rfind("this camera does not support capture", 0), 0u) << cap;
+  EXPECT_NE(cap.find("check its folder exists"), std::string::npos) << cap;
+  EXPECT_EQ(messageOf([&] { cam.liveViewFrame().get(); }).rfind("this camera does not support live view", 0), 0u);
+  EXPECT_EQ(messageOf([&] { cam.properties().get(); }).rfind("this camera does not support reading properties", 0), 0u);
   EXPECT_EQ(kindOf([&] { cam.downloadFile("/missing.jpg").get(); }), Kind::NotFound);
   // Still usable after the errors.
   EXPECT_NO_THROW(cam.listFiles().get());
@@ -224,7 +227,12 @@ TEST(GPhoto2, ErrorsUsersHitGetMessagesThatSayWhatToDo) {
     EXPECT_EQ(rc::gphoto2ErrorKind(io), Kind::Disconnected) << io;
     EXPECT_NE(rc::gphoto2ErrorMessage(io, "capture").find("nothing was stored"), std::string::npos);
   }
-  EXPECT_EQ(rc::gphoto2ErrorMessage(-6, "live view"), "this camera does not support live view");
+  EXPECT_EQ(rc::gphoto2ErrorMessage(-6, "live view").rfind("this camera does not support live view", 0), 0u);
+  EXPECT_NE(rc::gphoto2ErrorMessage(-6, "live view").find("PC/PTP"), std::string::npos);
+  // A camera that is not there (GP_ERROR_BAD_PARAMETERS on open) names what to check.
+  const std::string bad = rc::gphoto2ErrorMessage(-2, "open Canon EOS 80D on usb:001,004");
+  EXPECT_NE(bad.find("Is the camera connected, switched on"), std::string::npos) << bad;
+  EXPECT_NE(bad.find("rb-capture detect"), std::string::npos) << bad;
 }
 
 // --- V4L2 error paths (no video device can exist here) --------------------------------------------
