@@ -6,7 +6,8 @@ add_library(realbrush_annotate STATIC
   src/pair.cpp
   src/footprint.cpp
   src/library.cpp
-  src/overlay.cpp)
+  src/overlay.cpp
+  src/quality.cpp)
 add_library(realbrush::annotate ALIAS realbrush_annotate)
 target_include_directories(realbrush_annotate PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                            PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)

@@ -4,6 +4,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json_fwd.hpp>
+
 #include <opencv2/core/mat.hpp>
 
 #include "realbrush/annotate/extract.hpp"
@@ -33,8 +35,22 @@ cv::Mat selectStroke(const cv::Mat& raw, const runtime::Polyline& spine, const E
 void checkNotCut(const cv::Mat& mask, const cv::Rect& area, cv::Size photo, const char* what);
 
 /// Vectorization + u,v of one stroke in the crop frame.
+/// The capture decoded, inverted where its metadata records polarity "light-on-dark"
+/// (rb-capture import --polarity, or detected there): extraction always sees dark paint on
+/// light paper (library.cpp).
+cv::Mat asDarkOnLight(const db::Library& lib, std::int64_t capture_id);
+
+/// A dry-brush stroke's mask as one piece (shape.cpp): the pieces of `raw` that line up with
+/// the selected stroke `sel` along its bristle direction join it, and the gaps between its
+/// lanes are closed in the bristles' frame (holes filled). A stroke with no paper between
+/// lanes and nothing to join is returned as it is. `direction`: the bristle direction found.
+cv::Mat bristleHull(const cv::Mat& raw, const cv::Mat& sel, const ExtractParams& p, cv::Point2f* direction = nullptr);
+
 StrokeGeometry vectorizeStroke(const cv::Mat& mask, const runtime::Polyline& spine, const ExtractParams& p,
                                const char* what);
+
+/// The quality figures as the kQualityRecord json holds them (quality.cpp).
+nlohmann::json qualityJson(const StrokeQuality& q);
 
 runtime::Polyline shifted(const runtime::Polyline& p, cv::Point2f by);
 /// The longest run of the polyline inside [0,w) x [0,h), cut where it crosses the edge: the

@@ -1,11 +1,38 @@
 // Extraction over a whole library: one transaction per exemplar, failures recorded.
 #include <chrono>
 
+#include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "internal.hpp"
 
 namespace realbrush::annotate {
+
+namespace detail {
+cv::Mat asDarkOnLight(const db::Library& lib, std::int64_t capture_id) {
+  cv::Mat photo = lib.decodeCapture(capture_id);
+  // rb-capture import records the polarity (declared with --polarity, or detected).
+  std::string polarity;
+  try {
+    const nlohmann::json meta = nlohmann::json::parse(lib.capture(capture_id, false).metadata_json);
+    if (meta.is_object() && meta.contains("polarity") && meta["polarity"].is_string()) polarity = meta["polarity"];
+  } catch (const nlohmann::json::exception&) {
+    // Metadata that is not json says nothing about polarity: the photo is taken as it is.
+  }
+  if (polarity == "light-on-dark") {
+    // Paint lighter than its ground: inverted, the ground is the paper white that extraction
+    // flat-fields to and the paint's lightness falls with its density, as on paper.
+    if (photo.channels() == 4) cv::cvtColor(photo, photo, cv::COLOR_BGRA2BGR);
+    cv::Mat inv;
+    if (photo.depth() == CV_8U) cv::bitwise_not(photo, inv);
+    else if (photo.depth() == CV_16U) cv::subtract(cv::Scalar::all(65535), photo, inv);
+    else inv = photo;
+    photo = inv;
+  }
+  return photo;
+}
+}  // namespace detail
 
 ExtractionReport extractLibrary(db::Library& lib, const ExemplarFilter& filter, const Progress& progress,
                                 const ExtractParams& p) {
@@ -36,18 +63,24 @@ ExtractionReport extractLibrary(db::Library& lib, const ExemplarFilter& filter, 
     out.name = job.ex.name;
     out.role = job.ex.role;
     try {
-      const cv::Mat photo = lib.decodeCapture(job.ex.capture_id);
+      const cv::Mat photo = detail::asDarkOnLight(lib, job.ex.capture_id);
       std::vector<db::Derived> items;
       if (job.ex.role == db::Role::Shape) {
-        items = extractShape(photo, job.ex.annotation, p).toDerived();
+        const ShapeResult r = extractShape(photo, job.ex.annotation, p);
+        items = r.toDerived();
+        out.suspect = r.suspectReason();
       } else {
         cv::Mat before;
-        if (job.ex.annotation.before_capture_id) before = lib.decodeCapture(*job.ex.annotation.before_capture_id);
-        items = extractPair(photo, before, job.ex.annotation, job.ex.role, p).toDerived();
+        if (job.ex.annotation.before_capture_id) before = detail::asDarkOnLight(lib, *job.ex.annotation.before_capture_id);
+        const PairResult r = extractPair(photo, before, job.ex.annotation, job.ex.role, p);
+        items = r.toDerived();
+        out.suspect = r.suspectReason();
       }
-      lib.replaceDerived(job.ex.id, items, db::ExemplarState::Extracted);
+      lib.replaceDerived(job.ex.id, items, out.suspect.empty() ? db::ExemplarState::Extracted : db::ExemplarState::Suspect,
+                         out.suspect);
       out.extracted = true;
       ++report.extracted;
+      if (!out.suspect.empty()) ++report.suspect;
     } catch (const ExtractError& e) {
       out.reason = e.what();
     } catch (const runtime::GeometryError& e) {

@@ -72,7 +72,7 @@ void outlineMask(cv::Mat& img, const cv::Mat& mask, int s, const cv::Scalar& col
 
 cv::Mat renderOverlay(const db::Library& lib, std::int64_t id, int s) {
   const db::Exemplar ex = lib.exemplar(id);
-  if (ex.state != db::ExemplarState::Extracted)
+  if (ex.state != db::ExemplarState::Extracted && ex.state != db::ExemplarState::Suspect)
     throw ExtractError("exemplar '" + ex.name + "' is not extracted (state " + db::toString(ex.state) +
                        (ex.failure_reason.empty() ? "" : ": " + ex.failure_reason) + ")");
   auto cropRec = lib.derived(id, rd::kCrop);
@@ -94,6 +94,12 @@ cv::Mat renderOverlay(const db::Library& lib, std::int64_t id, int s) {
   if (ex.role == db::Role::Shape) {
     drawVectorization(geo, vec, s, cv::Scalar(0, 0, 255));
     label(geo, ex.name + " (shape): spine, samples, ribs, outline, u,v");
+    if (!ex.suspect_reason.empty()) {
+      // The reason on a second line (red while suspect; accepted ones say so).
+      const std::string t = (ex.state == db::ExemplarState::Suspect ? "SUSPECT: " : "accepted suspect: ") + ex.suspect_reason;
+      cv::putText(geo, t, {6, 38}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(255, 255, 255), 3, cv::LINE_AA);
+      cv::putText(geo, t, {6, 38}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 200), 1, cv::LINE_AA);
+    }
     panels.push_back(geo);
   } else {
     const cv::Mat F = lib.derivedImage(id, rd::kForegroundMask), B = lib.derivedImage(id, rd::kBackgroundMask);

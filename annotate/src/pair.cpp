@@ -348,7 +348,12 @@ PairResult extractPair(const cv::Mat& photo_in, const cv::Mat& before_in, const 
   detail::checkNotCut(B, region, photo.size(), "background stroke");
 
   ExtractParams pf = p;
-  if (role == db::Role::Smudge) pf.vectorize.max_overshoot = std::max(p.vectorize.max_overshoot, p.smudge_overshoot);
+  if (role == db::Role::Smudge) {
+    pf.vectorize.max_overshoot = std::max(p.vectorize.max_overshoot, p.smudge_overshoot);
+    // A finger's footprint is its trail, not a stroke with a middle: its spine is not judged
+    // against the footprint's medial curve (the ribs, reach and folds still are).
+    pf.quality.max_spine_offset = 1e9;
+  }
   // The visible mark is the stroke: vectorize the part of the rough spine that lies on it.
   const runtime::Polyline fsp_on = role == db::Role::Smudge ? trimToMask(fsp, F, 2) : fsp;
   r.foreground = detail::vectorizeStroke(F, fsp_on, pf, "foreground stroke");
@@ -429,6 +434,9 @@ std::vector<db::Derived> PairResult::toDerived() const {
   d.push_back({rd::kFeature, rd::encodeUnit(feature), {}});
   if (!before_aligned.empty()) d.push_back({rd::kBeforeAligned, rd::encodeLightness(before_aligned), {}});
   if (!pigment_law.empty()) d.push_back({rd::kPigmentLaw, {}, pigment_law});
+  d.push_back({kQualityRecord, {},
+               nlohmann::json{{"foreground", detail::qualityJson(foreground.quality)},
+                              {"background", detail::qualityJson(background.quality)}}.dump()});
   return d;
 }
 

@@ -148,7 +148,19 @@ StrokeGeometry vectorizeStroke(const cv::Mat& mask, const runtime::Polyline& spi
   const int r = static_cast<int>(std::ceil(p.vectorize.outline_margin));
   if (r > 0) cv::dilate(closed, g.domain, cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * r + 1, 2 * r + 1}));
   else g.domain = closed;
-  g.uv = runtime::computeUV(g.vectorization, g.domain, p.uv);
+  // One fit without the fold repair: where it does not fold it is what the repair would
+  // return unchanged (the repair stops at once), and its folds are a quality figure. Only a
+  // stroke that folds is fitted again with the repair (runtime::computeUV exposes no
+  // repair of a given fit).
+  runtime::UVParams unrepaired = p.uv;
+  unrepaired.fold_repair_passes = 0;
+  unrepaired.fold_release_passes = 0;
+  cv::Mat raw = runtime::computeUV(g.vectorization, g.domain, unrepaired);
+  const runtime::FoldReport folds = runtime::checkFolds(raw);
+  const bool repairs = p.uv.fold_repair_passes > 0 || p.uv.fold_release_passes > 0;
+  if (folds.folded_pixels > 0 && repairs) g.uv = runtime::computeUV(g.vectorization, g.domain, p.uv);
+  else g.uv = raw, raw = cv::Mat();
+  g.quality = assessStroke(mask, g.vectorization, g.uv, folds, raw, spine, p);
   return g;
 }
 
@@ -191,7 +203,7 @@ double autoMaskThreshold(const cv::Mat& lightness, const ExtractParams& p) {
 }
 
 cv::Mat strokeMask(const cv::Mat& raw, const runtime::Polyline& spine, const ExtractParams& p) {
-  return detail::selectStroke(raw, spine, p, "stroke");
+  return detail::bristleHull(raw, detail::selectStroke(raw, spine, p, "stroke"), p);
 }
 
 cv::Mat flatField(const cv::Mat& photo, const cv::Rect& area_in, const ExtractParams& p) {

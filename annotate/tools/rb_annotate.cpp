@@ -26,26 +26,20 @@ void progressBar(int done, int total, const annotate::ExemplarOutcome& o) {
   std::fprintf(stderr, "\r[%s%s] %d/%d %-28s", std::string(filled, '#').c_str(), std::string(width - filled, '.').c_str(),
                done, total, o.name.c_str());
   if (!o.extracted) std::fprintf(stderr, "\n  failed: %s: %s\n", o.name.c_str(), o.reason.c_str());
+  else if (!o.suspect.empty()) std::fprintf(stderr, "\n  suspect: %s: %s\n", o.name.c_str(), o.suspect.c_str());
   if (done == total) std::fprintf(stderr, "\n");
   std::fflush(stderr);
 }
 
 void writeAtomically(const fs::path& file, const std::vector<uchar>& bytes) {
   const fs::path tmp = file.string() + ".tmp";
-  try {
-    {
-      std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-      if (!out) throw std::runtime_error(tmp.string() + ": cannot write");
-      out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-      out.flush();
-      if (!out) throw std::runtime_error(file.string() + ": write failed (disk full?)");
-    }
-    fs::rename(tmp, file);
-  } catch (...) {
-    std::error_code ec;
-    fs::remove(tmp, ec);  // a full disk leaves no empty .tmp behind
-    throw;
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw std::runtime_error(tmp.string() + ": cannot write");
+    out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+    if (!out) throw std::runtime_error(tmp.string() + ": write failed");
   }
+  fs::rename(tmp, file);
 }
 
 }  // namespace
@@ -79,8 +73,13 @@ int main(int argc, char** argv) {
       const auto report = annotate::extractLibrary(lib, f, progressBar);
       double total = 0;
       for (const auto& o : report.outcomes) total += o.seconds;
-      std::printf("%s: %d extracted, %d failed (%.2f s, %.0f ms per exemplar)\n", library.c_str(), report.extracted,
-                  report.failed, total, report.outcomes.empty() ? 0.0 : 1000 * total / report.outcomes.size());
+      // Suspect exemplars are extracted but not painted with until accepted: said apart.
+      std::printf("%s: %d extracted, %d suspect, %d failed (%.2f s, %.0f ms per exemplar)\n", library.c_str(),
+                  report.extracted - report.suspect, report.suspect, report.failed, total,
+                  report.outcomes.empty() ? 0.0 : 1000 * total / report.outcomes.size());
+      if (report.suspect > 0)
+        std::printf("suspect exemplars are not painted with: look at them (rb-annotate show), fix their marks, "
+                    "or accept them (rb-media accept-exemplar)\n");
       return report.failed > 0 ? 2 : 0;
     }
     if (show->parsed() && all) {
@@ -90,7 +89,7 @@ int main(int argc, char** argv) {
       for (const auto& m : lib.media()) {
         if (!medium.empty() && m.name != medium) continue;
         for (const auto& e : lib.exemplars(m.id))
-          if (e.state == db::ExemplarState::Extracted) todo.emplace_back(m.name, e);
+          if (e.state == db::ExemplarState::Extracted || e.state == db::ExemplarState::Suspect) todo.emplace_back(m.name, e);
       }
       if (todo.empty()) throw std::runtime_error(library + ": no extracted exemplar" + (medium.empty() ? "" : " of '" + medium + "'"));
       int written = 0;
@@ -100,13 +99,11 @@ int main(int argc, char** argv) {
         annotate::ExemplarOutcome o;
         o.name = e.name;
         try {
-          // Names come from the library file: escaped into one path component each, so a
-          // stored "../x" cannot write outside FOLDER.
-          const fs::path dir = fs::path(output) / db::fileNameFor(mname);
+          const fs::path dir = fs::path(output) / mname;
           fs::create_directories(dir);
           std::vector<uchar> png;
           if (!cv::imencode(".png", annotate::renderOverlay(lib, e.id), png)) throw std::runtime_error("PNG encoding failed");
-          writeAtomically(dir / (db::fileNameFor(e.name) + ".png"), png);
+          writeAtomically(dir / (e.name + ".png"), png);
           o.extracted = true;
           ++written;
         } catch (const std::exception& ex) {

@@ -27,6 +27,15 @@ class ExtractError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// Limits on a stroke's quality figures (StrokeQuality): over any, the exemplar is suspect.
+struct QualityLimits {
+  double max_spine_offset = 0.35;       ///< spine from the mask's medial curve, / the stroke's width (0..1)
+  int max_rib_crossings = 0;            ///< crossing pairs of ribs
+  double min_rib_coverage = 0.8;        ///< share of the mask the ribs' quads reach (0..1)
+  double max_folded_before_repair = 0.05;  ///< share of u,v pixels folded before the repair (0..1)
+  double max_repair_shift = 0.05;       ///< share of the u,v pixels the repair moved by over 0.05 (0..1)
+};
+
 /// Parameters of extraction. Version 1. Ranges in the comments.
 struct ExtractParams {
   int version = 1;
@@ -37,6 +46,14 @@ struct ExtractParams {
   /// two levels found by Otsu on flat-fielded lightness (0.02..0.9).
   double mask_contrast_fraction = 0.35;
   int join_distance = 3;             ///< px: mask components this close to the main one join it
+  /// Dry brush (issue 12): pieces in line with the stroke along its bristles join it and the
+  /// gaps between lanes are spanned (the lightness keeps them as texture).
+  bool dry_brush_hull = true;
+  double bristle_gap = 0.5;          ///< pieces this far along the bristles join, x the stroke's width (0..3)
+  double lane_gap = 0.25;            ///< gaps between lanes up to this, x the width, are spanned (0..1)
+  /// Paper inside the stroke's closed body above this share makes it dry (or a third of it
+  /// with three or more pieces joined): its lanes are spanned (0..1).
+  double dry_paper_share = 0.12;
   double min_stroke_pixels = 150;    ///< a smaller mask is "too small" (px)
   double smear_density_threshold = 0.25;  ///< relative pigment density for F and B (smear)
   /// Smudge footprint: where the pigment left is at least this fraction of the background
@@ -52,7 +69,34 @@ struct ExtractParams {
   runtime::VectorizeParams vectorize;
   runtime::UVParams uv;
   runtime::InteractionParams interaction;
+  QualityLimits quality;
 };
+
+/// How far one extracted stroke can be trusted (issue 12): figures and, over a limit, why not.
+/// All come from what extraction computed anyway (mask, vectorization, the one u,v fit).
+struct StrokeQuality {
+  /// 90th percentile of the spine's distance from the mask's middle, divided by the stroke's
+  /// median width: at each spine point (inner 80% of its length) the chord of the filled mask
+  /// along the spine's normal, and the distance to that chord's midpoint. The larger of the
+  /// spine as marked (or suggested) and as vectorized (vectorize moves a spine towards the
+  /// middle of its ribs, which hides marks along an edge but not that they were wrong).
+  double spine_offset = 0;
+  int rib_crossings = 0;         ///< pairs of ribs (spine to outline) that cross
+  double rib_coverage = 1;       ///< share of the mask's pixels within the sample quads (+2 px)
+  double folded_before_repair = 0;  ///< share of the checked u,v pixels folded before the repair
+  double repair_shift = 0;       ///< share of the u,v pixels the fold repair moved by more than 0.05
+  double repair_max = 0;         ///< largest |change| of u or v the fold repair made
+  std::string suspect;           ///< why the stroke is suspect; empty within the limits
+};
+/// The figures of a vectorized stroke against the limits. `uv`: the u,v kept; `folds`: the
+/// fold check of the fit before its repair; `unrepaired`: that fit where the repair changed
+/// it (else empty: nothing was moved). `marked`: the spine given to vectorize (the person's
+/// marks or a suggestion), or empty.
+StrokeQuality assessStroke(const cv::Mat& mask, const runtime::Vectorization& vec, const cv::Mat& uv,
+                           const runtime::FoldReport& folds, const cv::Mat& unrepaired,
+                           const runtime::Polyline& marked, const ExtractParams& p = {});
+/// Name of the derived record holding the quality figures (json), written by extraction.
+inline constexpr const char* kQualityRecord = "quality";
 
 /// One vectorized stroke in the crop frame.
 struct StrokeGeometry {
@@ -60,6 +104,7 @@ struct StrokeGeometry {
   cv::Mat domain;                    ///< mask plus outline margin: where u,v is defined
   runtime::Vectorization vectorization;
   cv::Mat uv;                        ///< CV_32FC2, NaN outside the domain
+  StrokeQuality quality;
 };
 
 struct ShapeResult {
@@ -67,8 +112,9 @@ struct ShapeResult {
   cv::Mat lightness;                 ///< CV_32FC1 L* 0..100, crop frame, flat-fielded
   double threshold = 0;              ///< lightness threshold used for the mask
   StrokeGeometry stroke;
-  /// The derived records (names of runtime/exemplar_data.hpp).
+  /// The derived records (names of runtime/exemplar_data.hpp, and kQualityRecord).
   std::vector<db::Derived> toDerived() const;
+  std::string suspectReason() const { return stroke.quality.suspect; }
 };
 
 struct PairResult {
@@ -87,6 +133,8 @@ struct PairResult {
   /// "cover": opaque) as the kPigmentLaw json; empty when F was given by hand.
   std::string pigment_law;
   std::vector<db::Derived> toDerived() const;
+  /// "foreground: ..." / "background: ..." when either stroke is suspect, else empty.
+  std::string suspectReason() const;
 };
 
 /// The automatic registration of a pair's "before" photo, as extraction does it without a
@@ -103,10 +151,44 @@ ShapeResult extractShape(const cv::Mat& photo, const db::Annotation& a, const Ex
 PairResult extractPair(const cv::Mat& photo, const cv::Mat& before_photo, const db::Annotation& a,
                        db::Role role, const ExtractParams& p = {});
 
-/// A spine suggested from a stroke mask alone: the longest path of the mask's skeleton,
-/// smoothed, its forked ends trimmed and extended along their tangents into the tips.
-/// Direction: starts at the end nearer start_hint, or without a hint at the end nearer the
-/// image's top-left corner (smaller x + y). Throws ExtractError on an empty mask.
+/// How a suggested spine's direction was chosen.
+enum class SpineDirection {
+  Hint,      ///< starts at the end nearer the caller's start hint
+  DenseEnd,  ///< from the densely painted end (touch-down) to the dry, split end (lift-off)
+  Guess,     ///< both ends about as dense: the end nearer the top-left (smaller x + y) first
+};
+const char* toString(SpineDirection d);
+/// Ends whose coverage differs by less than this are "about as dense" (SpineDirection::Guess).
+inline constexpr double kDenseEndMargin = 0.04;
+/// A stroke at least this wide for its length gets the principal curve of its filled mask;
+/// a narrower one the skeleton's path (which follows long, narrow strokes within 3%).
+inline constexpr double kWideStroke = 0.2;
+/// A wide stroke keeps the skeleton's path where it and the principal curve are this close
+/// (Hausdorff, as a share of the width): a clean stroke whose skeleton follows its middle.
+inline constexpr double kSkeletonAgrees = 0.15;
+
+struct SpineSuggestion {
+  runtime::Polyline spine;
+  SpineDirection direction = SpineDirection::Guess;
+  /// Share of the filled body near the first / last end that the mask covers (paint between
+  /// a dry end's bristle lanes is missing), in the spine's final direction.
+  double front_coverage = 0, back_coverage = 0;
+  double width = 0;  ///< px, the filled body's widest
+  bool principal_curve = true;  ///< the principal curve of the filled body; false: the skeleton's path
+};
+
+/// A spine suggested from a stroke mask alone. Wide strokes (width >= kWideStroke of the
+/// length): the principal curve of the FILLED mask (the
+/// gaps between dry-brush lanes bridged, holes filled, hairs off the split end trimmed),
+/// fitted from the principal axis and from the skeleton's longest path (the nearer to the
+/// body's pixels wins), its ends run on to the body's edge. Not the skeleton of the ragged
+/// mask: on a wide, short flat-brush stroke that runs corner to corner, along an edge or
+/// zig-zags through the dry end. Narrower strokes: the longest path of the skeleton of the
+/// smoothed mask, forked ends trimmed and run on into the tips. Direction: from the end nearer start_hint; without one from
+/// the dense end to the dry end; where the two are about as dense, from the end nearer the
+/// top-left (said: SpineDirection::Guess). Throws ExtractError on an empty mask.
+SpineSuggestion suggestSpineFor(const cv::Mat& mask, std::optional<cv::Point2f> start_hint = std::nullopt);
+/// suggestSpineFor(...).spine.
 runtime::Polyline suggestSpine(const cv::Mat& mask, std::optional<cv::Point2f> start_hint = std::nullopt);
 
 /// The automatic mask threshold on a flat-fielded lightness image (L*): paper and stroke
@@ -133,10 +215,11 @@ struct ExemplarOutcome {
   db::Role role = db::Role::Shape;
   bool extracted = false;
   std::string reason;                ///< why it failed
+  std::string suspect;               ///< extracted, but suspect: why
   double seconds = 0;
 };
 struct ExtractionReport {
-  int extracted = 0, failed = 0;
+  int extracted = 0, failed = 0, suspect = 0;  ///< extracted includes suspect
   std::vector<ExemplarOutcome> outcomes;
 };
 struct ExemplarFilter {
@@ -147,7 +230,8 @@ struct ExemplarFilter {
 using Progress = std::function<void(int, int, const ExemplarOutcome&)>;
 
 /// Extracts every matching exemplar: decodes its capture, extracts, and writes all derived
-/// records with one Library::replaceDerived (state Extracted), or Library::markFailed with
+/// records with one Library::replaceDerived (state Extracted, or Suspect with the reason when
+/// a stroke's quality figures are over ExtractParams::quality), or Library::markFailed with
 /// the reason on a clear failure; the others go on. Re-runnable. Throws ExtractError when
 /// the filter names a medium or exemplar that does not exist.
 ExtractionReport extractLibrary(db::Library& lib, const ExemplarFilter& filter = {},
