@@ -33,13 +33,20 @@ void progressBar(int done, int total, const annotate::ExemplarOutcome& o) {
 
 void writeAtomically(const fs::path& file, const std::vector<uchar>& bytes) {
   const fs::path tmp = file.string() + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw std::runtime_error(tmp.string() + ": cannot write");
-    out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-    if (!out) throw std::runtime_error(tmp.string() + ": write failed");
+  try {
+    {
+      std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+      if (!out) throw std::runtime_error(tmp.string() + ": cannot write");
+      out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+      out.flush();
+      if (!out) throw std::runtime_error(file.string() + ": write failed (disk full?)");
+    }
+    fs::rename(tmp, file);
+  } catch (...) {
+    std::error_code ec;
+    fs::remove(tmp, ec);  // a full disk leaves no empty .tmp behind
+    throw;
   }
-  fs::rename(tmp, file);
 }
 
 }  // namespace
@@ -99,11 +106,13 @@ int main(int argc, char** argv) {
         annotate::ExemplarOutcome o;
         o.name = e.name;
         try {
-          const fs::path dir = fs::path(output) / mname;
+          // Names come from the library file: escaped into one path component each, so a
+          // stored "../x" cannot write outside FOLDER.
+          const fs::path dir = fs::path(output) / db::fileNameFor(mname);
           fs::create_directories(dir);
           std::vector<uchar> png;
           if (!cv::imencode(".png", annotate::renderOverlay(lib, e.id), png)) throw std::runtime_error("PNG encoding failed");
-          writeAtomically(dir / (e.name + ".png"), png);
+          writeAtomically(dir / (db::fileNameFor(e.name) + ".png"), png);
           o.extracted = true;
           ++written;
         } catch (const std::exception& ex) {
