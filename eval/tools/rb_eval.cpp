@@ -110,9 +110,9 @@ int main(int argc, char** argv) {
         }
         for (const eval::Study st : {eval::Study::Smear, eval::Study::Smudge}) {
           if (!want(eval::toString(st))) continue;
-          // A medium with fewer than three pairs is skipped (said), unless both it and the
-          // study were asked for by name: then it is an error.
-          if (!(media.size() && !studies.empty()) && eval::loadPairTargets(lib, m, st).size() < 3) {
+          // A medium with fewer than three pairs is skipped (said), unless exactly it and
+          // exactly this study were asked for: then it is an error.
+          if (!(media.size() == 1 && studies.size() == 1) && eval::loadPairTargets(lib, m, st).size() < 3) {
             std::cerr << "rb-eval: " << m << " has fewer than 3 " << eval::toString(st) << " pairs: no "
                       << eval::toString(st) << " study\n";
             continue;
