@@ -1,13 +1,10 @@
 # eval/: the automatic realism study (paper §7, Table 1) and a library's coverage report.
 # Target: realbrush_eval (alias realbrush::eval), tool rb-eval. Depends on runtime and db
-# (public headers, and one private interaction header for the pairs' hold-one-out); the tool also draws the capture sheet with realbrush::capture.
+# (public headers); the tool also draws the capture sheet with realbrush::capture.
 add_library(realbrush_eval STATIC src/observer.cpp src/realism.cpp src/interaction_study.cpp src/coverage.cpp
             src/report.cpp)
 add_library(realbrush::eval ALIAS realbrush_eval)
 target_include_directories(realbrush_eval PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-# One private runtime header (interaction_data.hpp), read only by src/interaction_study.cpp for
-# the smear/smudge hold-one-out: InteractionIndex has no public without(name) yet.
-target_include_directories(realbrush_eval PRIVATE ${PROJECT_SOURCE_DIR}/runtime/src/interaction)
 target_link_libraries(realbrush_eval PUBLIC realbrush::runtime realbrush::db opencv_core opencv_imgproc
                       PRIVATE opencv_imgcodecs nlohmann_json::nlohmann_json)
 

@@ -15,7 +15,6 @@
 // The one private runtime header eval/ reads: InteractionIndex has no public "without" (as
 // MediumIndex::without); the hold-one-out copies the loaded index and leaves T out. A public
 // InteractionIndex::without(name) would replace this include (eval/README.md, Limits).
-#include "interaction_data.hpp"
 #include "realbrush/db/library.hpp"
 #include "realbrush/runtime/canvas.hpp"
 #include "realbrush/runtime/exemplar_data.hpp"
@@ -30,12 +29,6 @@ namespace realbrush::eval {
 namespace rt = realbrush::runtime;
 
 namespace {
-
-rt::InteractionIndex indexWithout(const rt::InteractionIndex& ix, const std::string& name) {
-  auto d = std::make_shared<rt::detail::InteractionData>(ix.data());
-  std::erase_if(d->exemplars, [&](const rt::detail::InteractionExemplar& x) { return x.name == name; });
-  return rt::InteractionIndex::fromData(std::move(d));
-}
 
 double quantileOf(const cv::Mat& img, const cv::Mat& mask, double q) {
   std::vector<float> v;
@@ -127,7 +120,7 @@ std::vector<PairTarget> loadPairTargets(const db::Library& library, const std::s
   const bool smudge = study == Study::Smudge;
   const rt::InteractionIndex ix = rt::InteractionIndex::load(library, medium);
   std::set<std::string> loadable;
-  for (const auto& x : ix.data().exemplars)
+  for (const auto& x : ix.pairs())
     if (x.smudge == smudge) loadable.insert(x.name);
   std::vector<PairTarget> out;
   for (const db::Exemplar& e : library.exemplars(m->id, smudge ? db::Role::Smudge : db::Role::Smear)) {
@@ -279,7 +272,7 @@ RealismReport runInteractionRealism(const db::Library& library, const std::strin
     try {
       cv::Mat a_dp, a_nv, a_fl;
       if (!params.control_only) {
-        const rt::InteractionIndex rest = indexWithout(full, T.name);
+        const rt::InteractionIndex rest = full.without(T.name);
         const cv::Size size = T.judged.size();
         const cv::Rect frame({0, 0}, size);
         rt::TiledCanvas base(size, rt::Rgb8(255, 255, 255));
@@ -302,7 +295,7 @@ RealismReport runInteractionRealism(const db::Library& library, const std::strin
           // background's colour; over its trail (the other pairs' median trail length) it fades
           // linearly back to its own.
           std::vector<float> ratios;
-          for (const auto& x : rest.data().exemplars)
+          for (const auto& x : rest.pairs())
             if (!x.smudge) ratios.push_back(x.trailing_ratio);
           std::nth_element(ratios.begin(), ratios.begin() + ratios.size() / 2, ratios.end());
           cv::Mat lab, cov;

@@ -132,6 +132,19 @@ InteractionIndex InteractionIndex::fromData(std::shared_ptr<detail::InteractionD
   return InteractionIndex(std::move(data));
 }
 
+std::vector<InteractionIndex::PairSummary> InteractionIndex::pairs() const {
+  std::vector<PairSummary> out;
+  for (const auto& x : data_->exemplars) out.push_back({x.name, x.smudge, x.trailing_ratio});
+  return out;
+}
+
+InteractionIndex InteractionIndex::without(const std::string& exemplar_name) const {
+  auto d = std::make_shared<detail::InteractionData>(*data_);
+  const auto n = std::erase_if(d->exemplars, [&](const detail::InteractionExemplar& x) { return x.name == exemplar_name; });
+  if (n == 0) throw IndexError("medium '" + data_->medium + "' has no smear or smudge pair '" + exemplar_name + "'");
+  return InteractionIndex(std::move(d));
+}
+
 InteractionIndex InteractionIndex::empty(const std::string& medium) {
   auto d = std::make_shared<detail::InteractionData>();
   d->medium = medium;

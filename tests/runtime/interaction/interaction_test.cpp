@@ -443,3 +443,16 @@ TEST(InteractionProperty, RandomCrossingsVectorizeOrAreDiscardedWithoutHolesOrNa
 }
 
 }  // namespace
+
+TEST(InteractionIndexWithout, DropsOnePairAndKeepsTheRest) {
+  const InteractionIndex ix = test::syntheticInteractions();
+  ASSERT_EQ(ix.pairs().size(), 3u);
+  EXPECT_EQ(ix.smearCount(), 2);
+  const InteractionIndex rest = ix.without("synthetic-smear-wide");
+  EXPECT_EQ(rest.smearCount(), 1);
+  EXPECT_EQ(rest.smudgeCount(), 1);
+  ASSERT_EQ(rest.pairs().size(), 2u);
+  for (const auto& p : rest.pairs()) EXPECT_NE(p.name, "synthetic-smear-wide");
+  EXPECT_EQ(ix.pairs().size(), 3u) << "the original index is unchanged";
+  EXPECT_THROW(ix.without("no-such-pair"), IndexError);
+}

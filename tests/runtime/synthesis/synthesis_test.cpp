@@ -606,7 +606,9 @@ TEST(SynthesisIndex, FoldedRibsAreFound) {
   const MediumIndex folded = indexOf(set, "folded");
   int with_fold = 0;
   for (const auto& e : folded.exemplars()) {
-    if (e.name == s.name) EXPECT_GT(e.folded_samples, 0);
+    if (e.name == s.name) {
+      EXPECT_GT(e.folded_samples, 0);
+    }
     with_fold += e.folded_samples > 0;
   }
   EXPECT_EQ(with_fold, 1) << "only the damaged exemplar folds";

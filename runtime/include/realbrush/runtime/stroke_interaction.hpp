@@ -71,6 +71,16 @@ class InteractionIndex {
   /// False when no pair says.
   bool transparent() const;
   const std::vector<std::string>& skipped() const;
+  /// What the index holds of each pair, in load order.
+  struct PairSummary {
+    std::string name;
+    bool smudge = false;       ///< else a smear pair
+    float trailing_ratio = 0;  ///< the trail's length over the overlap's, L(Ψ) / L(Ω)
+  };
+  std::vector<PairSummary> pairs() const;
+  /// The same index without the smear or smudge pair named `exemplar_name` (hold-one-out:
+  /// rb-eval's smear and smudge studies). Throws IndexError when there is no such pair.
+  InteractionIndex without(const std::string& exemplar_name) const;
   const detail::InteractionData& data() const { return *data_; }
 
  private:
