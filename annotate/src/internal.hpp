@@ -40,6 +40,9 @@ void checkNotCut(const cv::Mat& mask, const cv::Rect& area, cv::Size photo, cons
 /// light paper (library.cpp).
 cv::Mat asDarkOnLight(const db::Library& lib, std::int64_t capture_id);
 
+/// The mask with every hole (paper enclosed by paint) filled (shape.cpp).
+cv::Mat filledHoles(const cv::Mat& mask);
+
 /// A dry-brush stroke's mask as one piece (shape.cpp): the pieces of `raw` that line up with
 /// the selected stroke `sel` along its bristle direction join it, and the gaps between its
 /// lanes are closed in the bristles' frame (holes filled). A stroke with no paper between

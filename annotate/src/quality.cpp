@@ -34,12 +34,7 @@ cv::Mat solid(const cv::Mat& mask) {
   cv::Mat m;
   cv::morphologyEx(mask, m, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_ELLIPSE, {7, 7}));
   m |= mask;
-  cv::Mat pad;
-  cv::copyMakeBorder(m, pad, 1, 1, 1, 1, cv::BORDER_CONSTANT, cv::Scalar(0));
-  cv::Mat flood = pad.clone();
-  cv::floodFill(flood, cv::Point(0, 0), cv::Scalar(255));
-  const cv::Mat filled = pad | ~flood;
-  return filled(cv::Rect(1, 1, m.cols, m.rows)).clone();
+  return detail::filledHoles(m);
 }
 
 float marchIn(const cv::Mat& m, cv::Point2f p, cv::Point2f d) {

@@ -13,7 +13,6 @@ namespace rd = runtime::derived;
 
 namespace detail {
 
-namespace {
 cv::Mat filledHoles(const cv::Mat& m) {
   cv::Mat pad;
   cv::copyMakeBorder(m, pad, 1, 1, 1, 1, cv::BORDER_CONSTANT, cv::Scalar(0));
@@ -22,7 +21,6 @@ cv::Mat filledHoles(const cv::Mat& m) {
   const cv::Mat filled = pad | ~flood;
   return filled(cv::Rect(1, 1, m.cols, m.rows)).clone();
 }
-}  // namespace
 
 cv::Mat bristleHull(const cv::Mat& raw_in, const cv::Mat& sel, const ExtractParams& p, cv::Point2f* direction) {
   if (!p.dry_brush_hull || sel.empty() || cv::countNonZero(sel) == 0) return sel;

@@ -72,19 +72,11 @@ cv::Mat filledBody(const cv::Mat& mask, double* width) {
       if (stats.at<int>(i, cv::CC_STAT_AREA) > stats.at<int>(best, cv::CC_STAT_AREA)) best = i;
     return cv::Mat(labels == best);
   };
-  auto fillHoles = [](const cv::Mat& m) {
-    cv::Mat pad;
-    cv::copyMakeBorder(m, pad, 1, 1, 1, 1, cv::BORDER_CONSTANT, cv::Scalar(0));
-    cv::Mat flood = pad.clone();
-    cv::floodFill(flood, cv::Point(0, 0), cv::Scalar(255));
-    cv::Mat holes = ~flood;
-    return cv::Mat((pad | holes)(cv::Rect(1, 1, m.cols, m.rows)));
-  };
   auto disc = [](int d) { d = std::max(3, d | 1); return cv::getStructuringElement(cv::MORPH_ELLIPSE, {d, d}); };
   // First a small closing gives the width; then gaps up to a quarter of it are bridged.
   cv::Mat body;
   cv::morphologyEx(mask, body, cv::MORPH_CLOSE, disc(9), {-1, -1}, 1, cv::BORDER_CONSTANT, cv::Scalar(0));
-  body = fillHoles(largest(body | mask));
+  body = detail::filledHoles(largest(body | mask));
   cv::Mat dist;
   cv::distanceTransform(body, dist, cv::DIST_L2, 3);
   double maxd = 0;
@@ -93,7 +85,7 @@ cv::Mat filledBody(const cv::Mat& mask, double* width) {
   cv::Mat closed;
   cv::morphologyEx(mask, closed, cv::MORPH_CLOSE, disc(cvRound(0.3 * w0)), {-1, -1}, 1, cv::BORDER_CONSTANT,
                    cv::Scalar(0));
-  closed = fillHoles(largest(closed | mask));
+  closed = detail::filledHoles(largest(closed | mask));
   // Hairs and specks off the split end: an opening about a fifth of the width.
   cv::Mat opened;
   cv::morphologyEx(closed, opened, cv::MORPH_OPEN, disc(cvRound(0.2 * w0)));
