@@ -9,6 +9,7 @@ endif()
 add_library(realbrush_studio STATIC
   include/realbrush/studio/marks.hpp src/marks.cpp
   include/realbrush/studio/mark_view.hpp src/mark_view.cpp
+  include/realbrush/studio/overlay_view.hpp src/overlay_view.cpp
   include/realbrush/studio/studio_window.hpp src/studio_window.cpp)
 add_library(realbrush::studio ALIAS realbrush_studio)
 set_target_properties(realbrush_studio PROPERTIES AUTOMOC ON)

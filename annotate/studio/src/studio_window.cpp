@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <map>
 
 #include <QAction>
 #include <QActionGroup>
@@ -18,12 +19,16 @@
 #include <QGroupBox>
 #include <QHBoxLayout>
 #include <QHeaderView>
+#include <QIcon>
 #include <QKeySequence>
+#include <QKeyEvent>
 #include <QLabel>
+#include <QLineEdit>
 #include <QMenu>
 #include <QMenuBar>
 #include <QMessageBox>
 #include <QPainter>
+#include <QPixmap>
 #include <QProgressBar>
 #include <QPushButton>
 #include <QRadioButton>
@@ -33,6 +38,7 @@
 #include <QStandardItemModel>
 #include <QSplitter>
 #include <QStatusBar>
+#include <QTimer>
 #include <QToolBar>
 #include <QTreeWidget>
 #include <QUndoCommand>
@@ -45,6 +51,7 @@
 #include "realbrush/annotate/extract.hpp"
 #include "realbrush/annotate/overlay.hpp"
 #include "realbrush/runtime/exemplar_data.hpp"
+#include "realbrush/studio/overlay_view.hpp"
 
 namespace fs = std::filesystem;
 
@@ -77,6 +84,7 @@ cv::Rect displayArea(const cv::Rect& region, cv::Size photo) {
 }
 
 constexpr int kSliderSteps = 2;  // slider units per L*
+constexpr int kThumbWidth = 56, kThumbHeight = 36;  // the tree's thumbnails, px
 
 // The footprint density's range (db refuses values outside it) and its slider: log scale,
 // so 0.03..0.2, where the sample media's trails end, gets half the slider's travel.
@@ -143,48 +151,19 @@ struct Prepared {
   QString error;
 };
 
+/// The tree's thumbnails: each exemplar's region, scaled down (one decode per capture).
+struct Thumbnails {
+  std::uint64_t generation = 0;
+  std::vector<std::pair<std::int64_t, QImage>> images;
+};
+
 struct Extracted {
   annotate::ExemplarOutcome outcome;
+  bool kept_good = false;  ///< it failed, and the library keeps the earlier good extraction
   cv::Mat overlay;
   DerivedMasks derived;
   QString error;  // the library could not be written (not an extraction failure)
   double seconds = 0;
-};
-
-/// Fits an image into the widget, keeping its aspect (the extraction overlay).
-class OverlayView : public QWidget {
- public:
-  explicit OverlayView(QWidget* parent = nullptr) : QWidget(parent) { setMinimumSize(200, 120); }
-  void setImage(const QImage& img) {
-    image_ = img;
-    text_.clear();
-    update();
-  }
-  void setText(const QString& t) {
-    image_ = QImage();
-    text_ = t;
-    update();
-  }
-  const QImage& image() const { return image_; }
-
- protected:
-  void paintEvent(QPaintEvent*) override {
-    QPainter p(this);
-    p.fillRect(rect(), QColor(48, 48, 52));
-    if (image_.isNull()) {
-      p.setPen(QColor(220, 220, 220));
-      p.drawText(rect().adjusted(12, 12, -12, -12), Qt::AlignCenter | Qt::TextWordWrap, text_);
-      return;
-    }
-    const double s = std::min(double(width()) / image_.width(), double(height()) / image_.height());
-    const QSizeF sz(image_.width() * s, image_.height() * s);
-    p.setRenderHint(QPainter::SmoothPixmapTransform);
-    p.drawImage(QRectF(QPointF((width() - sz.width()) / 2, (height() - sz.height()) / 2), sz), image_);
-  }
-
- private:
-  QImage image_;
-  QString text_;
 };
 
 /// One edit of the marks: the whole marks before and after. Consecutive threshold moves
@@ -237,7 +216,19 @@ void StudioWindow::buildUi() {
   tree_->header()->setSectionResizeMode(1, QHeaderView::ResizeToContents);
   tree_->header()->setStretchLastSection(true);
   tree_->setMinimumWidth(300);
+  tree_->setIconSize(QSize(kThumbWidth, kThumbHeight));
+  tree_->installEventFilter(this);
   connect(tree_, &QTreeWidget::currentItemChanged, this, &StudioWindow::onTreeSelection);
+  filter_ = new QLineEdit;
+  filter_->setObjectName(QStringLiteral("exemplarFilter"));
+  filter_->setPlaceholderText(tr("Filter: name, role or state (failed, suspect...)"));
+  filter_->setClearButtonEnabled(true);
+  connect(filter_, &QLineEdit::textChanged, this, &StudioWindow::filterTree);
+  auto* left = new QWidget;
+  auto* ll = new QVBoxLayout(left);
+  ll->setContentsMargins(0, 0, 0, 0);
+  ll->addWidget(filter_);
+  ll->addWidget(tree_, 1);
 
   view_ = new MarkView;
   overlay_ = new OverlayView;
@@ -322,6 +313,7 @@ void StudioWindow::buildUi() {
     setThreshold(t);
   });
   threshold_label_ = new QLabel;
+  threshold_label_->setWordWrap(true);
   mask_box_ = new QCheckBox(tr("Show mask"));
   mask_box_->setChecked(true);
   connect(mask_box_, &QCheckBox::toggled, view_, &MarkView::setMaskVisible);
@@ -418,6 +410,7 @@ void StudioWindow::buildUi() {
   clear_override_button_->setToolTip(tr("Back to the automatic mask for this layer"));
   connect(clear_override_button_, &QPushButton::clicked, this, &StudioWindow::clearMaskOverride);
   override_label_ = new QLabel;
+  override_label_->setWordWrap(true);
   bl->addWidget(layer_combo_);
   bl->addLayout(pe_row);
   bl->addLayout(rl_row);
@@ -458,6 +451,11 @@ void StudioWindow::buildUi() {
   connect(extract_button_, &QPushButton::clicked, this, &StudioWindow::extract);
   save_button_ = new QPushButton(tr("Save marks"));
   connect(save_button_, &QPushButton::clicked, this, &StudioWindow::save);
+  accept_button_ = new QPushButton(tr("Accept suspect"));
+  accept_button_->setObjectName(QStringLiteral("acceptSuspect"));
+  accept_button_->setToolTip(tr("Its quality figures are over a limit (the reason is below): paint with it anyway"));
+  accept_button_->setVisible(false);
+  connect(accept_button_, &QPushButton::clicked, this, &StudioWindow::acceptSuspect);
   busy_ = new QProgressBar;
   busy_->setRange(0, 0);
   busy_->setTextVisible(false);
@@ -472,7 +470,7 @@ void StudioWindow::buildUi() {
   pl->addStretch(1);
 
   auto* split = new QSplitter(Qt::Horizontal);
-  split->addWidget(tree_);
+  split->addWidget(left);
   split->addWidget(centre);
   // The marks' controls scroll rather than squeeze when the window is short; Extract, Save
   // and the result stay in view below them.
@@ -491,6 +489,7 @@ void StudioWindow::buildUi() {
   actions->setContentsMargins(9, 0, 9, 9);
   actions->addWidget(extract_button_);
   actions->addWidget(save_button_);
+  actions->addWidget(accept_button_);
   actions->addWidget(busy_);
   actions->addWidget(result_);
   sdl->addLayout(actions);
@@ -593,6 +592,78 @@ void StudioWindow::buildUi() {
   bar->addAction(zout);
   bar->addSeparator();
   bar->addAction(extract_action_);
+
+  QMenu* help = menuBar()->addMenu(tr("&Help"));
+  shortcuts_action_ = help->addAction(tr("&Keyboard shortcuts"), this, &StudioWindow::showShortcuts);
+  shortcuts_action_->setObjectName(QStringLiteral("helpShortcuts"));
+  shortcuts_action_->setShortcut(QKeySequence::HelpContents);
+  shortcuts_action_->setData(shortcutsText());
+  help->addAction(tr("&About"), this, [this] {
+    QMessageBox::about(this, tr("About rb-annotate-studio"),
+                       tr("rb-annotate-studio: turn photographs of real media into RealBrush exemplars.\n"
+                          "Extraction is the code `rb-annotate extract` runs (realbrush::annotate)."));
+  });
+}
+
+QString StudioWindow::shortcutsText() const {
+  QStringList lines;
+  for (QAction* a : findChildren<QAction*>()) {
+    if (a->shortcut().isEmpty() || a == shortcuts_action_) continue;
+    QString name = a->text();
+    name.remove(QLatin1Char('&'));
+    if (name.endsWith(QLatin1String("..."))) name.chop(3);
+    const QString line = tr("%1\t%2").arg(a->shortcut().toString(QKeySequence::NativeText), name);
+    if (!lines.contains(line)) lines << line;
+  }
+  lines << tr("Wheel\tZoom the photo or the overlay about the cursor")
+        << tr("Middle drag\tPan the photo (left drag pans the overlay)")
+        << tr("Ctrl+Wheel\tBrush radius (Brush mask tool)")
+        << tr("Right drag\tErase (Brush mask tool)")
+        << tr("Arrows, Shift+Arrows\tNudge the before photo 1 px, 10 px (Align tool)")
+        << tr("Double click overlay\tOverlay 1:1 / fit");
+  return lines.join(QLatin1Char('\n'));
+}
+
+void StudioWindow::showShortcuts() {
+  QMessageBox box(QMessageBox::NoIcon, tr("Keyboard shortcuts"), QString(), QMessageBox::Close, this);
+  box.setObjectName(QStringLiteral("shortcutsBox"));
+  QString html = QStringLiteral("<table cellspacing=4>");
+  for (const QString& l : shortcutsText().split(QLatin1Char('\n'))) {
+    const QStringList kv = l.split(QLatin1Char('\t'));
+    html += QStringLiteral("<tr><td><b>%1</b></td><td>%2</td></tr>").arg(kv.value(0).toHtmlEscaped(), kv.value(1).toHtmlEscaped());
+  }
+  box.setText(html + QStringLiteral("</table><p>One-letter tools work while the photo (not the tree or a text box) has the keyboard.</p>"));
+  box.exec();
+}
+
+bool StudioWindow::eventFilter(QObject* watched, QEvent* e) {
+  if (watched == tree_ && e->type() == QEvent::ShortcutOverride) {
+    // Plain letters go to the tree's keyboard search, not to the tools' shortcuts.
+    auto* k = static_cast<QKeyEvent*>(e);
+    const auto mods = k->modifiers() & ~(Qt::ShiftModifier | Qt::KeypadModifier);
+    if (mods == Qt::NoModifier && !k->text().isEmpty() && k->text().at(0).isPrint()) {
+      e->accept();
+      return true;
+    }
+  }
+  return QMainWindow::eventFilter(watched, e);
+}
+
+void StudioWindow::filterTree(const QString& text) {
+  const QString t = text.trimmed();
+  for (int i = 0; i < tree_->topLevelItemCount(); ++i) {
+    QTreeWidgetItem* m = tree_->topLevelItem(i);
+    int shown = 0;
+    for (int j = 0; j < m->childCount(); ++j) {
+      QTreeWidgetItem* c = m->child(j);
+      const bool match = t.isEmpty() || c->text(0).contains(t, Qt::CaseInsensitive) ||
+                         c->text(1).contains(t, Qt::CaseInsensitive) || c->text(2).contains(t, Qt::CaseInsensitive) ||
+                         m->text(0).contains(t, Qt::CaseInsensitive);
+      c->setHidden(!match);
+      shown += match;
+    }
+    m->setHidden(shown == 0 && !t.isEmpty());
+  }
 }
 
 void StudioWindow::say(const QString& text, bool error) {
@@ -641,6 +712,8 @@ bool StudioWindow::openLibrary(const QString& file) {
   overlay_->setText(tr("Choose an exemplar on the left."));
   result_->clear();
   fillTree();
+  filterTree(filter_->text());
+  startThumbnails();
   say(tr("Opened %1 (%2 ms).").arg(QFileInfo(file).fileName()).arg(t.elapsed()));
   updateControls();
   updateTitle();
@@ -684,11 +757,20 @@ void StudioWindow::updateTreeItem(const db::Exemplar& e) {
   it->setText(0, q(e.name));
   it->setText(1, q(db::toString(e.role)));
   it->setText(2, q(db::toString(e.state)));
-  const QString tip = e.state == db::ExemplarState::Failed ? tr("failed: %1").arg(q(e.failure_reason))
-                                                           : q(db::toString(e.state));
+  QString tip = q(db::toString(e.state));
+  QBrush colour;
+  if (e.state == db::ExemplarState::Failed) {
+    tip = tr("failed: %1").arg(q(e.failure_reason));
+    colour = QBrush(QColor(180, 0, 0));
+  } else if (e.state == db::ExemplarState::Suspect) {
+    tip = tr("suspect: %1 (not painted with until accepted)").arg(q(e.suspect_reason));
+    colour = QBrush(QColor(190, 110, 0));
+  } else if (e.state == db::ExemplarState::Extracted && e.accepted) {
+    tip = tr("extracted (suspect, accepted: %1)").arg(q(e.suspect_reason));
+  }
   for (int c = 0; c < 3; ++c) {
     it->setToolTip(c, tip);
-    it->setForeground(c, e.state == db::ExemplarState::Failed ? QBrush(QColor(180, 0, 0)) : QBrush());
+    it->setForeground(c, colour);
   }
 }
 
@@ -707,10 +789,26 @@ void StudioWindow::onTreeSelection(QTreeWidgetItem* now, QTreeWidgetItem* before
   if (!id.isValid()) return;
   if (current_ && id.toLongLong() == current_->id) return;
   if (!selectExemplar(id.toLongLong())) {
-    // Cancelled: the tree shows the exemplar still being edited.
-    reverting_selection_ = true;
-    tree_->setCurrentItem(current_ ? itemFor(current_->id) : before);
-    reverting_selection_ = false;
+    // Cancelled: the tree shows the exemplar still being edited. Also once the event that
+    // moved it is done: a click selects its item after this (the current item changes on
+    // the press, the selection follows it).
+    if (!current_) {
+      reverting_selection_ = true;
+      tree_->setCurrentItem(before);
+      reverting_selection_ = false;
+      return;
+    }
+    const auto revert = [this, id = current_->id] {
+      QTreeWidgetItem* keep = itemFor(id);
+      if (!keep || !current_ || current_->id != id) return;
+      reverting_selection_ = true;
+      tree_->setCurrentItem(keep);
+      tree_->clearSelection();
+      keep->setSelected(true);
+      reverting_selection_ = false;
+    };
+    revert();
+    QTimer::singleShot(0, this, revert);
   }
 }
 
@@ -751,9 +849,7 @@ bool StudioWindow::selectExemplar(std::int64_t id) {
                         ? tr("Extraction failed: %1").arg(q(current_->failure_reason))
                         : current_->state == db::ExemplarState::Extracted ? tr("Loading the overlay...")
                                                                           : tr("Not extracted yet."));
-  result_->setText(current_->state == db::ExemplarState::Failed ? tr("Failed: %1").arg(q(current_->failure_reason))
-                                                               : QString());
-  result_->setStyleSheet(QStringLiteral("color: #b00000"));
+  showStateResult();
   {
     reverting_selection_ = true;
     tree_->setCurrentItem(itemFor(id));
@@ -763,6 +859,81 @@ bool StudioWindow::selectExemplar(std::int64_t id) {
   updateControls();
   updateTitle();
   return true;
+}
+
+void StudioWindow::showStateResult() {
+  QString t;
+  if (current_ && current_->state == db::ExemplarState::Failed) t = tr("Failed: %1").arg(q(current_->failure_reason));
+  else if (current_ && current_->state == db::ExemplarState::Suspect)
+    t = tr("Suspect: %1. Not painted with until accepted; or correct the marks and Extract again.")
+            .arg(q(current_->suspect_reason));
+  result_->setText(t);
+  result_->setStyleSheet(current_ && current_->state == db::ExemplarState::Suspect ? QStringLiteral("color: #a05a00")
+                                                                                  : QStringLiteral("color: #b00000"));
+}
+
+bool StudioWindow::acceptSuspect() {
+  if (!current_ || !lib_ || extracting_ || current_->state != db::ExemplarState::Suspect) return false;
+  try {
+    lib_->acceptExemplar(current_->id);
+    current_ = lib_->exemplar(current_->id);
+  } catch (const std::exception& e) {
+    say(tr("Not accepted: %1").arg(q(e.what())), true);
+    return false;
+  }
+  updateTreeItem(*current_);
+  showStateResult();
+  say(tr("Accepted %1: it is painted with (suspect: %2).").arg(q(current_->name), q(current_->suspect_reason)));
+  updateControls();
+  return true;
+}
+
+void StudioWindow::startThumbnails() {
+  if (!lib_) return;
+  auto in = std::make_shared<Thumbnails>();
+  in->generation = generation_;
+  const fs::path file = lib_->file();
+  if (!thumbs_watch_) {
+    thumbs_watch_ = new QFutureWatcher<std::shared_ptr<Thumbnails>>(this);
+    connect(thumbs_watch_, &QFutureWatcherBase::finished, this, &StudioWindow::onThumbnails);
+  }
+  thumbs_watch_->setFuture(QtConcurrent::run(&pool_, [in, file] {
+    try {
+      const db::Library lib = db::Library::open(file, db::OpenMode::ReadOnly);
+      for (const auto& m : lib.media()) {
+        std::map<std::int64_t, std::vector<db::Exemplar>> by_capture;
+        for (auto& e : lib.exemplars(m.id)) by_capture[e.capture_id].push_back(std::move(e));
+        for (const auto& [cid, list] : by_capture) {
+          cv::Mat photo;
+          try {
+            photo = toBgr8(lib.decodeCapture(cid));
+          } catch (const std::exception&) {
+            continue;  // RAW or unreadable: no thumbnail (choosing it says why)
+          }
+          for (const auto& e : list) {
+            const cv::Rect r = e.annotation.region.empty() ? cv::Rect(0, 0, photo.cols, photo.rows)
+                                                           : e.annotation.region & cv::Rect(0, 0, photo.cols, photo.rows);
+            if (r.width < 2 || r.height < 2) continue;
+            const double f = std::min(double(kThumbWidth) / r.width, double(kThumbHeight) / r.height);
+            cv::Mat small;
+            cv::resize(photo(r), small, cv::Size(std::max(1, int(r.width * f)), std::max(1, int(r.height * f))), 0, 0,
+                       cv::INTER_AREA);
+            in->images.emplace_back(e.id, toImage(small));
+          }
+        }
+      }
+    } catch (const std::exception&) {
+      // No thumbnails: the tree works without them.
+    }
+    return in;
+  }));
+}
+
+void StudioWindow::onThumbnails() {
+  const std::shared_ptr<Thumbnails> r = thumbs_watch_->result();
+  if (!r) return;
+  for (const auto& [id, img] : r->images)
+    if (QTreeWidgetItem* it = itemFor(id)) it->setIcon(0, QIcon(QPixmap::fromImage(img)));
 }
 
 void StudioWindow::startPrepare(bool with_overlay) {
@@ -1145,6 +1316,10 @@ bool StudioWindow::save() {
   refreshMask();
   current_->state = db::ExemplarState::Annotated;
   current_->failure_reason.clear();
+  current_->suspect_reason.clear();
+  current_->accepted = false;
+  if (was_derived) overlay_->setText(tr("The marks changed: the library dropped the earlier extraction. Extract to derive from these marks."));
+  showStateResult();
   updateTreeItem(*current_);
   say(was_derived ? tr("Saved the marks of %1; Extract to derive from them (the earlier extraction was dropped).")
                         .arg(q(current_->name))
@@ -1158,6 +1333,8 @@ void StudioWindow::extract() {
   const fs::path file = lib_->file();
   const std::int64_t id = current_->id;
   const db::Role role = current_->role;
+  // An extraction that exists is kept when the new one fails (the library is left as it was).
+  const bool had_good = current_->state == db::ExemplarState::Extracted || current_->state == db::ExemplarState::Suspect;
   annotate::ExemplarFilter filter;
   filter.medium = lib_->medium(current_->medium_id).name;
   filter.exemplar = current_->name;
@@ -1170,19 +1347,25 @@ void StudioWindow::extract() {
     extract_watch_ = new QFutureWatcher<std::shared_ptr<Extracted>>(this);
     connect(extract_watch_, &QFutureWatcherBase::finished, this, &StudioWindow::onExtracted);
   }
-  extract_watch_->setFuture(QtConcurrent::run(&pool_, [file, id, a, filter, role] {
+  extract_watch_->setFuture(QtConcurrent::run(&pool_, [file, id, a, filter, role, had_good] {
     auto r = std::make_shared<Extracted>();
     const auto t0 = std::chrono::steady_clock::now();
     try {
       db::Library lib = db::Library::open(file);
       // The marks and what is derived from them commit together: the CLI's code path
       // (extractLibrary marks the exemplar failed with the reason, as rb-annotate does).
-      lib.transaction([&] {
-        lib.updateAnnotation(id, a);
-        const auto report = annotate::extractLibrary(lib, filter);
-        for (const auto& o : report.outcomes)
-          if (o.id == id) r->outcome = o;
-      });
+      struct KeepGood {};
+      try {
+        lib.transaction([&] {
+          lib.updateAnnotation(id, a);
+          const auto report = annotate::extractLibrary(lib, filter);
+          for (const auto& o : report.outcomes)
+            if (o.id == id) r->outcome = o;
+          if (had_good && !r->outcome.extracted) throw KeepGood{};  // rolls back: marks and derived as they were
+        });
+      } catch (const KeepGood&) {
+        r->kept_good = true;
+      }
       if (r->outcome.extracted) {
         r->overlay = annotate::renderOverlay(lib, id);
         r->derived = derivedMasks(lib, id, role);
@@ -1210,9 +1393,23 @@ void StudioWindow::onExtracted() {
     } catch (const std::exception& e) {
       say(q(e.what()), true);
     }
+    ok = r->outcome.extracted;
+    if (r->kept_good) {
+      // Nothing was written: the marks stay unsaved, the good extraction stays shown.
+      result_->setText(tr("Failed: %1\nThe last good extraction is kept (with the marks it came from); these marks "
+                          "are not saved. Correct them and Extract again, or Save marks to store them (which drops "
+                          "the extraction).")
+                           .arg(q(r->outcome.reason)));
+      result_->setStyleSheet(QStringLiteral("color: #b00000"));
+      say(tr("%1: extraction failed, the last good one is kept: %2").arg(q(current_->name), q(r->outcome.reason)), true);
+      updateTreeItem(*current_);
+      updateControls();
+      updateTitle();
+      emit extractionFinished(false);
+      return;
+    }
     undo_->setClean();  // the marks are in the library now
     updateTreeItem(*current_);
-    ok = r->outcome.extracted;
     derived_region_ = current_->annotation.region & cv::Rect(0, 0, photo_.cols, photo_.rows);
     derived_f_ = r->derived.f;
     derived_b_ = r->derived.b;
@@ -1220,7 +1417,7 @@ void StudioWindow::onExtracted() {
     refreshMask();
     if (ok) {
       overlay_->setImage(toImage(r->overlay));
-      result_->clear();
+      showStateResult();
       say(tr("Extracted %1 in %2 s.").arg(q(current_->name)).arg(r->seconds, 0, 'f', 2));
     } else {
       overlay_->setText(tr("Extraction failed: %1").arg(q(r->outcome.reason)));
@@ -1228,7 +1425,6 @@ void StudioWindow::onExtracted() {
       say(tr("%1: extraction failed: %2").arg(q(current_->name), q(r->outcome.reason)), true);
     }
   }
-  result_->setStyleSheet(QStringLiteral("color: #b00000"));
   updateControls();
   updateTitle();
   emit extractionFinished(ok);
@@ -1309,16 +1505,18 @@ void StudioWindow::updateControls() {
   save_button_->setEnabled(idle && dirty());
   save_action_->setEnabled(idle && dirty());
   tree_->setEnabled(!extracting_);
+  accept_button_->setVisible(have && current_->state == db::ExemplarState::Suspect);
+  accept_button_->setEnabled(idle);
   busy_->setVisible(extracting_ || loading_);
   {
     const QSignalBlocker b1(threshold_slider_), b2(auto_box_);
     threshold_slider_->setValue(static_cast<int>(std::lround(threshold() * kSliderSteps)));
     auto_box_->setChecked(!marks_.mask_threshold.has_value());
   }
-  threshold_label_->setText(have ? tr("L* %1 (%2; automatic %3)")
-                                       .arg(threshold(), 0, 'f', 1)
-                                       .arg(marks_.mask_threshold ? tr("set") : tr("automatic"))
-                                       .arg(auto_threshold_, 0, 'f', 1) +
+  threshold_label_->setText(have ? (marks_.mask_threshold ? tr("L* %1 (set; automatic %2)")
+                                                                   .arg(threshold(), 0, 'f', 1)
+                                                                   .arg(auto_threshold_, 0, 'f', 1)
+                                                             : tr("L* %1 (automatic)").arg(threshold(), 0, 'f', 1)) +
                                        (!pair && !marks_.mask.empty() ? tr("\nnot used: the painted mask overrides it") : QString()) +
                                        (!pair && marks_.mask.empty() && !shape_mask_problem_.isEmpty()
                                             ? tr("\nextraction would refuse this mask: %1").arg(shape_mask_problem_)

@@ -11,7 +11,7 @@ if(TARGET realbrush_studio AND Qt6Test_FOUND)
                         realbrush_test_smudge)
 
   # A tiny library built in the test from a synthetic photo: needs no fixture.
-  add_executable(studio_tests studio_synthetic_test.cpp studio_footprint_test.cpp)
+  add_executable(studio_tests studio_synthetic_test.cpp studio_footprint_test.cpp studio_annotate_fixes_test.cpp)
   target_link_libraries(studio_tests PRIVATE studio_test_support)
   gtest_discover_tests(studio_tests TEST_PREFIX "studio." DISCOVERY_MODE PRE_TEST
                        PROPERTIES ENVIRONMENT QT_QPA_PLATFORM=offscreen TIMEOUT 300)

@@ -26,6 +26,7 @@ class QDoubleSpinBox;
 class QGroupBox;
 class QSpinBox;
 class QLabel;
+class QLineEdit;
 class QProgressBar;
 class QPushButton;
 class QRadioButton;
@@ -39,6 +40,7 @@ namespace realbrush::studio {
 class OverlayView;
 struct Prepared;
 struct Extracted;
+struct Thumbnails;
 
 class StudioWindow : public QMainWindow {
   Q_OBJECT
@@ -82,6 +84,11 @@ class StudioWindow : public QMainWindow {
   MarkView* markView() const { return view_; }
   QSlider* thresholdSlider() const { return threshold_slider_; }
   QTreeWidget* exemplarTree() const { return tree_; }
+  /// The tree's filter box: shows the exemplars whose name, role or state contains its text.
+  QLineEdit* exemplarFilter() const { return filter_; }
+  OverlayView* overlayView() const { return overlay_; }
+  /// What Help > Keyboard shortcuts lists: every action with a shortcut, one a line.
+  QString shortcutsText() const;
   QUndoStack* undoStack() const { return undo_; }
   MaskLayer maskLayer() const { return mask_layer_; }
   /// The mask the brush starts from for `l` (region-sized): the override when set, else the
@@ -125,6 +132,10 @@ class StudioWindow : public QMainWindow {
   void clearMaskOverride();
   /// Drops the manual alignment: extraction registers the before photo itself (ORB).
   void resetBeforeAlignment();
+  /// A suspect exemplar (quality figures over a limit) accepted for painting.
+  bool acceptSuspect();
+  /// Shows the exemplars matching `text` (name, role or state; case-insensitive).
+  void filterTree(const QString& text);
 
  signals:
   /// The exemplar's photo, threshold mask and (when extracted) overlay are shown.
@@ -133,6 +144,8 @@ class StudioWindow : public QMainWindow {
 
  protected:
   void closeEvent(QCloseEvent* e) override;
+  /// The tree takes plain letters (keyboard search) before the tools' one-letter shortcuts.
+  bool eventFilter(QObject* watched, QEvent* e) override;
 
  private:
   friend class MarksCommand;
@@ -148,6 +161,11 @@ class StudioWindow : public QMainWindow {
   void startPrepare(bool with_overlay);
   void onPrepared();
   void onExtracted();
+  void startThumbnails();
+  void onThumbnails();
+  void showShortcuts();
+  /// The result line under Extract for the current exemplar's stored state.
+  void showStateResult();
   void refreshMask();
   /// A shape's mask as extraction will keep it of the threshold mask `paint` (lightness
   /// region px); where extraction would refuse it, `paint` and the reason in *problem.
@@ -186,8 +204,12 @@ class StudioWindow : public QMainWindow {
   QThreadPool pool_;
   QFutureWatcher<std::shared_ptr<Prepared>>* prepare_watch_ = nullptr;
   QFutureWatcher<std::shared_ptr<Extracted>>* extract_watch_ = nullptr;
+  QFutureWatcher<std::shared_ptr<Thumbnails>>* thumbs_watch_ = nullptr;
 
   QTreeWidget* tree_ = nullptr;
+  QLineEdit* filter_ = nullptr;
+  QPushButton* accept_button_ = nullptr;
+  QAction* shortcuts_action_ = nullptr;
   MarkView* view_ = nullptr;
   OverlayView* overlay_ = nullptr;
   QLabel* info_ = nullptr;
