@@ -62,16 +62,18 @@ int main(int argc, char** argv) {
   bool naive = false;
   bool no_smear = false, no_glaze = false;
   std::string merge = "alpha";
-  std::string colour_model = "user";
+  std::string colour_model = "L";
   app.add_option("script", script_file, "stroke script (JSON, see runtime/README.md)")->required();
   app.add_option("--library,-l", library_file, "media library (.rblib)")->required();
   app.add_option("-o,--output", out_file, "output PNG")->required();
   app.add_option("--trace", trace_file, "write which exemplars and samples each stroke used (JSON)");
   app.add_flag("--naive", naive, "baseline: stretch one nearly straight exemplar along each stroke");
   app.add_option("--colour-model", colour_model,
-                 "user: paint in the user's colour, texture from the exemplars (default); paper: the paper's "
+                 "L (or user): paint in the user's colour, texture (lightness) from the exemplars (default); "
+                 "full: also the exemplars' chroma relative to their pigment, laid on the user's colour "
+                 "(sparkles, hue shifts, two-tone strokes; media extracted before paint as L); paper: the paper's "
                  "L_f = L, a_f = αa_t, b_f = αb_t (every colour as dark as the photographed ink)")
-      ->check(CLI::IsMember({"user", "paper"}));
+      ->check(CLI::IsMember({"L", "user", "full", "paper"}));
   app.add_flag("--no-smear", no_smear,
                "paint strokes never smear into the paint they cross (a stroke's \"smear\": false does this "
                "for one stroke; \"tool\": \"smudge\" strokes still smudge)");
@@ -102,8 +104,9 @@ int main(int argc, char** argv) {
     SynthesisParams params;
     params.naive = naive;
     params.merge = merge == "seam" ? MergeMode::Seam : MergeMode::Alpha;
-    params.colour_model = colour_model == "paper" ? SynthesisParams::ColourModel::Paper
-                                                  : SynthesisParams::ColourModel::UserLightness;
+    params.colour_model = colour_model == "paper"  ? SynthesisParams::ColourModel::Paper
+                          : colour_model == "full" ? SynthesisParams::ColourModel::Full
+                                                   : SynthesisParams::ColourModel::UserLightness;
     PaintOptions options;
     options.smear = !no_smear;
     options.interaction.glaze = !no_glaze;

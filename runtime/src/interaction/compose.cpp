@@ -328,7 +328,7 @@ InteractionReport paintSmearing(Canvas& canvas, const SynthesizedStroke& stroke,
     return rep;
   }
   // C^0 = C_f; C^n = α C_b^n + (1 - α) C^(n-1), regions in order of u (§6.5).
-  cv::Mat colour(stroke.rect.size(), CV_32FC3, cv::Scalar(stroke.ink[0], stroke.ink[1], stroke.ink[2]));
+  cv::Mat colour = inkImage(stroke);  // the ink, per pixel where the stroke carries chroma
   cv::Mat mixed = cv::Mat::zeros(stroke.rect.size(), CV_8UC1);  // Π pixels the smear reached
   const float ramp = rampU(stroke);
   for (auto& [w, m] : regions) {

@@ -8,6 +8,7 @@
 
 #include <opencv2/core/mat.hpp>
 
+#include "realbrush/runtime/color.hpp"
 #include "realbrush/runtime/library_index.hpp"
 
 namespace realbrush::runtime::detail {
@@ -42,6 +43,9 @@ struct IndexedExemplar {
   /// Opacity 0..1 resampled over (sample index, v): column c is sample c / kTexelsPerSample,
   /// row j is v = -1 + 2 j / (rows - 1). Built from lightness vs the exemplar's paper white.
   cv::Mat opacity;  // CV_32FC1
+  /// Chroma deviation from the exemplar's dominant pigment (a*, b*), premultiplied by opacity,
+  /// over the same grid (CV_32FC2; chroma.hpp). Empty: no chroma record (paints L-only).
+  cv::Mat chroma;
   int texels_per_sample = 4;
   std::vector<std::vector<float>> appearance;  ///< per sample, appearance_bins values
   std::vector<float> turning;                  ///< per sample, windowed turning angle
@@ -86,10 +90,12 @@ struct IndexData {
 Samples resampleSamples(const std::vector<Sample>& in, double spacing, double extension);
 /// Sample spacing for a stroke whose median rib width is `rib_width` px.
 double spacingFor(double rib_width);
-/// An exemplar from decoded images (lightness L* CV_32FC1, mask CV_8UC1, crop frame).
+/// An exemplar from decoded images (lightness L* CV_32FC1, mask CV_8UC1, crop frame; chroma
+/// offsets of the lightness image's size, optional).
 /// Throws GeometryError naming what is unusable.
 IndexedExemplar prepareFromImages(std::int64_t id, const std::string& name, const Vectorization& vec,
-                                  const cv::Mat& L, const cv::Mat& mask, const IndexParams& p);
+                                  const cv::Mat& L, const cv::Mat& mask, const IndexParams& p,
+                                  const ChromaOffsets* chroma = nullptr);
 /// Fills typical width, ink, features and the kd-tree; throws IndexError when empty.
 std::shared_ptr<IndexData> finishIndex(std::shared_ptr<IndexData> d);
 

@@ -12,6 +12,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "../geometry/internal.hpp"
+#include "chroma.hpp"
 #include "index_data.hpp"
 #include "realbrush/db/library.hpp"
 #include "realbrush/runtime/exemplar_data.hpp"
@@ -185,13 +186,20 @@ IndexedExemplar prepareExemplar(const db::Library& lib, const db::Exemplar& e, c
     if (cv::countNonZero(ch[0] == ch[0]) == 0) throw GeometryError("uv has no valid pixel");
   }
   const cv::Mat L = derived::decodeLightness(l16);
-  return prepareFromImages(e.id, e.name, vec, L, mask, p);
+  // Full colour (optional record: libraries extracted before paint L-only).
+  std::optional<ChromaOffsets> chroma;
+  if (const auto c = lib.derived(e.id, derived::kChroma)) {
+    chroma = derived::decodeChroma(c->image, c->json);
+    if (chroma->offset.size() != l16.size()) throw GeometryError("chroma is not of the lightness image's size");
+  }
+  return prepareFromImages(e.id, e.name, vec, L, mask, p, chroma ? &*chroma : nullptr);
 }
 
 }  // namespace
 
 IndexedExemplar prepareFromImages(std::int64_t id, const std::string& name, const Vectorization& vec,
-                                  const cv::Mat& L, const cv::Mat& mask, const IndexParams& p) {
+                                  const cv::Mat& L, const cv::Mat& mask, const IndexParams& p,
+                                  const ChromaOffsets* chroma) {
   if (L.type() != CV_32FC1 || mask.type() != CV_8UC1 || mask.size() != L.size())
     throw GeometryError("lightness must be CV_32FC1 and mask CV_8UC1 of one size");
   if (vec.samples.size() < 2 || vec.u.size() != vec.samples.size())
@@ -294,6 +302,7 @@ IndexedExemplar prepareFromImages(std::int64_t id, const std::string& name, cons
       x.opacity.at<float>(r, c) = a * std::clamp(mw.at<float>(r, c), 0.f, 1.f);
     }
   }
+  if (chroma) x.chroma = chromaGrid(*chroma, mx, my, x.opacity);
   const auto rowOf = [&](float v) {
     return std::clamp(static_cast<int>(std::lround((v / kVMargin + 1.f) * 0.5f * (rows - 1))), 0, rows - 1);
   };

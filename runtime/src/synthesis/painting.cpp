@@ -56,7 +56,8 @@ cv::Mat glazeColour(const cv::Mat& under, Lab p, const cv::Mat& alpha, const cv:
 void paintStroke(Canvas& canvas, const SynthesizedStroke& stroke, Composite mode) {
   if (stroke.rect.empty()) return;
   if (mode == Composite::Cover) {
-    canvas.composite(stroke.rect.tl(), stroke.Q, stroke.alpha, stroke.ink);
+    if (!stroke.chroma.empty()) canvas.composite(stroke.rect.tl(), stroke.Q, stroke.alpha, inkImage(stroke));
+    else canvas.composite(stroke.rect.tl(), stroke.Q, stroke.alpha, stroke.ink);
     return;
   }
   const Lab p = canvas.paper();
@@ -67,8 +68,7 @@ void paintStroke(Canvas& canvas, const SynthesizedStroke& stroke, Composite mode
     canvas.read(in, lab, cov);
     lab.copyTo(under(in - stroke.rect.tl()));
   }
-  const cv::Mat ink(stroke.alpha.size(), CV_32FC3, cv::Scalar(stroke.ink[0], stroke.ink[1], stroke.ink[2]));
-  canvas.composite(stroke.rect.tl(), stroke.Q, stroke.alpha, glazeColour(under, p, stroke.alpha, ink));
+  canvas.composite(stroke.rect.tl(), stroke.Q, stroke.alpha, glazeColour(under, p, stroke.alpha, inkImage(stroke)));
 }
 
 StrokeQuery toQuery(const ScriptStroke& s) {

@@ -9,6 +9,7 @@
 #include <Eigen/SparseCore>
 #include <opencv2/core.hpp>
 
+#include "chroma.hpp"
 #include "index_data.hpp"
 
 namespace realbrush::runtime {
@@ -721,6 +722,21 @@ struct PieceSampler {
     }
     return wsum > 0 ? acc / wsum : 0.f;
   }
+  /// The pieces' chroma deviation (premultiplied by opacity, chroma.hpp) at (k, v), weighted
+  /// as the opacity is, so colour and opacity cross-dissolve together.
+  cv::Vec2f chroma(float k, float v) const {
+    const int ki = std::clamp(static_cast<int>(k), 0, static_cast<int>(at.size()) - 1);
+    cv::Vec2f acc(0, 0);
+    float wsum = 0;
+    for (int s : at[ki]) {
+      const Segment& sg = segs[s];
+      const float w = segs.size() == 1 ? 1.f : sg.weight(k, v);
+      if (w <= 0.f) continue;
+      acc += w * detail::sampleChroma(d.exemplars[sg.exemplar], sg.exemplarAt(k), sg.vOf(v));
+      wsum += w;
+    }
+    return wsum > 0 ? acc * (1.f / wsum) : cv::Vec2f(0, 0);
+  }
 };
 
 // Gradient-domain compositing across each seam (§5.1 after Kwatra et al. 2003): in the
@@ -848,6 +864,9 @@ SynthesizedStroke synthesizeStroke(const MediumIndex& index, const StrokeQuery& 
   }
   out.Q = cv::Mat::zeros(rect.size(), CV_8UC1);
   out.alpha = cv::Mat::zeros(rect.size(), CV_32F);
+  if (params.colour_model == SynthesisParams::ColourModel::Full &&
+      std::any_of(segs.begin(), segs.end(), [&](const Segment& s) { return !d.exemplars[s.exemplar].chroma.empty(); }))
+    out.chroma = cv::Mat::zeros(rect.size(), CV_32FC2);
   const float inv_n = N > 1 ? 1.f / float(N - 1) : 0.f;
   for (int y = 0; y < rect.height; ++y) {
     cv::Vec2f* uvr = out.uv.ptr<cv::Vec2f>(y);
@@ -858,8 +877,14 @@ SynthesizedStroke synthesizeStroke(const MediumIndex& index, const StrokeQuery& 
       const float k = uvr[x][0];
       if (std::isnan(k)) continue;
       float a = opacity(k, std::clamp(uvr[x][1], -vmax, vmax));
+      const float a_top = a;
       // A self-crossing: the later pass is laid over the earlier one.
       if (!std::isnan(ur[x][0])) a = 1.f - (1.f - a) * (1.f - opacity(ur[x][0], std::clamp(ur[x][1], -vmax, vmax)));
+      if (!out.chroma.empty() && a > 1.f / 255.f) {
+        cv::Vec2f c = opacity.chroma(k, std::clamp(uvr[x][1], -vmax, vmax));
+        if (!std::isnan(ur[x][0])) c += (1.f - a_top) * opacity.chroma(ur[x][0], std::clamp(ur[x][1], -vmax, vmax));
+        out.chroma.at<cv::Vec2f>(y, x) = c;
+      }
       uvr[x] = cv::Vec2f(std::clamp(k * inv_n, 0.f, 1.f), std::clamp(uvr[x][1], -1.f, 1.f));
       if (a > 1.f / 255.f) {
         qr[x] = 255;

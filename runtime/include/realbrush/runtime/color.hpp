@@ -4,6 +4,7 @@
 
 #include <string>
 
+#include <opencv2/core/mat.hpp>
 #include <opencv2/core/matx.hpp>
 
 namespace realbrush::runtime {
@@ -24,5 +25,28 @@ Rgb8 labToSrgb(Lab lab);
 /// for a synthesized lightness L and the target colour (L_t, a_t, b_t) (L_t is unused: the
 /// exemplar's lightness carries the stroke's texture).
 Lab foregroundColor(float L, Lab target);
+
+/// Full-colour exemplars (past the paper's §8 limit): a stroke's chroma relative to its
+/// dominant pigment, per pixel of the exemplar's crop. Painting adds the offsets (per unit
+/// of paint density) to the user's colour, so sparkles, hue shifts and two-tone strokes
+/// keep their deviation from the body colour in whatever colour they are painted.
+struct ChromaOffsets {
+  /// CV_32FC2 (a*, b*) of the flat-fielded photo minus `pigment`, as photographed (not
+  /// divided by density); NaN outside the stroke's domain (the mask record).
+  cv::Mat offset;
+  cv::Vec2f pigment{0, 0};  ///< dominant pigment (a*, b*): median over the densest half of the mask
+  float noise = 0;          ///< chroma noise of the paper (a*, b* standard deviation, mean of both)
+};
+
+/// Measures the offsets of a flat-fielded crop (CIELAB CV_32FC3; paper near L* 100, a* b* 0)
+/// over `domain` (CV_8UC1, nonzero = the stroke and its margin). Paper noise from the pixels
+/// outside the domain (0 when fewer than 50). Throws std::invalid_argument for mismatched
+/// inputs or an empty domain.
+ChromaOffsets measureChroma(const cv::Mat& lab, const cv::Mat& domain);
+
+/// How painting lays the offsets (SynthesisParams::colour_model == Full): the paint colour
+/// at a pixel of opacity `opacity` whose exemplar chroma deviation is `deviation` (a*, b*
+/// per unit density), around the user's colour.
+inline Lab fullColour(Lab ink, cv::Vec2f deviation) { return Lab(ink[0], ink[1] + deviation[0], ink[2] + deviation[1]); }
 
 }  // namespace realbrush::runtime

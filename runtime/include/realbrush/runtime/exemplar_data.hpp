@@ -10,6 +10,7 @@
 #include <nlohmann/json_fwd.hpp>
 #include <opencv2/core/mat.hpp>
 
+#include "realbrush/runtime/color.hpp"
 #include "realbrush/runtime/geometry.hpp"
 
 namespace realbrush::runtime::derived {
@@ -38,6 +39,11 @@ inline constexpr const char* kBeforeAligned = "before_aligned"; ///< CV_16UC1 li
 /// on the trail's tints. json {"law": "filter" | "cover", "filter_residual", "cover_residual",
 /// "tint_pixels"}; "filter" = transparent (glazes), "cover" = opaque.
 inline constexpr const char* kPigmentLaw = "pigment_law";
+/// Shape exemplars, optional (libraries extracted before have none; they paint L-only):
+/// the stroke's chroma relative to its dominant pigment (color.hpp ChromaOffsets). Image
+/// CV_16UC3 ((a* offset + 128) * 256, (b* offset + 128) * 256, 65535 valid / 0), the
+/// lightness image's size; json {"version":1,"pigment":[a,b],"noise":n}.
+inline constexpr const char* kChroma = "chroma";
 
 /// u,v (CV_32FC2, NaN outside) <-> CV_16UC3 (u*65535, (v+1)/2*65535, 65535 valid / 0).
 cv::Mat encodeUV(const cv::Mat& uv);
@@ -48,6 +54,13 @@ cv::Mat decodeLightness(const cv::Mat& encoded);
 /// A 0..1 CV_32FC1 channel <-> CV_16UC1.
 cv::Mat encodeUnit(const cv::Mat& x);
 cv::Mat decodeUnit(const cv::Mat& encoded);
+
+/// The chroma record (kChroma) <-> ChromaOffsets. decodeChroma validates (type, finite
+/// numbers, pigment within +-200, noise 0..50) and throws GeometryError naming what is
+/// wrong: the record comes from an untrusted file.
+cv::Mat encodeChroma(const cv::Mat& offset);
+std::string chromaJson(const ChromaOffsets& c);
+ChromaOffsets decodeChroma(const cv::Mat& image, const std::string& json);
 
 /// Vectorization JSON: {"version":1,"samples":[[xx,xy,lx,ly,rx,ry],...],"u":[...]}.
 /// fromJson validates (finite numbers, monotone u, 2..10000 samples) and throws

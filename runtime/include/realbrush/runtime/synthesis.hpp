@@ -67,8 +67,14 @@ struct SynthesisParams {
   /// Colour model. Paper (§5): L_f = L, a_f = αa_t, b_f = αb_t with the medium's ink
   /// lightness, so every colour paints as dark as the photographed ink (a yellow comes out
   /// brown). UserLightness keeps the user's colour (its L too) as the ink and takes only
-  /// the texture (opacity) from the exemplars.
-  enum class ColourModel { Paper, UserLightness } colour_model = ColourModel::UserLightness;
+  /// the texture (opacity) from the exemplars. Both are lightness-only ("L"). Full is
+  /// UserLightness plus the exemplars' chroma relative to their dominant pigment (their
+  /// "chroma" records), laid on the user's colour per pixel: sparkles, hue shifts and
+  /// two-tone strokes keep their deviation from the body colour. Media extracted without
+  /// chroma records paint as UserLightness. UserLightness stays the default: pictures
+  /// painted before repaint the same, and a medium's photo chroma noise or colour cast is
+  /// never laid on a colour unasked.
+  enum class ColourModel { Paper, UserLightness, Full } colour_model = ColourModel::UserLightness;
 };
 
 /// Which exemplar piece covers which part of the query (for --trace).
@@ -89,6 +95,10 @@ struct SynthesizedStroke {
   cv::Mat alpha;    ///< CV_32FC1, opacity 0..1 for compositing (0 outside Q)
   Lab target;       ///< the user's colour in CIELAB
   Lab ink;          ///< colour composited with `alpha`: over white it reproduces C_f
+  /// CV_32FC2 over rect, or empty: the exemplars' chroma deviation (a*, b*) premultiplied by
+  /// opacity, cross-dissolved as alpha is (colour model Full with chroma records only).
+  /// inkImage() turns it into the per-pixel colour composited with `alpha`.
+  cv::Mat chroma;
   /// The query's matching samples with ribs, canvas px; sample i has u = i / (n - 1), the
   /// u of `uv` (interactions place their key points and polylines with it).
   Vectorization shape;
@@ -102,6 +112,10 @@ cv::Mat lightnessOf(const SynthesizedStroke& stroke);
 /// Foreground colour C_f (CIELAB, CV_32FC3) by the paper's formula from that lightness.
 /// Computed on request: painting needs only alpha and the ink.
 cv::Mat foregroundColourOf(const SynthesizedStroke& stroke);
+
+/// The colour composited with alpha at each pixel (CIELAB CV_32FC3 over stroke.rect): the
+/// ink, plus chroma / max(alpha, 0.25) where the stroke carries chroma (colour model Full).
+cv::Mat inkImage(const SynthesizedStroke& stroke);
 
 /// A query shorter than about its width (a tap, a click, a 3 px drag) paints a dab:
 /// one of the stubbiest exemplars whole, pressed along to the dab and scaled across to the brush.
