@@ -6,6 +6,8 @@
 #include <opencv2/imgproc.hpp>
 
 #include "internal.hpp"
+#include "realbrush/runtime/color.hpp"
+#include "realbrush/runtime/exemplar_data.hpp"
 
 namespace realbrush::annotate {
 
@@ -32,6 +34,23 @@ cv::Mat asDarkOnLight(const db::Library& lib, std::int64_t capture_id) {
   }
   return photo;
 }
+
+// Full colour (issue 14): the stroke's chroma relative to its dominant pigment, over the
+// shape record's crop and domain, from the same flat field extraction measured lightness on
+// (flatField over the annotation's region, so the paper white is the one L* was divided by).
+db::Derived chromaRecord(const cv::Mat& photo, const db::Annotation& a, const ShapeResult& r, const ExtractParams& p) {
+  const cv::Mat bgr = toBgr8(photo);
+  const cv::Rect region = regionIn(bgr, a.region);
+  const cv::Mat colour = flatField(bgr, region, p);
+  const cv::Rect crop = r.crop - region.tl();
+  cv::Mat lab;
+  cv::cvtColor(colour(crop), lab, cv::COLOR_BGR2Lab);
+  const cv::Mat& domain = r.stroke.domain;
+  if (domain.size() != crop.size()) throw ExtractError("chroma: the mask is not the crop's size");
+  const runtime::ChromaOffsets c = runtime::measureChroma(lab, domain);
+  return {runtime::derived::kChroma, runtime::derived::encodeChroma(c.offset), runtime::derived::chromaJson(c)};
+}
+
 }  // namespace detail
 
 ExtractionReport extractLibrary(db::Library& lib, const ExemplarFilter& filter, const Progress& progress,
@@ -68,6 +87,7 @@ ExtractionReport extractLibrary(db::Library& lib, const ExemplarFilter& filter, 
       if (job.ex.role == db::Role::Shape) {
         const ShapeResult r = extractShape(photo, job.ex.annotation, p);
         items = r.toDerived();
+        items.push_back(detail::chromaRecord(photo, job.ex.annotation, r, p));
         out.suspect = r.suspectReason();
       } else {
         cv::Mat before;
