@@ -177,7 +177,13 @@ void makeShapeSheet(Writer& w, Medium m, const Scale& sc, int sheet_index, int c
     const StrokeField f = computeField(st, size, 6);
     cv::Mat height;
     const cv::Mat dens = strokeDensity(st, f, m, paper, m == Medium::Oil ? &height : nullptr);
-    compositeLayer(paper, f.box, dens, m, shapeColour(m, rng), {}, {}, height);
+    const cv::Vec3f colour = shapeColour(m, rng);
+    if (isColourMedium(m)) {
+      const cv::Vec3f second = secondColour(m, rng);
+      compositeLayer(paper, f.box, dens, m, colour, second, colourMix(st, f, m));
+    } else {
+      compositeLayer(paper, f.box, dens, m, colour, {}, {}, height);
+    }
 
     SampleExemplar e;
     e.name = med + "-shape-" + std::to_string(100 + shape_index).substr(1);
@@ -424,8 +430,8 @@ SampleManifest makeSamples(const MakeOptions& opts) {
     const int sheets = opts.quick ? 1 : 3, singles = opts.quick ? 0 : 6;
     for (int i = 0; i < sheets; ++i) makeShapeSheet(w, m, sc, i, 6, shape);
     for (int i = 0; i < singles; ++i) makeShapeSheet(w, m, sc, i, 1, shape);
-    const int smears = isWet(m) ? (opts.quick ? 2 : kSmearPairsPerWetMedium) : 0;
-    const int smudges = opts.quick ? 2 : kSmudgePairsPerMedium;
+    const int smears = isWet(m) && !isColourMedium(m) ? (opts.quick ? 2 : kSmearPairsPerWetMedium) : 0;
+    const int smudges = isColourMedium(m) ? 0 : opts.quick ? 2 : kSmudgePairsPerMedium;
     for (int i = 0; i < smears; ++i) makePair(w, m, sc, true, i, smears);
     for (int i = 0; i < smudges; ++i) makePair(w, m, sc, false, i, smudges);
   }

@@ -39,7 +39,7 @@ int main(int argc, char** argv) {
   auto* make_cmd = app.add_subcommand("make", "Write sample photos, sidecars and ground truth");
   make_cmd->add_option("--out", make.out, "Output directory")->required();
   make_cmd->add_option("--seed", make.seed, "Seed (same seed, same bytes)")->capture_default_str();
-  make_cmd->add_option("--media", media, "Comma-separated media: oil,watercolor,charcoal")
+  make_cmd->add_option("--media", media, "Comma-separated media: oil,watercolor,charcoal (the default set), glitter,twotone (colour media, shape sheets only)")
       ->capture_default_str();
   make_cmd->add_flag("--quick", make.quick, "Small half-size subset for fast tests");
 

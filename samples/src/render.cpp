@@ -83,6 +83,8 @@ Medium mediumFromName(const std::string& name) {
   if (name == "oil") return Medium::Oil;
   if (name == "watercolor") return Medium::Watercolor;
   if (name == "charcoal") return Medium::Charcoal;
+  if (name == "glitter") return Medium::Glitter;
+  if (name == "twotone") return Medium::TwoTone;
   throw std::invalid_argument("unknown medium '" + name + "' (known: oil, watercolor, charcoal)");
 }
 
@@ -91,11 +93,14 @@ const char* mediumName(Medium m) {
     case Medium::Oil: return "oil";
     case Medium::Watercolor: return "watercolor";
     case Medium::Charcoal: return "charcoal";
+    case Medium::Glitter: return "glitter";
+    case Medium::TwoTone: return "twotone";
   }
   return "?";
 }
 
 bool isWet(Medium m) { return m != Medium::Charcoal; }
+bool isColourMedium(Medium m) { return m == Medium::Glitter || m == Medium::TwoTone; }
 
 std::uint64_t itemSeed(std::uint64_t seed, const std::string& item) {
   // FNV-1a over the text, mixed with the seed (splitmix64 finaliser).
@@ -269,6 +274,8 @@ cv::Mat strokeDensity(const StrokeSpec& st, const StrokeField& f, Medium m, cons
     case Medium::Oil: edge_amp = 1.6f; edge_freq = 1 / 35.0f; fine_amp = 0.8f; edge_soft = 0.9f; break;
     case Medium::Watercolor: edge_amp = 2.5f; edge_freq = 1 / 70.0f; fine_amp = 0.5f; edge_soft = 1.1f; break;
     case Medium::Charcoal: edge_amp = 1.6f; edge_freq = 1 / 20.0f; fine_amp = 1.6f; edge_soft = 0.8f; break;
+    case Medium::Glitter: edge_amp = 1.0f; edge_freq = 1 / 50.0f; fine_amp = 0.4f; edge_soft = 1.0f; break;
+    case Medium::TwoTone: edge_amp = 1.6f; edge_freq = 1 / 35.0f; fine_amp = 0.8f; edge_soft = 0.9f; break;
   }
   // Bristle (or stick-grain) lanes across the stroke, each a few px wide.
   const float bristles = std::max(4.0f, maxw / (m == Medium::Charcoal ? 5.0f : 9.0f));
@@ -310,6 +317,16 @@ cv::Mat strokeDensity(const StrokeSpec& st, const StrokeField& f, Medium m, cons
       const float tooth = tp[x];
       float v = 0;
       switch (m) {
+        case Medium::TwoTone: {
+          // A flat brush: bristle streaks, no impasto.
+          v = (0.75f + 0.4f * bristle.fbm(lane)) * (0.9f + 0.1f * press);
+          break;
+        }
+        case Medium::Glitter: {
+          // A gloss: an even film, a little thinner where the applicator lifts.
+          v = (0.85f + 0.2f * body.fbm(s / 60.0f + vn)) * (0.9f + 0.1f * press);
+          break;
+        }
         case Medium::Oil: {
           const float streak = bristle.fbm(lane);
           v = (0.7f + 0.45f * streak) * (0.9f + 0.1f * press);
@@ -371,8 +388,60 @@ cv::Vec3f shapeColour(Medium m, std::mt19937& rng) {
       return c[k];
     }
     case Medium::Charcoal: return {0.16f, 0.16f, 0.17f};
+    case Medium::Glitter: {  // BGR: berry, coral, plum lip gloss
+      const cv::Vec3f c[3] = {{0.42f, 0.16f, 0.62f}, {0.3f, 0.32f, 0.82f}, {0.42f, 0.2f, 0.42f}};
+      return c[k];
+    }
+    case Medium::TwoTone: return {0.18f, 0.1f, 0.66f};  // BGR: crimson, the left-hand load
   }
   return {0.1f, 0.1f, 0.1f};
+}
+
+cv::Vec3f secondColour(Medium m, std::mt19937& rng) {
+  (void)rng;  // fixed colours: one medium is one loading of the brush
+  switch (m) {
+    case Medium::Glitter: return {0.12f, 0.6f, 0.86f};  // gold flakes
+    case Medium::TwoTone: return {0.1f, 0.62f, 0.86f};  // yellow ochre, the right-hand load
+    default: return {0, 0, 0};
+  }
+}
+
+cv::Mat colourMix(const StrokeSpec& st, const StrokeField& f, Medium m) {
+  cv::Mat mix(f.box.size(), CV_32F, cv::Scalar(0));
+  std::mt19937 rng(static_cast<std::uint32_t>(st.seed ^ 0x5eedc0107ULL));
+  std::uniform_real_distribution<float> u01(0, 1);
+  if (m == Medium::Glitter) {
+    // Flakes scattered over the film, 1.6..3 px in radius: big enough that a camera's
+    // halved chroma resolution (JPEG 4:2:0) keeps their colour.
+    const int flakes = static_cast<int>(f.box.area() / 140);
+    for (int i = 0; i < flakes; ++i) {
+      const cv::Point2f c(u01(rng) * f.box.width, u01(rng) * f.box.height);
+      const float r = 1.6f + 1.4f * u01(rng);
+      const int x0 = std::max(0, static_cast<int>(c.x - r - 1)), x1 = std::min(f.box.width - 1, static_cast<int>(c.x + r + 1));
+      const int y0 = std::max(0, static_cast<int>(c.y - r - 1)), y1 = std::min(f.box.height - 1, static_cast<int>(c.y + r + 1));
+      for (int y = y0; y <= y1; ++y)
+        for (int x = x0; x <= x1; ++x) {
+          const float d = std::hypot(x - c.x, y - c.y);
+          float& v = mix.at<float>(y, x);
+          v = std::max(v, smoothstep(r + 0.6f, r - 0.6f, d));
+        }
+    }
+  } else if (m == Medium::TwoTone) {
+    // The two loads meet along a wandering line off the middle (the crimson load is the
+    // larger, about 60%: the stroke's dominant pigment), blended over about a fifth of the
+    // width, with the bristles dragging each into the other.
+    std::mt19937 nrng(static_cast<std::uint32_t>(st.seed ^ 0x7a0ULL));
+    Noise1D wander(nrng), lanes(nrng);
+    for (int y = 0; y < f.box.height; ++y)
+      for (int x = 0; x < f.box.width; ++x) {
+        const float s = f.s.at<float>(y, x), d = f.d.at<float>(y, x), hw = f.hw.at<float>(y, x);
+        if (!std::isfinite(s)) continue;
+        const float vn = std::clamp(d / std::max(1.0f, hw), -1.5f, 1.5f);
+        const float line = 0.2f + 0.3f * (wander.fbm(s / 150.0f) - 0.5f) + 0.2f * (lanes.fbm(vn * 12.0f) - 0.5f);
+        mix.at<float>(y, x) = smoothstep(line - 0.2f, line + 0.2f, -vn);
+      }
+  }
+  return mix;
 }
 
 cv::Vec3f blueColour(Medium m) {
@@ -380,6 +449,7 @@ cv::Vec3f blueColour(Medium m) {
     case Medium::Oil: return {0.55f, 0.2f, 0.06f};
     case Medium::Watercolor: return {0.6f, 0.28f, 0.1f};
     case Medium::Charcoal: return {0.5f, 0.22f, 0.1f};  // blue pastel/charcoal stick
+    default: break;  // colour media make no pairs
   }
   return {0.5f, 0.2f, 0.1f};
 }
@@ -389,6 +459,7 @@ cv::Vec3f redColour(Medium m) {
     case Medium::Oil: return {0.06f, 0.08f, 0.72f};
     case Medium::Watercolor: return {0.12f, 0.1f, 0.75f};
     case Medium::Charcoal: return {0.1f, 0.1f, 0.7f};
+    default: break;  // colour media make no pairs
   }
   return {0.1f, 0.1f, 0.7f};
 }
@@ -428,6 +499,15 @@ void compositeLayer(Paper& paper, const cv::Rect& box, const cv::Mat& density, M
             const float K = std::pow(std::exp(-A[c]), load) * shade + spec;
             P[c] = P[c] * (1 - cov) + std::clamp(K, 0.0f, 1.0f) * cov;
           }
+          break;
+        }
+        case Medium::Glitter:
+        case Medium::TwoTone: {
+          // Opaque films; a flake catches the lamp a little.
+          const float cov = std::min(1.0f, d * 1.25f) * 0.96f;
+          const float spark = m == Medium::Glitter ? 1 + 0.12f * a : 1.0f;
+          for (int c = 0; c < 3; ++c)
+            P[c] = P[c] * (1 - cov) + std::clamp(std::exp(-A[c]) * spark, 0.0f, 1.0f) * cov;
           break;
         }
         case Medium::Charcoal: {

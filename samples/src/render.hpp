@@ -13,10 +13,15 @@
 
 namespace realbrush::samples::detail {
 
-enum class Medium { Oil, Watercolor, Charcoal };
-Medium mediumFromName(const std::string& name);  ///< "oil", "watercolor", "charcoal"
+/// Glitter (a lip gloss with gold sparkles) and TwoTone (a flat brush loaded with two
+/// colours side by side) are the colour media (issue 14): shape sheets only, no pairs.
+enum class Medium { Oil, Watercolor, Charcoal, Glitter, TwoTone };
+/// "oil", "watercolor", "charcoal", "glitter", "twotone"
+Medium mediumFromName(const std::string& name);
 const char* mediumName(Medium m);
 bool isWet(Medium m);
+/// A colour medium: its strokes are more than one colour (no smear or smudge pairs are made).
+bool isColourMedium(Medium m);
 
 /// Deterministic per-item seed: the same (seed, text) always gives the same stream.
 std::uint64_t itemSeed(std::uint64_t seed, const std::string& item);
@@ -70,6 +75,10 @@ cv::Mat strokeDensity(const StrokeSpec& st, const StrokeField& f, Medium m, cons
 /// Pigment colours (BGR, 0..1 at full density on white).
 cv::Vec3f shapeColour(Medium m, std::mt19937& rng);
 cv::Vec3f blueColour(Medium m);
+/// Colour media: the second colour (sparkles; the right-hand tone) and, in the stroke's box
+/// frame, its share at each pixel (CV_32F 0..1; compositeLayer's `mix`).
+cv::Vec3f secondColour(Medium m, std::mt19937& rng);
+cv::Mat colourMix(const StrokeSpec& st, const StrokeField& f, Medium m);
 cv::Vec3f redColour(Medium m);
 
 /// Composites one pigment layer onto the sheet inside `box`. density: CV_32F box frame;
