@@ -46,3 +46,12 @@ if(TARGET rb-paint)
   set_tests_properties(synthesis.cli.DemoScriptPaintsFromTheSampleLibrary PROPERTIES
                        FIXTURES_REQUIRED sample_extracted TIMEOUT 300)
 endif()
+
+# Full-colour exemplars (issue 14) on the glitter and two-tone sample media, made in the test.
+if(TARGET realbrush_runtime AND TARGET realbrush_annotate AND TARGET realbrush_samples_load)
+  add_executable(synthesis_colour_tests full_colour_test.cpp)
+  target_link_libraries(synthesis_colour_tests PRIVATE realbrush::runtime realbrush::annotate realbrush::samples_load
+                        realbrush::db opencv_imgproc opencv_imgcodecs GTest::gtest_main)
+  gtest_discover_tests(synthesis_colour_tests TEST_PREFIX "synthesis." DISCOVERY_MODE PRE_TEST
+                       PROPERTIES TIMEOUT 120)
+endif()
