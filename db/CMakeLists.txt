@@ -25,6 +25,7 @@ add_library(realbrush_db STATIC
   src/library_exemplars.cpp
   src/library_transfer.cpp
   src/library_check.cpp
+  src/library_digest.cpp
   ${REALBRUSH_DB_MIGRATIONS_CPP})
 add_library(realbrush::db ALIAS realbrush_db)
 target_include_directories(realbrush_db PUBLIC include PRIVATE src)

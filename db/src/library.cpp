@@ -1,6 +1,7 @@
 // Opening and creating library files. A library file may come from someone else, so open
-// checks it is an SQLite file of ours (header, application_id, schema, quick_check) with the
-// connection locked down (defensive mode, untrusted schema, no triggers or views run).
+// checks it is an SQLite file of ours (header, application_id, schema; quick_check on a
+// writable open) with the connection locked down (defensive mode, untrusted schema, no
+// triggers or views run).
 #include <cctype>
 #include <cerrno>
 #include <chrono>
@@ -187,7 +188,11 @@ Library Library::open(const std::filesystem::path& file, OpenMode mode, BlobLimi
                 std::to_string(current) + "; run 'rb-media upgrade " + file.string() +
                 "' once to migrate it (a backup copy is kept)");
   detail::validateSchema(c, version, label);
-  quickCheck(c, label);
+  // quick_check reads every page (0.6 s at 168 MB, 7.7 s at 2 GB), so only a writer runs it:
+  // nothing is built on a damaged file. A reader meets damage where it reads it (SQLite checks
+  // each page it loads, cell_size_check on: "database disk image is malformed", with the file
+  // named), and `rb-media check` reads it all.
+  if (mode == OpenMode::ReadWrite) quickCheck(c, label);
 
   if (mode == OpenMode::ReadWrite) {
     {

@@ -7,7 +7,8 @@ add_executable(db_tests
   test_hostile_files.cpp
   test_concurrency.cpp
   test_transfer.cpp
-  test_hardening.cpp)
+  test_hardening.cpp
+  test_open_check.cpp)
 # Private headers (migrations.hpp) let fixtures build old-version files with the old SQL.
 target_include_directories(db_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../../db/src ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(db_tests PRIVATE realbrush::db SQLite::SQLite3 opencv_imgcodecs opencv_imgproc

@@ -13,6 +13,7 @@
 
 #include "../geometry/internal.hpp"
 #include "chroma.hpp"
+#include "index_cache.hpp"
 #include "index_data.hpp"
 #include "realbrush/db/library.hpp"
 #include "realbrush/runtime/exemplar_data.hpp"
@@ -450,17 +451,54 @@ MediumIndex MediumIndex::load(const db::Library& library, const std::string& med
   auto d = std::make_shared<detail::IndexData>();
   d->medium = medium;
   d->params = params;
-  for (const db::Exemplar& e : library.exemplars(m->id, db::Role::Shape)) {
+  // Each extracted exemplar from the index cache (index_cache.hpp) where its stored records
+  // still hash to an entry; the others are built from their images, in parallel, and cached.
+  const std::vector<db::Exemplar> shapes = library.exemplars(m->id, db::Role::Shape);
+  std::vector<detail::CachedExemplar> prepared(shapes.size());
+  std::vector<std::string> entries(shapes.size());
+  std::vector<std::size_t> misses;
+  const std::optional<std::filesystem::path> cache = params.use_cache ? detail::indexCacheDir() : std::nullopt;
+  for (std::size_t i = 0; i < shapes.size(); ++i) {
+    if (shapes[i].state != db::ExemplarState::Extracted) continue;
+    if (cache) {
+      try {
+        entries[i] = detail::cacheEntryName(library.derivedDigest(shapes[i].id, {}), params);
+        if (auto c = detail::readCachedExemplar(*cache, entries[i], params)) {
+          prepared[i] = std::move(*c);
+          continue;
+        }
+      } catch (const std::exception&) {
+        entries[i].clear();  // unreadable records: building names the problem
+      }
+    }
+    misses.push_back(i);
+  }
+  detail::parallelFor(misses.size(), [&](std::size_t k) {
+    const std::size_t i = misses[k];
+    detail::CachedExemplar& c = prepared[i];
+    try {
+      c.x = detail::prepareExemplar(library, shapes[i], params);
+      c.usable = true;
+    } catch (const GeometryError& ex) {
+      c.failure = ex.what();  // the exemplar's own content: cached like a result
+    } catch (const std::exception& ex) {
+      c.failure = ex.what();
+      entries[i].clear();  // a read error may pass: not cached
+    }
+    if (cache && !entries[i].empty()) detail::writeCachedExemplar(*cache, entries[i], c);
+  });
+  for (std::size_t i = 0; i < shapes.size(); ++i) {
+    const db::Exemplar& e = shapes[i];
     const std::string who = "exemplar '" + e.name + "' (id " + std::to_string(e.id) + ")";
     if (e.state != db::ExemplarState::Extracted) {
       d->skipped.push_back(who + ": not extracted (" + db::toString(e.state) +
                            (e.failure_reason.empty() ? "" : ": " + e.failure_reason) + ")");
-      continue;
-    }
-    try {
-      d->exemplars.push_back(detail::prepareExemplar(library, e, params));
-    } catch (const std::exception& ex) {
-      d->skipped.push_back(who + ": " + ex.what());
+    } else if (!prepared[i].usable) {
+      d->skipped.push_back(who + ": " + prepared[i].failure);
+    } else {
+      prepared[i].x.summary.id = e.id;
+      prepared[i].x.summary.name = e.name;
+      d->exemplars.push_back(std::move(prepared[i].x));
     }
   }
   return MediumIndex(detail::finishIndex(std::move(d)));

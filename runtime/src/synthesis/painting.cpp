@@ -1,6 +1,7 @@
 #include "realbrush/runtime/painting.hpp"
 
 #include <chrono>
+#include <cstdio>
 #include <set>
 
 #include <algorithm>
@@ -168,9 +169,17 @@ PaintReport paintScript(const Script& script, LibraryIndex& library, Canvas& can
     if (mode == Composite::Glaze) r.composite = "glaze";
     if (out.rect.empty() || cv::countNonZero(out.Q) == 0) {
       r.skipped = true;
-      report.warnings.push_back("stroke " + std::to_string(s.index) + " lies wholly outside the " +
-                                std::to_string(bounds.width) + "x" + std::to_string(bounds.height) +
-                                " canvas; skipped");
+      // Off the canvas, or on it but too thin to cover a pixel: each said as it is.
+      if ((out.rect & bounds).empty()) {
+        report.warnings.push_back("stroke " + std::to_string(s.index) + " lies wholly outside the " +
+                                  std::to_string(bounds.width) + "x" + std::to_string(bounds.height) +
+                                  " canvas; skipped");
+      } else {
+        char w[32];
+        std::snprintf(w, sizeof w, "%.3g", double(s.width.value_or(library.medium(s.medium).typicalWidth()) * s.brush_size));
+        report.warnings.push_back("stroke " + std::to_string(s.index) + " covers no pixel of the canvas (width " +
+                                  w + " px is too thin to paint); skipped");
+      }
     } else {
       try {
         if (smudging) {
@@ -183,6 +192,12 @@ PaintReport paintScript(const Script& script, LibraryIndex& library, Canvas& can
       } catch (const std::exception& e) {
         throw ScriptError("stroke " + std::to_string(s.index) + ": " + e.what());
       }
+    }
+    // The report keeps what the trace says of each region, not its masks (a stroke's Ω and
+    // Ψ over its rect): a long painting's memory stays flat in its stroke count.
+    for (InteractionRegion& g : r.interactions.regions) {
+      g.omega.release();
+      g.trailing.release();
     }
     r.milliseconds = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     report.strokes.push_back(std::move(r));

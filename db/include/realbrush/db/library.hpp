@@ -153,6 +153,10 @@ class Library {
   std::optional<Derived> derived(std::int64_t exemplar_id, const std::string& name) const;
   /// Decodes a derived image blob after checking its header against the limits.
   cv::Mat derivedImage(std::int64_t exemplar_id, const std::string& name) const;
+  /// SHA-256 (hex) over the exemplar's derived records `names` as stored (name, image bytes,
+  /// JSON text, in the order given; a missing record counts as missing; empty: every record,
+  /// by name), read without decoding: the key of a cache of anything computed from them.
+  std::string derivedDigest(std::int64_t exemplar_id, const std::vector<std::string>& names) const;
 
   // --- whole-file operations --------------------------------------------------------------
   /// Copies one medium (with its captures, calibrations, exemplars, derived data) into a

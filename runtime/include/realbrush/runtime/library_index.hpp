@@ -31,6 +31,10 @@ struct IndexParams {
   /// (exemplars and queries alike, so matching is scale free), never closer than this.
   double sample_spacing = 1.5;
   int appearance_bins = 8;      ///< intensity samples across the width per sample
+  /// Prepared exemplars are kept in the index cache, keyed by their stored records' SHA-256,
+  /// so a medium loads without decoding images ($REALBRUSH_INDEX_CACHE names the folder,
+  /// "off" switches it off; default $XDG_CACHE_HOME/realbrush/index). Same index either way.
+  bool use_cache = true;
 };
 
 /// Summary of one indexed exemplar (what a trace or a report shows).

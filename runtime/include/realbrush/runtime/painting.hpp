@@ -39,7 +39,7 @@ struct StrokeReport {
   std::string medium;
   std::string tool = "paint";
   std::string composite = "cover";    ///< "cover" or "glaze" (paint strokes)
-  InteractionReport interactions;     ///< overlap regions smeared or smudged, and those left out
+  InteractionReport interactions;     ///< overlap regions smeared or smudged, and those left out (their masks released)
   std::uint64_t seed = 0;
   cv::Rect rect;                      ///< clipped to the canvas
   std::vector<SegmentTrace> segments;
