@@ -152,27 +152,57 @@ cv::Mat chromaGrid(const ChromaOffsets& c, const cv::Mat& mx, const cv::Mat& my,
   const cv::Vec2f p(median(pa), median(pb));
   // Deviations within twice the noise are the camera's, not the paint's.
   const float core = 2.f * c.noise;
-  cv::Mat D(G.size(), CV_32FC2);
+  cv::Mat Gc(G.size(), CV_32FC2);
   for (int r = 0; r < G.rows; ++r)
     for (int k = 0; k < G.cols; ++k) {
       const float o = opacity.at<float>(r, k);
       cv::Vec2f d = G.at<cv::Vec2f>(r, k) - o * p;
       const float n = std::hypot(d[0], d[1]);
-      d = n > core ? d * ((n - core) / n) : cv::Vec2f(0, 0);
-      D.at<cv::Vec2f>(r, k) = o > 0.f ? d : cv::Vec2f(0, 0);
+      d = n > core && o > 0.f ? d * ((n - core) / n) : cv::Vec2f(0, 0);
+      Gc.at<cv::Vec2f>(r, k) = o * p + d;
+    }
+  // Split each deviation d (premultiplied) by what it is. Along p's hue it is the pigment's
+  // own saturation, varying with the paint's thickness and the light on its ridges: kept
+  // relative to |p| so it scales with the colour painted. Across p's hue it is colour of its
+  // own (a hue shift, gold flakes, a second load on the brush): kept as photographed. Where
+  // the paint's hue turns from the pigment's by 15-30 degrees or more (and it has chroma, over
+  // `far`) the whole deviation is colour of its own, so a flake keeps all of its difference
+  // from the body; a grey pigment (|p| under ~8) has no hue, so all of it is kept as is.
+  const float pn = std::hypot(p[0], p[1]);
+  const cv::Vec2f ph = pn > 1e-3f ? p * (1.f / pn) : cv::Vec2f(1, 0);
+  const float far = std::max(12.f, 6.f * c.noise);
+  const auto smooth = [](float e0, float e1, float x) {
+    const float t = std::clamp((x - e0) / (e1 - e0), 0.f, 1.f);
+    return t * t * (3 - 2 * t);
+  };
+  const float hued = smooth(4.f, 10.f, pn);
+  cv::Mat D(G.size(), CV_32FC3);
+  for (int r = 0; r < G.rows; ++r)
+    for (int k = 0; k < G.cols; ++k) {
+      const float o = opacity.at<float>(r, k);
+      const cv::Vec2f d = Gc.at<cv::Vec2f>(r, k) - o * p;
+      // The paint's hue here against the pigment's, where it has chroma enough to have one.
+      const cv::Vec2f X = p + d * (1.f / std::max(o, kChromaMinOpacity));
+      const float xn = std::hypot(X[0], X[1]);
+      const float turn = xn > 1e-3f ? std::acos(std::clamp(X.dot(ph) / xn, -1.f, 1.f)) : 0.f;
+      const float own_hue = smooth(0.5f * far, far, xn) * smooth(0.26f, 0.52f, turn);  // 15..30 deg
+      const float along = hued * (1.f - own_hue);
+      const float radial = along * d.dot(ph);
+      const cv::Vec2f own = d - radial * ph;
+      D.at<cv::Vec3f>(r, k) = cv::Vec3f(pn > 1e-3f ? radial / pn : 0.f, own[0], own[1]);
     }
   return D;
 }
 
-cv::Vec2f sampleChroma(const IndexedExemplar& x, float ie, float v) {
+cv::Vec3f sampleChroma(const IndexedExemplar& x, float ie, float v) {
   const cv::Mat& A = x.chroma;
-  if (A.empty()) return {0, 0};
+  if (A.empty()) return {0, 0, 0};
   const float c = std::clamp(ie, 0.f, float(x.summary.samples - 1)) * x.texels_per_sample;
   const float r = std::clamp((v / kVMargin + 1.f) * 0.5f, 0.f, 1.f) * (A.rows - 1);
   const int c0 = std::min(static_cast<int>(c), A.cols - 2), r0 = std::min(static_cast<int>(r), A.rows - 2);
   const float fc = c - c0, fr = r - r0;
-  const cv::Vec2f* p0 = A.ptr<cv::Vec2f>(r0);
-  const cv::Vec2f* p1 = A.ptr<cv::Vec2f>(r0 + 1);
+  const cv::Vec3f* p0 = A.ptr<cv::Vec3f>(r0);
+  const cv::Vec3f* p1 = A.ptr<cv::Vec3f>(r0 + 1);
   return (p0[c0] * (1 - fc) + p0[c0 + 1] * fc) * (1 - fr) + (p1[c0] * (1 - fc) + p1[c0 + 1] * fc) * fr;
 }
 
@@ -180,13 +210,19 @@ cv::Vec2f sampleChroma(const IndexedExemplar& x, float ie, float v) {
 
 cv::Mat inkImage(const SynthesizedStroke& s) {
   cv::Mat out(s.alpha.size(), CV_32FC3, cv::Scalar(s.ink[0], s.ink[1], s.ink[2]));
-  if (s.chroma.empty() || s.chroma.size() != s.alpha.size()) return out;
+  if (s.chroma.empty() || s.chroma.size() != s.alpha.size() || s.chroma.type() != CV_32FC3) return out;
+  const cv::Vec2f t(s.ink[1], s.ink[2]);
   for (int y = 0; y < out.rows; ++y) {
     const float* a = s.alpha.ptr<float>(y);
-    const cv::Vec2f* d = s.chroma.ptr<cv::Vec2f>(y);
+    const cv::Vec3f* d = s.chroma.ptr<cv::Vec3f>(y);
     cv::Vec3f* o = out.ptr<cv::Vec3f>(y);
-    for (int x = 0; x < out.cols; ++x)
-      o[x] = fullColour(s.ink, d[x] * (1.f / std::max(a[x], detail::kChromaMinOpacity)));
+    for (int x = 0; x < out.cols; ++x) {
+      const float inv = 1.f / std::max(a[x], detail::kChromaMinOpacity);
+      // The pigment's saturation follows the user's colour (never below none of it); the
+      // colour across its hue is laid as it was photographed.
+      const cv::Vec2f c = t * std::max(0.f, 1.f + d[x][0] * inv) + cv::Vec2f(d[x][1], d[x][2]) * inv;
+      o[x] = Lab(s.ink[0], c[0], c[1]);
+    }
   }
   return out;
 }

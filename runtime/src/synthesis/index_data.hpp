@@ -43,8 +43,9 @@ struct IndexedExemplar {
   /// Opacity 0..1 resampled over (sample index, v): column c is sample c / kTexelsPerSample,
   /// row j is v = -1 + 2 j / (rows - 1). Built from lightness vs the exemplar's paper white.
   cv::Mat opacity;  // CV_32FC1
-  /// Chroma deviation from the exemplar's dominant pigment (a*, b*), premultiplied by opacity,
-  /// over the same grid (CV_32FC2; chroma.hpp). Empty: no chroma record (paints L-only).
+  /// Chroma deviation from the exemplar's dominant pigment, premultiplied by opacity, over the
+  /// same grid (CV_32FC3: relative saturation change, a*, b* across the hue; chroma.hpp).
+  /// Empty: no chroma record (paints L-only).
   cv::Mat chroma;
   int texels_per_sample = 4;
   std::vector<std::vector<float>> appearance;  ///< per sample, appearance_bins values

@@ -724,9 +724,9 @@ struct PieceSampler {
   }
   /// The pieces' chroma deviation (premultiplied by opacity, chroma.hpp) at (k, v), weighted
   /// as the opacity is, so colour and opacity cross-dissolve together.
-  cv::Vec2f chroma(float k, float v) const {
+  cv::Vec3f chroma(float k, float v) const {
     const int ki = std::clamp(static_cast<int>(k), 0, static_cast<int>(at.size()) - 1);
-    cv::Vec2f acc(0, 0);
+    cv::Vec3f acc(0, 0, 0);
     float wsum = 0;
     for (int s : at[ki]) {
       const Segment& sg = segs[s];
@@ -735,7 +735,7 @@ struct PieceSampler {
       acc += w * detail::sampleChroma(d.exemplars[sg.exemplar], sg.exemplarAt(k), sg.vOf(v));
       wsum += w;
     }
-    return wsum > 0 ? acc * (1.f / wsum) : cv::Vec2f(0, 0);
+    return wsum > 0 ? acc * (1.f / wsum) : cv::Vec3f(0, 0, 0);
   }
 };
 
@@ -866,7 +866,7 @@ SynthesizedStroke synthesizeStroke(const MediumIndex& index, const StrokeQuery& 
   out.alpha = cv::Mat::zeros(rect.size(), CV_32F);
   if (params.colour_model == SynthesisParams::ColourModel::Full &&
       std::any_of(segs.begin(), segs.end(), [&](const Segment& s) { return !d.exemplars[s.exemplar].chroma.empty(); }))
-    out.chroma = cv::Mat::zeros(rect.size(), CV_32FC2);
+    out.chroma = cv::Mat::zeros(rect.size(), CV_32FC3);
   const float inv_n = N > 1 ? 1.f / float(N - 1) : 0.f;
   for (int y = 0; y < rect.height; ++y) {
     cv::Vec2f* uvr = out.uv.ptr<cv::Vec2f>(y);
@@ -881,9 +881,9 @@ SynthesizedStroke synthesizeStroke(const MediumIndex& index, const StrokeQuery& 
       // A self-crossing: the later pass is laid over the earlier one.
       if (!std::isnan(ur[x][0])) a = 1.f - (1.f - a) * (1.f - opacity(ur[x][0], std::clamp(ur[x][1], -vmax, vmax)));
       if (!out.chroma.empty() && a > 1.f / 255.f) {
-        cv::Vec2f c = opacity.chroma(k, std::clamp(uvr[x][1], -vmax, vmax));
+        cv::Vec3f c = opacity.chroma(k, std::clamp(uvr[x][1], -vmax, vmax));
         if (!std::isnan(ur[x][0])) c += (1.f - a_top) * opacity.chroma(ur[x][0], std::clamp(ur[x][1], -vmax, vmax));
-        out.chroma.at<cv::Vec2f>(y, x) = c;
+        out.chroma.at<cv::Vec3f>(y, x) = c;
       }
       uvr[x] = cv::Vec2f(std::clamp(k * inv_n, 0.f, 1.f), std::clamp(uvr[x][1], -1.f, 1.f));
       if (a > 1.f / 255.f) {

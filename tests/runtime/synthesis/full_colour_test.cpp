@@ -22,6 +22,7 @@
 #include "realbrush/runtime/exemplar_data.hpp"
 #include "realbrush/runtime/library_index.hpp"
 #include "realbrush/runtime/painting.hpp"
+#include "realbrush/runtime/script.hpp"
 #include "realbrush/runtime/synthesis.hpp"
 #include "realbrush/samples/maker.hpp"
 
@@ -335,4 +336,36 @@ TEST(FullColour, ABrokenChromaRecordSkipsItsExemplarNamingIt) {
   EXPECT_NE(index.skipped()[0].find(victim), std::string::npos) << index.skipped()[0];
   EXPECT_NE(index.skipped()[0].find("chroma"), std::string::npos) << index.skipped()[0];
   EXPECT_EQ(index.exemplars().size(), 5u);
+}
+
+TEST(FullColour, PaintScriptPaintsTheChromaThroughTheLibraryIndexAndLOnlyDoesNot) {
+  const ColourSamples& s = colourSamples();
+  Script script;
+  script.width = 600;
+  script.height = 200;
+  script.paper = Rgb8(255, 255, 255);
+  ScriptStroke st;
+  st.medium = "glitter";
+  st.color = Rgb8(0x20, 0x60, 0xc0);
+  st.points = {{50, 100}, {300, 80}, {550, 110}};
+  st.width = 40.f;
+  script.strokes.push_back(st);
+  cv::Mat out[2];
+  for (int i = 0; i < 2; ++i) {
+    LibraryIndex library(s.library);
+    TiledCanvas canvas({600, 200}, script.paper);
+    SynthesisParams p;
+    p.colour_model = i == 0 ? SynthesisParams::ColourModel::UserLightness : SynthesisParams::ColourModel::Full;
+    paintScript(script, library, canvas, p);
+    out[i] = canvas.toBgr();
+  }
+  cv::Mat diff;
+  cv::absdiff(out[0], out[1], diff);
+  std::vector<cv::Mat> ch;
+  cv::split(diff, ch);
+  const cv::Mat most = cv::max(cv::max(ch[0], ch[1]), ch[2]);
+  // The flakes (about 15% of the paint) change colour; the body stays the user's.
+  const int changed = cv::countNonZero(most > 30), painted = cv::countNonZero(out[0].reshape(1) < 250) / 3;
+  EXPECT_GT(changed, painted / 20) << changed << " of about " << painted << " painted px";
+  EXPECT_LT(changed, painted / 2) << changed << " of about " << painted << " painted px";
 }

@@ -27,9 +27,10 @@ Rgb8 labToSrgb(Lab lab);
 Lab foregroundColor(float L, Lab target);
 
 /// Full-colour exemplars (past the paper's §8 limit): a stroke's chroma relative to its
-/// dominant pigment, per pixel of the exemplar's crop. Painting adds the offsets (per unit
-/// of paint density) to the user's colour, so sparkles, hue shifts and two-tone strokes
-/// keep their deviation from the body colour in whatever colour they are painted.
+/// dominant pigment, per pixel of the exemplar's crop. Painting lays them on the user's
+/// colour (synthesis.hpp inkImage): the deviation along the pigment's hue (its saturation,
+/// varying with thickness and light) scales with the user's colour, the deviation across it
+/// (sparkles, a second load, a hue shift) is added as photographed, so gold flakes stay gold.
 struct ChromaOffsets {
   /// CV_32FC2 (a*, b*) of the flat-fielded photo minus `pigment`, as photographed (not
   /// divided by density); NaN outside the stroke's domain (the mask record).
@@ -43,10 +44,5 @@ struct ChromaOffsets {
 /// outside the domain (0 when fewer than 50). Throws std::invalid_argument for mismatched
 /// inputs or an empty domain.
 ChromaOffsets measureChroma(const cv::Mat& lab, const cv::Mat& domain);
-
-/// How painting lays the offsets (SynthesisParams::colour_model == Full): the paint colour
-/// at a pixel of opacity `opacity` whose exemplar chroma deviation is `deviation` (a*, b*
-/// per unit density), around the user's colour.
-inline Lab fullColour(Lab ink, cv::Vec2f deviation) { return Lab(ink[0], ink[1] + deviation[0], ink[2] + deviation[1]); }
 
 }  // namespace realbrush::runtime

@@ -95,9 +95,10 @@ struct SynthesizedStroke {
   cv::Mat alpha;    ///< CV_32FC1, opacity 0..1 for compositing (0 outside Q)
   Lab target;       ///< the user's colour in CIELAB
   Lab ink;          ///< colour composited with `alpha`: over white it reproduces C_f
-  /// CV_32FC2 over rect, or empty: the exemplars' chroma deviation (a*, b*) premultiplied by
-  /// opacity, cross-dissolved as alpha is (colour model Full with chroma records only).
-  /// inkImage() turns it into the per-pixel colour composited with `alpha`.
+  /// CV_32FC3 over rect, or empty: the exemplars' chroma deviation from their pigment,
+  /// premultiplied by opacity and cross-dissolved as alpha is (colour model Full with chroma
+  /// records only): channel 0 the saturation change along the pigment's hue, relative to its
+  /// chroma; channels 1, 2 the (a*, b*) deviation across it. inkImage() lays it on the ink.
   cv::Mat chroma;
   /// The query's matching samples with ribs, canvas px; sample i has u = i / (n - 1), the
   /// u of `uv` (interactions place their key points and polylines with it).
@@ -114,7 +115,8 @@ cv::Mat lightnessOf(const SynthesizedStroke& stroke);
 cv::Mat foregroundColourOf(const SynthesizedStroke& stroke);
 
 /// The colour composited with alpha at each pixel (CIELAB CV_32FC3 over stroke.rect): the
-/// ink, plus chroma / max(alpha, 0.25) where the stroke carries chroma (colour model Full).
+/// ink, where the stroke carries chroma (colour model Full) with its a*, b* scaled by
+/// 1 + saturation change and the across-hue deviation added, both / max(alpha, 0.25).
 cv::Mat inkImage(const SynthesizedStroke& stroke);
 
 /// A query shorter than about its width (a tap, a click, a 3 px drag) paints a dab:
