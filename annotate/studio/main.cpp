@@ -9,12 +9,17 @@
 
 int main(int argc, char** argv) {
   QApplication app(argc, argv);
+  QApplication::setOrganizationName(QStringLiteral("RealBrush"));
   QApplication::setApplicationName(QStringLiteral("rb-annotate-studio"));
   QApplication::setApplicationVersion(QStringLiteral("0.1"));
 
   QCommandLineParser parser;
   parser.setApplicationDescription(QStringLiteral(
-      "Mark and extract a RealBrush media library's exemplars by hand. Pick an exemplar on the\n"
+      "The RealBrush studio: photographs of real media in, exemplars out. Views: Library (new,\n"
+      "open, recent; its media), Import (photo files and folders, dropped or chosen), Capture (a\n"
+      "tethered camera through libgphoto2, a webcam, or the fake camera: live view, capture, a\n"
+      "timed series) and Annotate.\n\n"
+      "Annotate: mark and extract a media library's exemplars by hand. Pick an exemplar on the\n"
       "left; draw its spine over the photo from the stroke's start to its end (pairs: the\n"
       "foreground and the background stroke's spine), drag points, reverse it or let \"Suggest\n"
       "spine\" find one in the mask; set the mask's lightness threshold; drag the region.\n"

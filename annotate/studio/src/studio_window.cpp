@@ -18,6 +18,7 @@
 #include <QFileInfo>
 #include <QGroupBox>
 #include <QHBoxLayout>
+#include <QInputDialog>
 #include <QHeaderView>
 #include <QIcon>
 #include <QKeySequence>
@@ -35,6 +36,7 @@
 #include <QScrollArea>
 #include <QSlider>
 #include <QSpinBox>
+#include <QTabWidget>
 #include <QStandardItemModel>
 #include <QSplitter>
 #include <QStatusBar>
@@ -51,7 +53,11 @@
 #include "realbrush/annotate/extract.hpp"
 #include "realbrush/annotate/overlay.hpp"
 #include "realbrush/runtime/exemplar_data.hpp"
+#include "realbrush/studio/capture_view.hpp"
+#include "realbrush/studio/import_view.hpp"
+#include "realbrush/studio/library_view.hpp"
 #include "realbrush/studio/overlay_view.hpp"
+#include "realbrush/studio/split_view.hpp"
 
 namespace fs = std::filesystem;
 
@@ -200,7 +206,8 @@ StudioWindow::StudioWindow(QWidget* parent) : QMainWindow(parent) {
   updateControls();
   updateTitle();
   resize(1400, 900);
-  say(tr("Open a media library (File > Open library) to annotate its exemplars."));
+  onViewChanged();
+  say(tr("Create a media library (File > New library) or open one (File > Open library)."));
 }
 
 StudioWindow::~StudioWindow() {
@@ -498,12 +505,54 @@ void StudioWindow::buildUi() {
   split->setStretchFactor(1, 1);
   split->setStretchFactor(2, 0);
   split->setSizes({330, 840, 260});
-  setCentralWidget(split);
+
+  library_view_ = new LibraryView;
+  import_view_ = new ImportView;
+  capture_view_ = new CaptureView;
+  split_view_ = new SplitView;
+  views_ = new QTabWidget;
+  views_->setObjectName(QStringLiteral("views"));
+  views_->setDocumentMode(true);
+  views_->addTab(library_view_, tr("Library"));
+  views_->addTab(import_view_, tr("Import"));
+  views_->addTab(capture_view_, tr("Capture"));
+  views_->addTab(split_view_, tr("Split"));
+  views_->addTab(split, tr("Annotate"));
+  views_->setTabToolTip(0, tr("New, open and recent libraries; the media and what they hold"));
+  views_->setTabToolTip(1, tr("Photo files and folders into a medium"));
+  views_->setTabToolTip(2, tr("A tethered camera or webcam: live view, capture, timed series"));
+  views_->setTabToolTip(3, tr("A sheet photo's strokes as proposed exemplars: drop, accept"));
+  views_->setTabToolTip(4, tr("Mark and extract the exemplars"));
+  setCentralWidget(views_);
+  connect(views_, &QTabWidget::currentChanged, this, &StudioWindow::onViewChanged);
+  connect(library_view_, &LibraryView::newRequested, this, &StudioWindow::newLibraryDialog);
+  connect(library_view_, &LibraryView::newMediumRequested, this, &StudioWindow::newMediumDialog);
+  connect(library_view_, &LibraryView::openRequested, this, [this](const QString& f) {
+    if (f.isEmpty()) openLibraryDialog();
+    else openLibrary(f);
+  });
+  connect(import_view_, &ImportView::importFinished, this, [this](int imported, int dups, int failed) {
+    refreshLibrary();
+    say(tr("Import: %1 imported, %2 duplicates, %3 failed.").arg(imported).arg(dups).arg(failed), failed > 0);
+  });
+  connect(capture_view_, &CaptureView::photoStored, this, [this](std::int64_t) {
+    if (lib_) library_view_->setLibrary(libraryFile());
+  });
+  connect(split_view_, &SplitView::accepted, this, [this](const std::vector<std::int64_t>& ids) {
+    refreshLibrary();
+    say(tr("Split: %1 exemplars stored; draw or suggest their spines, then Extract.").arg(ids.size()));
+    if (!ids.empty()) selectExemplar(ids.front());
+  });
 
   // Menus and tool bar.
   auto* open = new QAction(tr("&Open library..."), this);
   open->setShortcut(QKeySequence::Open);
   connect(open, &QAction::triggered, this, &StudioWindow::openLibraryDialog);
+  auto* create = new QAction(tr("&New library..."), this);
+  create->setShortcut(QKeySequence::New);
+  connect(create, &QAction::triggered, this, &StudioWindow::newLibraryDialog);
+  auto* new_medium = new QAction(tr("New &medium..."), this);
+  connect(new_medium, &QAction::triggered, this, &StudioWindow::newMediumDialog);
   save_action_ = new QAction(tr("&Save marks"), this);
   save_action_->setShortcut(QKeySequence::Save);
   connect(save_action_, &QAction::triggered, this, &StudioWindow::save);
@@ -514,7 +563,13 @@ void StudioWindow::buildUi() {
   quit->setShortcut(QKeySequence::Quit);
   connect(quit, &QAction::triggered, this, &QWidget::close);
   QMenu* file = menuBar()->addMenu(tr("&File"));
+  file->addAction(create);
   file->addAction(open);
+  recent_menu_ = file->addMenu(tr("Open &recent"));
+  recent_menu_->setObjectName(QStringLiteral("recentMenu"));
+  connect(recent_menu_, &QMenu::aboutToShow, this, &StudioWindow::fillRecentMenu);
+  file->addAction(new_medium);
+  file->addSeparator();
   file->addAction(save_action_);
   file->addAction(extract_action_);
   file->addSeparator();
@@ -529,6 +584,7 @@ void StudioWindow::buildUi() {
   edit->addAction(redo);
 
   auto* tools = new QActionGroup(this);
+  tool_group_ = tools;
   draw_action_ = new QAction(tr("&Draw spine"), tools);
   draw_action_->setShortcut(QKeySequence(tr("D")));
   draw_action_->setToolTip(tr("Drag along the stroke from its start to its end (D)"));
@@ -572,6 +628,7 @@ void StudioWindow::buildUi() {
   viewm->addAction(zout);
 
   auto* bar = addToolBar(tr("Marks"));
+  marks_bar_ = bar;
   bar->setObjectName(QStringLiteral("marks"));
   bar->addAction(open);
   bar->addAction(save_action_);
@@ -592,6 +649,13 @@ void StudioWindow::buildUi() {
   bar->addAction(zout);
   bar->addSeparator();
   bar->addAction(extract_action_);
+
+  QMenu* viewsm = menuBar()->addMenu(tr("V&iews"));
+  const char* names[] = {"&Library", "&Import", "&Capture", "&Split", "&Annotate"};
+  for (int i = 0; i < 5; ++i) {
+    QAction* a = viewsm->addAction(tr(names[i]), this, [this, i] { views_->setCurrentIndex(i); });
+    a->setShortcut(QKeySequence(Qt::ALT | Qt::Key(Qt::Key_1 + i)));
+  }
 
   QMenu* help = menuBar()->addMenu(tr("&Help"));
   shortcuts_action_ = help->addAction(tr("&Keyboard shortcuts"), this, &StudioWindow::showShortcuts);
@@ -666,6 +730,106 @@ void StudioWindow::filterTree(const QString& text) {
   }
 }
 
+void StudioWindow::showView(View v) { views_->setCurrentIndex(static_cast<int>(v)); }
+
+StudioWindow::View StudioWindow::currentView() const { return static_cast<View>(views_->currentIndex()); }
+
+void StudioWindow::onViewChanged() {
+  // The marks' tools and their one-letter shortcuts belong to the Annotate view.
+  const bool annotate = currentView() == View::Annotate;
+  marks_bar_->setVisible(annotate);
+  tool_group_->setEnabled(annotate);
+  for (QAction* a : actions()) a->setEnabled(annotate);  // window-level: X (paint/erase swap)
+  if (currentView() == View::Library) {
+    library_view_->refreshRecent();
+    if (lib_) library_view_->setLibrary(libraryFile());
+  }
+  // Photos captured or imported since: in the filmstrips.
+  if (lib_ && currentView() == View::Split) split_view_->setLibrary(libraryFile());
+  if (lib_ && currentView() == View::Import && !import_view_->busy()) import_view_->setLibrary(libraryFile());
+}
+
+void StudioWindow::fillRecentMenu() {
+  recent_menu_->clear();
+  const QStringList files = LibraryView::recentLibraries();
+  if (files.isEmpty()) recent_menu_->addAction(tr("(none yet)"))->setEnabled(false);
+  for (const QString& f : files) recent_menu_->addAction(f, this, [this, f] { openLibrary(f); });
+}
+
+void StudioWindow::newLibraryDialog() {
+  QString f = QFileDialog::getSaveFileName(this, tr("New media library"), QString(), tr("RealBrush libraries (*.rblib)"));
+  if (f.isEmpty()) return;
+  if (QFileInfo(f).suffix().isEmpty()) f += QStringLiteral(".rblib");
+  if (newLibrary(f)) newMediumDialog();
+  else QMessageBox::warning(this, tr("New library"), last_message_);
+}
+
+bool StudioWindow::newLibrary(const QString& file) {
+  if (QFileInfo::exists(file)) {
+    say(tr("Not created: %1 exists (Open library opens it).").arg(file), true);
+    return false;
+  }
+  if (extracting_ || !confirmLeave(tr("creating another library"))) return false;
+  try {
+    db::Library::create(fs::path(file.toStdString()));
+  } catch (const std::exception& e) {
+    say(tr("Not created: %1").arg(q(e.what())), true);
+    return false;
+  }
+  undo_->setClean();
+  return openLibrary(file);
+}
+
+void StudioWindow::newMediumDialog() {
+  if (!lib_) return;
+  bool ok = false;
+  const QString name = QInputDialog::getText(this, tr("New medium"),
+                                             tr("Name of the medium (one physical paint or tool, e.g. oil, charcoal):"),
+                                             QLineEdit::Normal, QString(), &ok);
+  if (ok && !name.isEmpty()) addMedium(name);
+}
+
+std::optional<std::int64_t> StudioWindow::addMedium(const QString& name, const QString& description) {
+  if (!lib_) return std::nullopt;
+  const std::string n = name.trimmed().toStdString();
+  if (const std::string problem = db::nameProblem(n); !problem.empty()) {
+    say(tr("No medium added: %1").arg(q(problem)), true);
+    return std::nullopt;
+  }
+  try {
+    db::Medium m;
+    m.name = n;
+    m.description = description.toStdString();
+    const std::int64_t id = lib_->addMedium(m);
+    refreshLibrary();
+    import_view_->selectMedium(name.trimmed());
+    capture_view_->selectMedium(name.trimmed());
+    split_view_->selectMedium(name.trimmed());
+    say(tr("Added the medium %1.").arg(name.trimmed()));
+    return id;
+  } catch (const std::exception& e) {
+    say(tr("No medium added: %1").arg(q(e.what())), true);
+    return std::nullopt;
+  }
+}
+
+void StudioWindow::refreshLibrary() {
+  if (!lib_) return;
+  const QString f = libraryFile();
+  library_view_->setLibrary(f);
+  import_view_->setLibrary(f);
+  capture_view_->setLibrary(f);
+  split_view_->setLibrary(f);
+  fillTree();
+  filterTree(filter_->text());
+  if (current_) {
+    reverting_selection_ = true;
+    tree_->setCurrentItem(itemFor(current_->id));
+    reverting_selection_ = false;
+  }
+  startThumbnails();
+}
+
 void StudioWindow::say(const QString& text, bool error) {
   last_message_ = text;
   statusBar()->showMessage(text);
@@ -714,6 +878,19 @@ bool StudioWindow::openLibrary(const QString& file) {
   fillTree();
   filterTree(filter_->text());
   startThumbnails();
+  LibraryView::addRecent(file);
+  library_view_->setLibrary(file);
+  library_view_->refreshRecent();
+  import_view_->setLibrary(file);
+  capture_view_->setLibrary(file);
+  split_view_->setLibrary(file);
+  if (currentView() == View::Library) {
+    // Straight to the work: its exemplars when it has some, else getting photos in.
+    int exemplars = 0;
+    for (int i = 0; i < tree_->topLevelItemCount(); ++i) exemplars += tree_->topLevelItem(i)->childCount();
+    if (exemplars > 0) showView(View::Annotate);
+    else if (tree_->topLevelItemCount() > 0) showView(View::Import);
+  }
   say(tr("Opened %1 (%2 ms).").arg(QFileInfo(file).fileName()).arg(t.elapsed()));
   updateControls();
   updateTitle();
@@ -855,6 +1032,7 @@ bool StudioWindow::selectExemplar(std::int64_t id) {
     tree_->setCurrentItem(itemFor(id));
     reverting_selection_ = false;
   }
+  showView(View::Annotate);
   startPrepare(current_->state == db::ExemplarState::Extracted);
   updateControls();
   updateTitle();

@@ -11,8 +11,9 @@ if(TARGET realbrush_studio AND Qt6Test_FOUND)
                         realbrush_test_smudge)
 
   # A tiny library built in the test from a synthetic photo: needs no fixture.
-  add_executable(studio_tests studio_synthetic_test.cpp studio_footprint_test.cpp studio_annotate_fixes_test.cpp)
-  target_link_libraries(studio_tests PRIVATE studio_test_support)
+  add_executable(studio_tests studio_synthetic_test.cpp studio_footprint_test.cpp studio_annotate_fixes_test.cpp
+                 studio_views_test.cpp)
+  target_link_libraries(studio_tests PRIVATE studio_test_support realbrush::capture opencv_imgcodecs)
   gtest_discover_tests(studio_tests TEST_PREFIX "studio." DISCOVERY_MODE PRE_TEST
                        PROPERTIES ENVIRONMENT QT_QPA_PLATFORM=offscreen TIMEOUT 300)
 

@@ -251,10 +251,13 @@ TEST_F(AnnotateFixes, PairPanelFitsItsColumn) {
     EXPECT_LE(tl.x() + w->width(), vp->width()) << w->metaObject()->className() << " '"
                                                 << w->objectName().toStdString() << "' runs past the column";
     // Nothing is squeezed below what it needs to be read.
-    if (qobject_cast<QAbstractButton*>(w)) EXPECT_GE(w->width(), w->minimumSizeHint().width()) << w->metaObject()->className();
+    if (qobject_cast<QAbstractButton*>(w)) {
+      EXPECT_GE(w->width(), w->minimumSizeHint().width()) << w->metaObject()->className();
+    }
     // A label that does not wrap must fit: "L* 76.4 (automatic; automatic 76." was cut off.
-    if (auto* l = qobject_cast<QLabel*>(w); l && !l->wordWrap())
+    if (auto* l = qobject_cast<QLabel*>(w); l && !l->wordWrap()) {
       EXPECT_LE(l->sizeHint().width(), l->width()) << "label cut off: " << l->text().toStdString();
+    }
     ++checked;
   }
   EXPECT_GT(checked, 10);

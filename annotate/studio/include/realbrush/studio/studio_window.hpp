@@ -27,10 +27,14 @@ class QGroupBox;
 class QSpinBox;
 class QLabel;
 class QLineEdit;
+class QMenu;
+class QToolBar;
+class QActionGroup;
 class QProgressBar;
 class QPushButton;
 class QRadioButton;
 class QSlider;
+class QTabWidget;
 class QTreeWidget;
 class QTreeWidgetItem;
 class QUndoStack;
@@ -38,6 +42,10 @@ class QUndoStack;
 namespace realbrush::studio {
 
 class OverlayView;
+class LibraryView;
+class ImportView;
+class CaptureView;
+class SplitView;
 struct Prepared;
 struct Extracted;
 struct Thumbnails;
@@ -48,6 +56,25 @@ class StudioWindow : public QMainWindow {
  public:
   explicit StudioWindow(QWidget* parent = nullptr);
   ~StudioWindow() override;
+
+  /// The studio's views, as tabs: Library, Import, Capture, Split, Annotate.
+  enum class View { Library, Import, Capture, Split, Annotate };
+  void showView(View v);
+  View currentView() const;
+  QTabWidget* views() const { return views_; }
+  LibraryView* libraryView() const { return library_view_; }
+  ImportView* importView() const { return import_view_; }
+  CaptureView* captureView() const { return capture_view_; }
+  SplitView* splitView() const { return split_view_; }
+
+  /// Creates a new, empty library file and opens it. False with the reason said when the
+  /// file exists or cannot be created.
+  bool newLibrary(const QString& file);
+  /// Adds a medium to the open library (db::nameProblem checks the name); its id, or
+  /// nullopt with the reason said.
+  std::optional<std::int64_t> addMedium(const QString& name, const QString& description = {});
+  /// Re-reads the library's media and exemplars into every view (after an import or capture).
+  void refreshLibrary();
 
   /// Opens a library file (asking first about unsaved marks). False with a message box
   /// and the status bar saying why when it cannot be opened.
@@ -151,6 +178,10 @@ class StudioWindow : public QMainWindow {
   friend class MarksCommand;
   void buildUi();
   void openLibraryDialog();
+  void newLibraryDialog();
+  void newMediumDialog();
+  void fillRecentMenu();
+  void onViewChanged();
   void fillTree();
   void updateTreeItem(const db::Exemplar& e);
   QTreeWidgetItem* itemFor(std::int64_t id) const;
@@ -206,6 +237,14 @@ class StudioWindow : public QMainWindow {
   QFutureWatcher<std::shared_ptr<Extracted>>* extract_watch_ = nullptr;
   QFutureWatcher<std::shared_ptr<Thumbnails>>* thumbs_watch_ = nullptr;
 
+  QTabWidget* views_ = nullptr;
+  LibraryView* library_view_ = nullptr;
+  ImportView* import_view_ = nullptr;
+  CaptureView* capture_view_ = nullptr;
+  SplitView* split_view_ = nullptr;
+  QMenu* recent_menu_ = nullptr;
+  QToolBar* marks_bar_ = nullptr;
+  QActionGroup* tool_group_ = nullptr;
   QTreeWidget* tree_ = nullptr;
   QLineEdit* filter_ = nullptr;
   QPushButton* accept_button_ = nullptr;

@@ -1,0 +1,402 @@
+// The studio's Library, Import and Capture views (issue 16), driven through the window:
+// a new library and medium, photos dropped into Import, the fake camera's live view and a
+// timed series, its failures, and libgphoto2's Directory Browse camera. No fixture: photos
+// are made here.
+#include <filesystem>
+#include <fstream>
+
+#include <QApplication>
+#include <QDropEvent>
+#include <QListWidget>
+#include <QMimeData>
+#include <QProgressBar>
+#include <QSignalSpy>
+#include <QTabWidget>
+#include <QTest>
+#include <QTreeWidget>
+#include <QUrl>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "realbrush/capture/camera.hpp"
+#include "realbrush/capture/import.hpp"
+#include "realbrush/capture/split.hpp"
+#include "realbrush/db/library.hpp"
+#include "realbrush/studio/capture_view.hpp"
+#include "realbrush/studio/import_view.hpp"
+#include "realbrush/studio/library_view.hpp"
+#include "realbrush/studio/split_view.hpp"
+#include "realbrush/studio/studio_window.hpp"
+#include "studio_test_support.hpp"
+
+namespace fs = std::filesystem;
+using namespace realbrush;
+using studio::StudioWindow;
+using View = StudioWindow::View;
+
+namespace {
+
+QString q(const fs::path& p) { return QString::fromStdString(p.string()); }
+
+fs::path freshDir(const std::string& name) {
+  const fs::path d = fs::path(REALBRUSH_STUDIO_TMP_DIR) / name;
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+/// A photo of a sheet with a dark stroke; `seed` moves the stroke (distinct bytes each).
+cv::Mat strokePhoto(int seed, cv::Size size = {320, 240}) {
+  cv::Mat img(size, CV_8UC3, cv::Scalar(228, 236, 242));
+  const int y = 60 + 23 * (seed % 6);
+  cv::line(img, {40, y}, {size.width - 40, y + 30}, cv::Scalar(110, 50, 20), 14, cv::LINE_AA);
+  return img;
+}
+
+std::vector<std::uint8_t> writePhoto(const fs::path& file, const cv::Mat& img) {
+  std::vector<std::uint8_t> bytes;
+  cv::imencode(file.extension().string(), img, bytes);
+  std::ofstream(file, std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+  return bytes;
+}
+
+void dropOn(QWidget* w, const QList<QUrl>& urls) {
+  QMimeData mime;
+  mime.setUrls(urls);
+  const QPointF at(w->width() / 2.0, w->height() / 2.0);
+  QDragEnterEvent enter(at.toPoint(), Qt::CopyAction, &mime, Qt::LeftButton, Qt::NoModifier);
+  QApplication::sendEvent(w, &enter);
+  ASSERT_TRUE(enter.isAccepted()) << "the view refuses the drag";
+  QDropEvent drop(at, Qt::CopyAction, &mime, Qt::LeftButton, Qt::NoModifier);
+  QApplication::sendEvent(w, &drop);
+}
+
+class StudioViews : public ::testing::Test {
+ protected:
+  /// A window on a new library with one medium "oil".
+  void newLibrary(const std::string& name) {
+    file_ = test::tempLibraryPath(name);
+    win_ = std::make_unique<StudioWindow>();
+    win_->resize(1280, 820);
+    win_->show();
+    ASSERT_TRUE(QTest::qWaitForWindowExposed(win_.get()));
+    ASSERT_TRUE(win_->newLibrary(q(file_))) << win_->lastMessage().toStdString();
+    ASSERT_TRUE(win_->addMedium("oil", "test medium").has_value()) << win_->lastMessage().toStdString();
+  }
+  std::vector<db::Capture> captures() const {
+    const db::Library lib = db::Library::open(file_, db::OpenMode::ReadOnly);
+    return lib.captures(lib.findMedium("oil")->id, true);
+  }
+  void waitCamera(studio::CaptureView* c, int ms = 20000) {
+    ASSERT_TRUE(QTest::qWaitFor([&] { return !c->busy(); }, ms)) << c->messageText().toStdString();
+  }
+
+  fs::path file_;
+  std::unique_ptr<StudioWindow> win_;
+};
+
+}  // namespace
+
+TEST_F(StudioViews, NewLibraryAndMediumAreListedAndRemembered) {
+  newLibrary("views_new");
+  EXPECT_TRUE(fs::exists(file_));
+  studio::LibraryView* lv = win_->libraryView();
+  EXPECT_TRUE(lv->summary().contains("1 media, 0 photos, 0 exemplars")) << lv->summary().toStdString();
+  ASSERT_EQ(lv->mediaTree()->topLevelItemCount(), 1);
+  EXPECT_EQ(lv->mediaTree()->topLevelItem(0)->text(0), "oil");
+  EXPECT_EQ(studio::LibraryView::recentLibraries().value(0), QString::fromStdString(fs::absolute(file_).string()));
+
+  // Refused: an existing file, a bad medium name, a duplicate medium; nothing changes.
+  EXPECT_FALSE(win_->newLibrary(q(file_)));
+  EXPECT_TRUE(win_->lastMessage().contains("exists")) << win_->lastMessage().toStdString();
+  EXPECT_FALSE(win_->addMedium("a/b").has_value());
+  EXPECT_FALSE(win_->addMedium("oil").has_value());
+  EXPECT_EQ(db::Library::open(file_, db::OpenMode::ReadOnly).media().size(), 1u);
+
+  // A second library, then the first again from the recent list.
+  const fs::path other = test::tempLibraryPath("views_new_other");
+  ASSERT_TRUE(win_->newLibrary(q(other)));
+  win_->showView(View::Library);
+  QListWidget* recent = lv->recentList();
+  ASSERT_GE(recent->count(), 2);
+  EXPECT_EQ(recent->item(0)->data(Qt::UserRole).toString(), QString::fromStdString(fs::absolute(other).string()));
+  EXPECT_EQ(recent->item(1)->data(Qt::UserRole).toString(), QString::fromStdString(fs::absolute(file_).string()));
+  emit recent->itemActivated(recent->item(1));
+  EXPECT_EQ(fs::absolute(win_->libraryFile().toStdString()), fs::absolute(file_));
+  EXPECT_EQ(win_->currentView(), View::Import) << "a library with a medium and no exemplars opens on Import";
+  win_->showView(View::Library);
+  test::saveShot(win_.get(), "studio-library");
+}
+
+TEST_F(StudioViews, DroppedFolderImportsEachPhotoWithItsResultAndFilmstrip) {
+  newLibrary("views_import");
+  const fs::path dir = freshDir("import_photos");
+  for (int i = 0; i < 3; ++i) writePhoto(dir / ("sheet-" + std::to_string(i) + ".png"), strokePhoto(i));
+  writePhoto(dir / "sheet-3.jpg", strokePhoto(3));
+  { std::ofstream(dir / "broken.jpg") << "not a JPEG at all"; }
+  win_->showView(View::Import);
+  studio::ImportView* iv = win_->importView();
+  QSignalSpy done(iv, &studio::ImportView::importFinished);
+  dropOn(iv, {QUrl::fromLocalFile(q(dir))});
+  ASSERT_TRUE(iv->busy() || !done.isEmpty());
+  ASSERT_TRUE(done.wait(30000));
+  EXPECT_EQ(done.front().at(0).toInt(), 4);
+  EXPECT_EQ(done.front().at(2).toInt(), 1);
+  EXPECT_EQ(iv->progress()->value(), 5);
+  EXPECT_EQ(iv->progress()->maximum(), 5);
+  QTreeWidget* r = iv->results();
+  ASSERT_EQ(r->topLevelItemCount(), 5);
+  int failed = 0;
+  for (int i = 0; i < 5; ++i) {
+    QTreeWidgetItem* it = r->topLevelItem(i);
+    if (it->text(0) == "broken.jpg") {
+      ++failed;
+      EXPECT_EQ(it->text(1), "failed");
+      EXPECT_TRUE(it->text(2).contains("broken.jpg")) << it->text(2).toStdString();
+    } else {
+      EXPECT_EQ(it->text(1), "imported") << it->text(0).toStdString() << ": " << it->text(2).toStdString();
+    }
+  }
+  EXPECT_EQ(failed, 1);
+  EXPECT_EQ(captures().size(), 4u);
+
+  // The filmstrip: every photo, each with its thumbnail; the chosen one's details.
+  QListWidget* strip = iv->filmstrip();
+  ASSERT_EQ(strip->count(), 4);
+  ASSERT_TRUE(QTest::qWaitFor([&] { return !iv->thumbnailsLoading(); }, 20000));
+  QTest::qWait(20);
+  for (int i = 0; i < strip->count(); ++i) EXPECT_FALSE(strip->item(i)->icon().isNull()) << i;
+  strip->setCurrentRow(0);
+  EXPECT_TRUE(iv->exifText().contains("320 x 240")) << iv->exifText().toStdString();
+  EXPECT_TRUE(iv->exifText().contains("polarity")) << iv->exifText().toStdString();
+  test::saveShot(win_.get(), "studio-import");
+
+  // The same file again is a duplicate; the library is unchanged.
+  done.clear();
+  dropOn(iv, {QUrl::fromLocalFile(q(dir / "sheet-1.png"))});
+  ASSERT_TRUE(done.wait(30000));
+  ASSERT_EQ(r->topLevelItemCount(), 1);
+  EXPECT_EQ(r->topLevelItem(0)->text(1), "duplicate");
+  EXPECT_EQ(captures().size(), 4u);
+  EXPECT_TRUE(win_->libraryView()->summary().contains("4 photos")) << win_->libraryView()->summary().toStdString();
+}
+
+TEST_F(StudioViews, FakeCameraLiveViewRunsThroughATimedSeries) {
+  newLibrary("views_capture");
+  const fs::path dir = freshDir("fake_camera");
+  for (int i = 0; i < 4; ++i) writePhoto(dir / ("IMG_" + std::to_string(100 + i) + ".png"), strokePhoto(i, {640, 480}));
+  win_->showView(View::Capture);
+  studio::CaptureView* cv = win_->captureView();
+  QSignalSpy connected(cv, &studio::CaptureView::connectedChanged);
+  cv->connectSpec(q("fake:" + dir.string()));
+  EXPECT_FALSE(cv->connected()) << "connecting is asynchronous";
+  ASSERT_TRUE(connected.wait(10000)) << cv->messageText().toStdString();
+  ASSERT_TRUE(cv->connected());
+
+  cv->setLiveView(true);
+  ASSERT_TRUE(QTest::qWaitFor([&] { return cv->liveFrames() >= 3; }, 10000));
+  EXPECT_FALSE(cv->lastFrame().isNull());
+  const int frames_before = cv->liveFrames();
+  QSignalSpy stored(cv, &studio::CaptureView::photoStored);
+  cv->startSeries(3, 0.05);
+  EXPECT_TRUE(cv->seriesRunning());
+  ASSERT_TRUE(QTest::qWaitFor([&] { return !cv->seriesRunning(); }, 30000)) << cv->messageText().toStdString();
+  EXPECT_EQ(stored.count(), 3) << cv->messageText().toStdString();
+  EXPECT_GT(cv->liveFrames(), frames_before) << "live view kept running through the series";
+  EXPECT_TRUE(cv->liveView());
+  test::saveShot(win_.get(), "studio-capture");
+  cv->setLiveView(false);
+  waitCamera(cv);
+
+  const auto caps = captures();
+  ASSERT_EQ(caps.size(), 3u);
+  for (std::size_t i = 0; i < caps.size(); ++i) {
+    EXPECT_EQ(caps[i].source, "fake");
+    EXPECT_EQ(caps[i].camera_model, "Fake Camera");
+    EXPECT_EQ(caps[i].original_name, "IMG_" + std::to_string(100 + i) + ".png");
+    EXPECT_EQ(caps[i].width, 640);
+    EXPECT_FALSE(caps[i].taken_at.empty());
+  }
+  EXPECT_EQ(cv->stored().size(), 3u);
+  // Properties the camera offers are shown (the fake has ISO and shutter speed).
+  EXPECT_NE(cv->findChild<QWidget*>("prop-iso"), nullptr);
+  EXPECT_NE(cv->findChild<QWidget*>("prop-shutterspeed"), nullptr);
+}
+
+TEST_F(StudioViews, KnownCameraFailuresSayWhatToDo) {
+  newLibrary("views_camera_failures");
+  const fs::path dir = freshDir("fake_failing");
+  for (int i = 0; i < 3; ++i) writePhoto(dir / ("IMG_" + std::to_string(i) + ".png"), strokePhoto(i));
+  win_->showView(View::Capture);
+  studio::CaptureView* cv = win_->captureView();
+  capture::FakeCameraOptions o;
+  o.folder = dir;
+  using W = capture::FakeFailure::What;
+  o.failures = {{W::Claimed, 0, 1}, {W::Busy, 1, 1}, {W::DisconnectMidTransfer, 2, 1}};
+  QSignalSpy connected(cv, &studio::CaptureView::connectedChanged);
+  cv->connectDevice(capture::makeFakeCamera(o));
+  ASSERT_TRUE(connected.wait(10000));
+
+  cv->captureOne();
+  waitCamera(cv);
+  EXPECT_TRUE(cv->messageText().contains("claimed")) << cv->messageText().toStdString();
+  EXPECT_TRUE(cv->messageText().contains("pkill -f gvfs-gphoto2-volume-monitor")) << cv->messageText().toStdString();
+  cv->captureOne();
+  waitCamera(cv);
+  EXPECT_TRUE(cv->messageText().contains("busy")) << cv->messageText().toStdString();
+  EXPECT_TRUE(cv->messageText().contains("wait a moment")) << cv->messageText().toStdString();
+  EXPECT_TRUE(cv->connected());
+  cv->captureOne();
+  waitCamera(cv);
+  EXPECT_TRUE(cv->messageText().contains("not stored")) << cv->messageText().toStdString();
+  EXPECT_TRUE(cv->messageText().contains("Detect and Connect again")) << cv->messageText().toStdString();
+  EXPECT_FALSE(cv->connected()) << "an unplugged camera is let go";
+  EXPECT_EQ(cv->failures(), 3);
+  EXPECT_TRUE(captures().empty());
+  test::saveShot(win_.get(), "studio-capture-unplugged");
+
+  // A folder that is not there: the fake camera does not connect, and says so.
+  cv->connectSpec("fake:/nonexistent/rb-studio-folder");
+  waitCamera(cv);
+  EXPECT_FALSE(cv->connected());
+  EXPECT_TRUE(cv->messageText().contains("/nonexistent/rb-studio-folder")) << cv->messageText().toStdString();
+}
+
+// libgphoto2's virtual camera through the same view: the real library's open, listing and
+// download; it cannot capture, and the view says so.
+TEST_F(StudioViews, DirectoryBrowseCameraDetectsListsAndDownloads) {
+  newLibrary("views_gphoto2");
+  const fs::path card = freshDir("gphoto2_card");
+  win_->showView(View::Capture);
+  studio::CaptureView* cv = win_->captureView();
+  cv->detect();
+  waitCamera(cv, 60000);  // nothing plugged in here: detection finds none, and says so
+  EXPECT_TRUE(cv->detectedSpecs().isEmpty() || !cv->messageText().isEmpty());
+
+  QSignalSpy connected(cv, &studio::CaptureView::connectedChanged);
+  cv->connectSpec(q("Directory Browse@disk:" + card.string()));
+  ASSERT_TRUE(connected.wait(20000)) << cv->messageText().toStdString();
+  // Dropped onto the "card" after connecting: the listing must see it.
+  const auto bytes = writePhoto(card / "DSC_0042.jpg", strokePhoto(2));
+  cv->captureOne();
+  waitCamera(cv);
+  EXPECT_TRUE(cv->messageText().contains("does not support capture")) << cv->messageText().toStdString();
+  EXPECT_TRUE(cv->connected());
+  cv->listCard();
+  waitCamera(cv);
+  ASSERT_EQ(cv->cardFiles(), 1) << cv->messageText().toStdString();
+  QSignalSpy stored(cv, &studio::CaptureView::photoStored);
+  cv->downloadAll();
+  ASSERT_TRUE(stored.wait(20000)) << cv->messageText().toStdString();
+  const auto caps = captures();
+  ASSERT_EQ(caps.size(), 1u);
+  EXPECT_EQ(caps[0].bytes, bytes) << "downloaded byte for byte";
+  EXPECT_EQ(caps[0].source, "gphoto2");
+  EXPECT_EQ(caps[0].camera_model, "Directory Browse");
+  EXPECT_EQ(caps[0].original_name, "DSC_0042.jpg");
+  test::saveShot(win_.get(), "studio-capture-gphoto2");
+}
+
+// The whole path on the fake camera: a new library, a sheet photographed while live view
+// runs, its strokes proposed as masks, one dropped, the rest accepted and extracted in
+// Annotate. The exemplars are what the CLI path (rb-capture import + split) makes of the
+// same photo.
+TEST_F(StudioViews, SheetFromTheFakeCameraIsSplitAcceptedAndExtractedLikeTheCli) {
+  newLibrary("views_split");
+  const fs::path dir = freshDir("fake_sheet");
+  cv::Mat sheet(600, 900, CV_8UC3, cv::Scalar(226, 234, 240));
+  cv::line(sheet, {80, 120}, {360, 150}, cv::Scalar(120, 60, 25), 22, cv::LINE_AA);
+  cv::line(sheet, {520, 100}, {800, 180}, cv::Scalar(120, 60, 25), 22, cv::LINE_AA);
+  cv::ellipse(sheet, {450, 430}, {200, 70}, 0, 200, 340, cv::Scalar(120, 60, 25), 22, cv::LINE_AA);
+  const fs::path photo = dir / "SHEET_001.png";
+  writePhoto(photo, sheet);
+
+  win_->showView(View::Capture);
+  studio::CaptureView* cv = win_->captureView();
+  QSignalSpy connected(cv, &studio::CaptureView::connectedChanged);
+  cv->connectSpec(q("fake:" + dir.string()));
+  ASSERT_TRUE(connected.wait(10000)) << cv->messageText().toStdString();
+  cv->setLiveView(true);
+  ASSERT_TRUE(QTest::qWaitFor([&] { return cv->liveFrames() >= 2; }, 10000));
+  QSignalSpy stored(cv, &studio::CaptureView::photoStored);
+  cv->captureOne();
+  ASSERT_TRUE(stored.wait(20000)) << cv->messageText().toStdString();
+  cv->setLiveView(false);
+  waitCamera(cv);
+
+  win_->showView(View::Split);
+  studio::SplitView* sv = win_->splitView();
+  ASSERT_EQ(sv->filmstrip()->count(), 1);
+  sv->setPrefix("sheet");
+  sv->setRole("shape");
+  QSignalSpy analysed(sv, &studio::SplitView::analysed);
+  sv->filmstrip()->setCurrentRow(0);
+  ASSERT_TRUE(analysed.wait(30000)) << sv->statusText().toStdString();
+  const auto& props = sv->canvas()->proposals();
+  ASSERT_EQ(props.size(), 3u) << sv->statusText().toStdString();
+  // Drop the second by clicking on its mask.
+  int drop = -1;
+  for (int i = 0; i < 3; ++i)
+    if (props[i].region.contains({660, 140})) drop = i;
+  ASSERT_GE(drop, 0);
+  const QPoint at = sv->canvas()->toWidget({660.f, 140.f}).toPoint();
+  QTest::mouseClick(sv->canvas(), Qt::LeftButton, Qt::NoModifier, at);
+  ASSERT_TRUE(sv->canvas()->proposals()[drop].dropped);
+  test::saveShot(win_.get(), "studio-split");
+  QSignalSpy accepted(sv, &studio::SplitView::accepted);
+  sv->accept();
+  ASSERT_TRUE(accepted.wait(30000)) << sv->statusText().toStdString();
+  const auto ids = accepted.front().at(0).value<std::vector<std::int64_t>>();
+  ASSERT_EQ(ids.size(), 2u);
+  EXPECT_EQ(win_->currentView(), View::Annotate);
+  ASSERT_TRUE(win_->current().has_value());
+  EXPECT_EQ(win_->current()->id, ids[0]);
+
+  // The CLI path on the same photo: import, split.
+  const fs::path cli_file = test::tempLibraryPath("views_split_cli");
+  std::vector<db::Exemplar> cli;
+  {
+    db::Library lib = db::Library::create(cli_file);
+    db::Medium m;
+    m.name = "oil";
+    const std::int64_t mid = lib.addMedium(m);
+    const auto o = capture::importFile(lib, mid, photo);
+    ASSERT_TRUE(o.capture_id.has_value()) << o.message;
+    const auto r = capture::splitCapture(lib, *o.capture_id, db::Role::Shape, "sheet");
+    for (auto id : r.exemplar_ids) cli.push_back(lib.exemplar(id));
+  }
+  ASSERT_EQ(cli.size(), 3u);
+  std::vector<db::Exemplar> mine;
+  {
+    const db::Library lib = db::Library::open(file_, db::OpenMode::ReadOnly);
+    for (auto id : ids) mine.push_back(lib.exemplar(id));
+  }
+  std::vector<db::Exemplar> cli_kept;
+  for (int i = 0; i < 3; ++i)
+    if (i != drop) cli_kept.push_back(cli[i]);
+  for (int i = 0; i < 2; ++i) {
+    EXPECT_EQ(mine[i].name, cli_kept[i].name);
+    EXPECT_EQ(mine[i].role, db::Role::Shape);
+    EXPECT_EQ(mine[i].annotation.region, cli_kept[i].annotation.region) << mine[i].name;
+    ASSERT_EQ(mine[i].annotation.mask.size(), cli_kept[i].annotation.mask.size()) << mine[i].name;
+    EXPECT_EQ(cv::countNonZero(mine[i].annotation.mask != cli_kept[i].annotation.mask), 0) << mine[i].name;
+  }
+
+  // Extract each in Annotate with a suggested spine.
+  for (auto id : ids) {
+    ASSERT_TRUE(win_->selectExemplar(id));
+    ASSERT_TRUE(test::waitIdle(*win_));
+    win_->suggestSpine();
+    ASSERT_GE(win_->marks().spine.size(), 2u) << win_->lastMessage().toStdString();
+    QSignalSpy done(win_.get(), &StudioWindow::extractionFinished);
+    win_->extract();
+    ASSERT_TRUE(done.wait(60000));
+    EXPECT_TRUE(done.front().at(0).toBool()) << win_->lastMessage().toStdString();
+  }
+  const db::Library lib = db::Library::open(file_, db::OpenMode::ReadOnly);
+  const db::MediumStats st = lib.stats(lib.findMedium("oil")->id);
+  EXPECT_EQ(st.shape.extracted + st.shape.suspect, 2);
+  test::saveShot(win_.get(), "studio-annotate-after-split");
+}
