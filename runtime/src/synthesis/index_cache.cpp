@@ -3,10 +3,12 @@
 #include <algorithm>
 #include <atomic>
 #include <bit>
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <memory>
+#include <set>
 #include <system_error>
 #include <thread>
 
@@ -397,6 +399,30 @@ bool writeCachedExemplar(const fs::path& dir, const std::string& entry_name, con
     return false;
   }
   return true;
+}
+
+void pruneCache(const fs::path& dir, const std::vector<std::string>& current) {
+  std::set<std::string> keep, digests;
+  for (const std::string& n : current) {
+    if (n.empty()) continue;
+    keep.insert(n);
+    digests.insert(n.substr(0, n.find('-')));
+  }
+  std::error_code ec;
+  const auto day_ago = fs::file_time_type::clock::now() - std::chrono::hours(24);
+  std::vector<fs::path> old;
+  for (const auto& f : fs::directory_iterator(dir, ec)) {
+    const std::string n = f.path().filename().string();
+    const auto dash = n.find('-');
+    if (dash == std::string::npos) continue;
+    if (n.find(".tmp-") != std::string::npos) {
+      if (f.last_write_time(ec) < day_ago) old.push_back(f.path());
+    } else if (n.size() > 4 && n.compare(n.size() - 4, 4, ".rbx") == 0 && digests.count(n.substr(0, dash)) &&
+               !keep.count(n)) {
+      old.push_back(f.path());
+    }
+  }
+  for (const auto& f : old) fs::remove(f, ec);
 }
 
 void parallelFor(std::size_t n, const std::function<void(std::size_t)>& fn) {

@@ -52,6 +52,11 @@ std::optional<CachedExemplar> readCachedExemplar(const std::filesystem::path& di
 /// when it cannot.
 bool writeCachedExemplar(const std::filesystem::path& dir, const std::string& entry_name, const CachedExemplar& c);
 
+/// Removes entries for the same content written by other builds or parameters (same digest,
+/// another name) of the entries `current` names, and temp files older than a day: a rebuilt
+/// program does not leave a second copy of every exemplar behind.
+void pruneCache(const std::filesystem::path& dir, const std::vector<std::string>& current);
+
 /// Runs fn(0..n-1) on up to hardware_concurrency threads (in this thread when n < 2). fn must
 /// not throw.
 void parallelFor(std::size_t n, const std::function<void(std::size_t)>& fn);

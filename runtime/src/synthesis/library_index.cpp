@@ -487,6 +487,7 @@ MediumIndex MediumIndex::load(const db::Library& library, const std::string& med
     }
     if (cache && !entries[i].empty()) detail::writeCachedExemplar(*cache, entries[i], c);
   });
+  if (cache && !misses.empty()) detail::pruneCache(*cache, entries);
   for (std::size_t i = 0; i < shapes.size(); ++i) {
     const db::Exemplar& e = shapes[i];
     const std::string who = "exemplar '" + e.name + "' (id " + std::to_string(e.id) + ")";

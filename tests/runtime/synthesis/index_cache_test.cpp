@@ -295,3 +295,21 @@ TEST(PaintScript, AStrokeTooThinToCoverAPixelIsNotSaidToBeOffTheCanvas) {
   EXPECT_NE(r.warnings.back().find("stroke 4 lies wholly outside the 1000x1000 canvas"), std::string::npos)
       << r.warnings.back();
 }
+
+TEST(IndexCache, AnotherBuildsEntriesForTheSameContentAreRemoved) {
+  Fixture f;
+  MediumIndex::load(f.lib, "oil");
+  const auto files = f.entries();
+  ASSERT_EQ(files.size(), f.ids.size());
+  // What an older build (another code hash) left for the first exemplar, and a foreign file.
+  const std::string name = files[0].filename().string();
+  const fs::path older = f.cache / (name.substr(0, name.find('-')) + "-0000000000000000.rbx");
+  std::ofstream(older) << "old";
+  std::ofstream(f.cache / "notes.txt") << "kept";
+  fs::remove(files[1]);  // a miss, so the load writes and prunes
+  MediumIndex::load(f.lib, "oil");
+  EXPECT_FALSE(fs::exists(older));
+  EXPECT_TRUE(fs::exists(f.cache / "notes.txt"));
+  EXPECT_TRUE(fs::exists(files[0]));
+  EXPECT_TRUE(fs::exists(files[1]));
+}
