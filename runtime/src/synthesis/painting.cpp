@@ -154,9 +154,13 @@ PaintReport paintScript(const Script& script, LibraryIndex& library, Canvas& can
     }
     const bool smudging = s.tool == "smudge";
     SynthesizedStroke out;
+    SynthesisParams sp = params;  // a stroke's own colour model, when it names one
+    if (s.colour_model == "full") sp.colour_model = SynthesisParams::ColourModel::Full;
+    else if (s.colour_model == "paper") sp.colour_model = SynthesisParams::ColourModel::Paper;
+    else if (!s.colour_model.empty()) sp.colour_model = SynthesisParams::ColourModel::UserLightness;
     try {
-      out = smudging ? strokeFootprint(library.medium(s.medium), toQuery(s), params, bounds)
-                     : synthesizeStroke(library.medium(s.medium), toQuery(s), s.color, params, bounds);
+      out = smudging ? strokeFootprint(library.medium(s.medium), toQuery(s), sp, bounds)
+                     : synthesizeStroke(library.medium(s.medium), toQuery(s), s.color, sp, bounds);
     } catch (const std::exception& e) {
       throw ScriptError("stroke " + std::to_string(s.index) + ": " + e.what());
     }

@@ -76,6 +76,12 @@ ScriptStroke parseStroke(const json& s, int index, Polyline* svg_points, const A
     if (!s["smear"].is_boolean()) fail(where, "\"smear\" must be true or false");
     st.smear = s["smear"].get<bool>();
   }
+  if (s.contains("colour_model")) {
+    if (!s["colour_model"].is_string()) fail(where, "\"colour_model\" must be a string");
+    st.colour_model = s["colour_model"].get<std::string>();
+    if (st.colour_model != "L" && st.colour_model != "user" && st.colour_model != "full" && st.colour_model != "paper")
+      fail(where, "colour_model \"" + st.colour_model + "\" is not supported (\"L\", \"full\" or \"paper\")");
+  }
   if (s.contains("seed")) {
     if (!s["seed"].is_number_unsigned())
       fail(where, "\"seed\" must be a non-negative integer");

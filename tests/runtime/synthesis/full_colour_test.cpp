@@ -12,6 +12,7 @@
 
 #include <unistd.h>
 
+#include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -350,15 +351,18 @@ TEST(FullColour, PaintScriptPaintsTheChromaThroughTheLibraryIndexAndLOnlyDoesNot
   st.points = {{50, 100}, {300, 80}, {550, 110}};
   st.width = 40.f;
   script.strokes.push_back(st);
-  cv::Mat out[2];
-  for (int i = 0; i < 2; ++i) {
+  cv::Mat out[3];
+  for (int i = 0; i < 3; ++i) {
     LibraryIndex library(s.library);
     TiledCanvas canvas({600, 200}, script.paper);
     SynthesisParams p;
-    p.colour_model = i == 0 ? SynthesisParams::ColourModel::UserLightness : SynthesisParams::ColourModel::Full;
+    p.colour_model = i == 1 ? SynthesisParams::ColourModel::Full : SynthesisParams::ColourModel::UserLightness;
+    // The third: the run is L, the stroke names its own model.
+    script.strokes[0].colour_model = i == 2 ? "full" : "";
     paintScript(script, library, canvas, p);
     out[i] = canvas.toBgr();
   }
+  EXPECT_EQ(cv::norm(out[1], out[2], cv::NORM_INF), 0.0);
   cv::Mat diff;
   cv::absdiff(out[0], out[1], diff);
   std::vector<cv::Mat> ch;
@@ -368,4 +372,21 @@ TEST(FullColour, PaintScriptPaintsTheChromaThroughTheLibraryIndexAndLOnlyDoesNot
   const int changed = cv::countNonZero(most > 30), painted = cv::countNonZero(out[0].reshape(1) < 250) / 3;
   EXPECT_GT(changed, painted / 20) << changed << " of about " << painted << " painted px";
   EXPECT_LT(changed, painted / 2) << changed << " of about " << painted << " painted px";
+}
+
+TEST(FullColour, ScriptsNameAStrokesColourModelAndABadOneIsRefused) {
+  const auto stroke = [](const std::string& model) {
+    return nlohmann::json{{"version", 1},
+                          {"canvas", {{"width", 100}, {"height", 100}}},
+                          {"strokes", {{{"medium", "glitter"}, {"colour_model", model}, {"points", {{10, 10}, {90, 90}}}}}}};
+  };
+  EXPECT_EQ(parseScript(stroke("full")).strokes[0].colour_model, "full");
+  EXPECT_EQ(parseScript(stroke("L")).strokes[0].colour_model, "L");
+  try {
+    parseScript(stroke("rgb"));
+    ADD_FAILURE() << "colour_model rgb was accepted";
+  } catch (const ScriptError& e) {
+    EXPECT_NE(std::string(e.what()).find("stroke 0"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("colour_model \"rgb\""), std::string::npos) << e.what();
+  }
 }

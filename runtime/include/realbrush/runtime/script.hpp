@@ -43,6 +43,9 @@ struct ScriptStroke {
   /// far dries and no longer smears or smudges; no medium, no points)
   std::string tool = "paint";
   bool smear = true;           ///< paint smears into wet paint it crosses (§6.5) when the medium can
+  /// "L" (or "user"), "full" or "paper": this stroke's colour model (SynthesisParams::
+  /// ColourModel); empty: the run's (rb-paint --colour-model).
+  std::string colour_model;
   std::uint64_t seed = 0;    ///< defaults to the index
   std::optional<float> width;  ///< base width in px; default: the medium's typical width
   float brush_size = 1.0f;   ///< multiplies the base width
