@@ -1,5 +1,6 @@
 // Extraction over a whole library: one transaction per exemplar, failures recorded.
 #include <chrono>
+#include <stdexcept>
 
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
@@ -47,7 +48,12 @@ db::Derived chromaRecord(const cv::Mat& photo, const db::Annotation& a, const Sh
   cv::cvtColor(colour(crop), lab, cv::COLOR_BGR2Lab);
   const cv::Mat& domain = r.stroke.domain;
   if (domain.size() != crop.size()) throw ExtractError("chroma: the mask is not the crop's size");
-  const runtime::ChromaOffsets c = runtime::measureChroma(lab, domain);
+  runtime::ChromaOffsets c;
+  try {
+    c = runtime::measureChroma(lab, domain);
+  } catch (const std::invalid_argument& e) {
+    throw ExtractError(std::string("chroma: ") + e.what());
+  }
   return {runtime::derived::kChroma, runtime::derived::encodeChroma(c.offset), runtime::derived::chromaJson(c)};
 }
 
