@@ -124,11 +124,151 @@ std::vector<double> arcLengths(const runtime::Polyline& c) {
   return acc;
 }
 
+/// Puts one end of a spine running down a solid body where a user clicks it: the midpoint of
+/// the two corners where the stroke's long edges stop. The curve's last half width is not
+/// trusted (a principal curve's end bends into a corner of a blunt end or shrinks back) and
+/// is cut off. Each side's long edge is the line through its edge points (across the curve)
+/// over the next half width in; the stroke's axis runs between the two lines. Marching on
+/// along that axis, a side's edge stops where its edge point leaves its line inwards by
+/// kCorner of the width for good (not a notch: a tenth of the width further on it is still
+/// off). On a square end the corners are its edge's ends; on a slanted one the end lies
+/// mid-slant; a round tip ends about half its radius past its centre; a taper where the body
+/// is kTaper as wide as where the march began (the skeleton's reach, below, follows a long
+/// pointed tip on).
+void placeEnd(runtime::Polyline& c, const cv::Mat& body, double width, bool at_front) {
+  constexpr double kCorner = 0.1, kTaper = 0.5;
+  if (c.size() < 3 || width <= 0) return;
+  runtime::Polyline q = runtime::resampleBySpacing(c, 1.0);
+  if (at_front) std::reverse(q.begin(), q.end());
+  if (q.size() < 10) return;
+  // Keep at least the middle 40% of the curve.
+  const size_t cut0 = static_cast<size_t>(std::min(0.5 * width, 0.3 * static_cast<double>(q.size())));
+  q.resize(q.size() - cut0);
+  const size_t n_ref = static_cast<size_t>(std::clamp(0.5 * width, 3.0, 0.3 * static_cast<double>(q.size())));
+  if (q.size() < n_ref + 2) return;
+  // Edge points across the curve over its last n_ref points.
+  std::vector<cv::Point2f> left, right;
+  for (size_t i = q.size() - n_ref; i < q.size(); ++i) {
+    cv::Point2f d = q[std::min(i + 2, q.size() - 1)] - q[i - 2];
+    const double dn = cv::norm(d);
+    if (dn < 1e-6) continue;
+    d *= static_cast<float>(1.0 / dn);
+    const cv::Point2f n(-d.y, d.x);
+    left.push_back(q[i] + marchInside(body, q[i], n) * n);
+    right.push_back(q[i] - marchInside(body, q[i], -n) * n);
+  }
+  if (left.size() < 3) return;
+  cv::Point2f tend = q.back() - q[q.size() - n_ref];
+  if (cv::norm(tend) < 1e-6) return;
+  struct Line {
+    cv::Point2f m, u;
+  };
+  auto fit = [&](std::vector<cv::Point2f>& pts) {
+    cv::Mat data(static_cast<int>(pts.size()), 2, CV_32F, pts.data());
+    cv::PCA pca(data, cv::Mat(), cv::PCA::DATA_AS_ROW);
+    Line l{{pca.mean.at<float>(0), pca.mean.at<float>(1)}, {pca.eigenvectors.at<float>(0, 0), pca.eigenvectors.at<float>(0, 1)}};
+    if (l.u.dot(tend) < 0) l.u = -l.u;
+    return l;
+  };
+  const Line lL = fit(left), lR = fit(right);
+  cv::Point2f u = lL.u + lR.u;
+  if (cv::norm(u) < 1e-6) return;
+  u *= static_cast<float>(1.0 / cv::norm(u));
+  const cv::Point2f nrm(-u.y, u.x);
+  // The axis starts level with the last trusted point, midway between the side lines.
+  auto onLine = [&](const Line& l, cv::Point2f p) {  // where the line meets the normal through p
+    const float den = l.u.dot(u);
+    return l.m + ((p - l.m).dot(u) / (std::abs(den) > 1e-3f ? den : 1.0f)) * l.u;
+  };
+  const cv::Point2f c0 = 0.5f * (onLine(lL, q.back()) + onLine(lR, q.back()));
+  const float tol = static_cast<float>(std::max(2.0, kCorner * width));
+  const float hold = static_cast<float>(std::max(2.0, 0.1 * width));
+  struct Station {
+    cv::Point2f l, r;
+    float off_l, off_r;
+  };
+  std::vector<Station> st;
+  auto off = [&](const Line& l, cv::Point2f e, cv::Point2f p) {  // e's distance from l towards p
+    const cv::Point2f ln(-l.u.y, l.u.x);
+    const float pe = (e - l.m).dot(ln), pp = (p - l.m).dot(ln);
+    return pp > 0 ? pe : -pe;
+  };
+  for (float t = 0; t < 4 * width; t += 1) {
+    const cv::Point2f p = c0 + t * u;
+    const int x = cvRound(p.x), y = cvRound(p.y);
+    if (x < 0 || y < 0 || x >= body.cols || y >= body.rows || !body.at<uchar>(y, x)) break;
+    Station s;
+    s.l = p + marchInside(body, p, nrm) * nrm;
+    s.r = p - marchInside(body, p, -nrm) * nrm;
+    s.off_l = off(lL, s.l, p);
+    s.off_r = off(lR, s.r, p);
+    // A taper or a tongue of bristle tips: where the body is under half as wide as where the
+    // march began, it has ended (a long pointed tip is followed by the skeleton, below).
+    if (!st.empty() && cv::norm(s.l - s.r) < kTaper * cv::norm(st.front().l - st.front().r)) break;
+    st.push_back(s);
+  }
+  if (st.empty()) return;
+  auto corner = [&](bool is_left) {
+    for (size_t i = 0; i < st.size(); ++i) {
+      bool off_for_good = true;
+      for (size_t j = i; j < st.size() && static_cast<float>(j - i) <= hold; ++j)
+        if ((is_left ? st[j].off_l : st[j].off_r) <= tol) { off_for_good = false; break; }
+      if (off_for_good) {
+        const size_t k = i > 0 ? i - 1 : 0;
+        return is_left ? st[k].l : st[k].r;
+      }
+    }
+    return is_left ? st.back().l : st.back().r;
+  };
+  const cv::Point2f e = 0.5f * (corner(true) + corner(false));
+  // The curve up to level with c0, then straight on to e.
+  while (q.size() > 2 && (q.back() - c0).dot(u) > 0) q.pop_back();
+  runtime::Polyline out = q;
+  out.push_back(e);
+  if (at_front) std::reverse(out.begin(), out.end());
+  c = runtime::resampleBySpacing(out, 3.0);
+}
+
+/// Whether two points of the curve more than two widths apart along it lie within kFold of a
+/// width of each other: a spine that turns back on itself inside a stroke that wide.
+bool foldsBack(const runtime::Polyline& c, double width) {
+  constexpr double kFold = 0.7;
+  if (c.size() < 2 || width <= 0) return false;
+  const double step = std::max(1.0, width / 4);
+  const runtime::Polyline q = runtime::resampleBySpacing(c, step);
+  const size_t gap = static_cast<size_t>(std::ceil(2 * width / step));
+  for (size_t i = 0; i < q.size(); ++i)
+    for (size_t j = i + gap; j < q.size(); ++j)
+      if (cv::norm(q[i] - q[j]) < kFold * width) return true;
+  return false;
+}
+
 /// Principal curve (Hastie & Stuetzle): each vertex moves to the kernel-weighted mean of the
 /// body's pixels that project near it, repeatedly. Returns the curve and the mean squared
 /// distance of the pixels to it.
+/// Each end of the curve run on along its tangent to the body's edge. The kernel means pull a
+/// principal curve's ends in at every pass (the pixels beyond an end are averaged with those
+/// inside it); on a stroke about as wide as long the curve shrinks to a point without this.
+void reachBodyEdge(runtime::Polyline& c, const cv::Mat& body) {
+  if (c.size() < 3) return;
+  for (const bool at_front : {true, false}) {
+    const size_t k = std::min<size_t>(3, c.size() - 1);
+    const cv::Point2f e = at_front ? c.front() : c.back();
+    const cv::Point2f f = at_front ? c[k] : c[c.size() - 1 - k];
+    cv::Point2f d = e - f;
+    const double dn = cv::norm(d);
+    if (dn < 1e-6) continue;
+    d *= static_cast<float>(1.0 / dn);
+    const float t = marchInside(body, e, d);
+    if (t > 1.0f) {
+      if (at_front) c.insert(c.begin(), e + t * d);
+      else c.push_back(e + t * d);
+    }
+  }
+}
+
 runtime::Polyline principalCurve(runtime::Polyline c, const std::vector<cv::Point2f>& pts, double bandwidth,
-                                 double* residual) {
+                                 const cv::Mat& body, bool reach_edges, double* residual) {
   double res = 0;
   for (int it = 0; it < 14; ++it) {
     const double len = runtime::polylineLength(c);
@@ -164,6 +304,7 @@ runtime::Polyline principalCurve(runtime::Polyline c, const std::vector<cv::Poin
     }
     if (next.size() < 2) break;
     c = runtime::smoothPolyline(next, 2);
+    if (reach_edges) reachBodyEdge(c, body);
   }
   if (residual) *residual = res;
   return c;
@@ -419,13 +560,27 @@ SpineSuggestion suggestAtScale(const cv::Mat& mask, std::optional<cv::Point2f> s
   // blob about as wide as long a curve that bends back on itself is always a little nearer.
   runtime::Polyline best;
   double best_res = 1e300;
+  bool best_reached = false;
+  constexpr double kCollapsed = 0.3;  // of the body's extent along its principal axis
   for (size_t i = 0; i < starts.size(); ++i) {
     double res = 0;
-    runtime::Polyline c = principalCurve(starts[i], pts, bandwidth, &res);
+    runtime::Polyline c = principalCurve(starts[i], pts, bandwidth, body, false, &res);
+    // The kernel means pull the curve's ends in at every pass; on a stroke about as wide as
+    // long (a bandwidth a third of the length) they meet. Such a curve is fitted again with
+    // its ends run on to the body's edge after every pass, and its ends placed anew (placeEnd).
+    bool reached = false;
+    if (runtime::polylineLength(c) < kCollapsed * (hi - lo)) {
+      c = principalCurve(starts[i], pts, bandwidth, body, true, &res);
+      reached = true;
+    }
     if (i > 0) res *= 2.0;
+    // A curve that turns back on itself (two of its points far apart along it lie closer than
+    // kFold of the width: its ribs would overlap) followed a split dry half out and back.
+    if (i > 0 && foldsBack(c, width)) continue;
     if (c.size() >= 2 && res < best_res) {
       best_res = res;
       best = std::move(c);
+      best_reached = reached;
     }
   }
   if (best.size() < 2) throw ExtractError("cannot suggest a spine: no curve through the mask");
@@ -446,6 +601,7 @@ SpineSuggestion suggestAtScale(const cv::Mat& mask, std::optional<cv::Point2f> s
     }
     best = runtime::smoothPolyline(mid, 4);
   }
+  if (!best_reached) {
   // Run each end on along its tangent while the body across it is at least kEndChord as wide
   // as at the end: a blunt, slanted end stops near the middle of its edge, not in its far
   // corner; a round tip stops short of its point (0.87 of its radius past the centre).
@@ -478,6 +634,13 @@ SpineSuggestion suggestAtScale(const cv::Mat& mask, std::optional<cv::Point2f> s
   };
   extend(true);
   extend(false);
+  } else {
+    // A curve run on to the body's edge at both ends: each end where a user clicks it, the
+    // middle of the end edge between the two corners where the long edges stop.
+    best = runtime::resampleBySpacing(best, 3.0);
+    placeEnd(best, body, width, true);
+    placeEnd(best, body, width, false);
+  }
   best = runtime::resampleBySpacing(best, 3.0);
   // A pointed tip: the chord falls below half before the point, where the body's skeleton runs
   // on into it. Go on to the skeleton's end where it lies well beyond the curve's end and

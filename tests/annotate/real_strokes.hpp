@@ -80,6 +80,37 @@ inline double hausdorff(const runtime::Polyline& a, const runtime::Polyline& b) 
   return std::max(directed(da, dbb), directed(dbb, da));
 }
 
+/// Where two spines part most (the Hausdorff distance's place): `at` is its arc-length share
+/// along `marked` (0 its start); `mark_far` when a point of the mark is far from the suggestion.
+struct Parting {
+  double at = 0;
+  bool mark_far = false;
+};
+inline Parting worstParting(const runtime::Polyline& suggested, const runtime::Polyline& marked) {
+  const auto ds = runtime::resampleBySpacing(suggested, 1.0), dm = runtime::resampleBySpacing(marked, 1.0);
+  auto nearest = [](cv::Point2f p, const runtime::Polyline& y, size_t* at) {
+    double best = 1e18;
+    for (size_t i = 0; i < y.size(); ++i) {
+      const double d = cv::norm(p - y[i]);
+      if (d < best) { best = d; *at = i; }
+    }
+    return best;
+  };
+  double worst = -1;
+  Parting out;
+  for (size_t i = 0; i < dm.size(); ++i) {
+    size_t j = 0;
+    const double d = nearest(dm[i], ds, &j);
+    if (d > worst) { worst = d; out = {double(i) / std::max<size_t>(1, dm.size() - 1), true}; }
+  }
+  for (const auto& p : ds) {
+    size_t j = 0;
+    const double d = nearest(p, dm, &j);
+    if (d > worst) { worst = d; out = {double(j) / std::max<size_t>(1, dm.size() - 1), false}; }
+  }
+  return out;
+}
+
 /// Photo with the mask's outline (blue), the marked spine (green, a dot at its start) and a
 /// suggested one (red, a dot at its start).
 inline cv::Mat drawSpines(const cv::Mat& photo, const cv::Mat& mask, const runtime::Polyline& marked,

@@ -1,7 +1,8 @@
 // Spine suggestion on real flat-brush strokes (crops of the MIT scans in tests/data/real-strokes,
 // spines marked by hand; README there). Prints every stroke's error; the floors below are what
-// the suggestion holds today (13/34 within 5%, 24/34 within 10%, 30/34 the right way round),
-// under issue 12's bar (>= 90% within 5%), which it does not meet: see the README there.
+// the suggestion holds today against the second-pass marks (16/34 within 5%, 22/34 within 10%,
+// 31/34 the right way round, worst 0.27), under issue 12's bar (>= 90% within 5%), which it does
+// not meet: see docs/real-strokes-spines.md.
 #include <cstdio>
 
 #include <gtest/gtest.h>
