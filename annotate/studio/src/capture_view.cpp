@@ -144,6 +144,9 @@ CaptureView::CaptureView(QWidget* parent) : QWidget(parent) {
     else startSeries(series_count_->value(), series_interval_->value());
   });
   sl->addWidget(series_button_);
+  calibration_label_ = new QLabel(tr("No calibration: photos are stored as taken (Calibrate makes one)."));
+  calibration_label_->setWordWrap(true);
+  sl->addWidget(calibration_label_);
   right->addWidget(shoot);
 
   props_group_ = new QGroupBox(tr("Camera properties"));
@@ -234,6 +237,13 @@ std::optional<std::int64_t> CaptureView::medium() const {
 }
 
 QString CaptureView::messageText() const { return message_->text(); }
+bool CaptureView::thumbnailsLoading() const { return film_->loading(); }
+
+void CaptureView::setCalibration(std::optional<std::int64_t> id) {
+  calibration_ = id;
+  calibration_label_->setText(id ? tr("Each photo is stored with calibration %1 (the original bytes unchanged).").arg(*id)
+                                 : tr("No calibration: photos are stored as taken (Calibrate makes one)."));
+}
 int CaptureView::cardFiles() const { return static_cast<int>(card_.size()); }
 
 void CaptureView::say(const QString& text, bool error) {
@@ -433,12 +443,16 @@ void CaptureView::store(const capture::Photo& p) {
   ++storing_;
   const std::string file = file_.toStdString();
   const std::int64_t m = *medium();
+  const std::optional<std::int64_t> cal = calibration_;
   // storePhoto decodes and hashes the photo and writes the library: off the GUI thread.
-  QtConcurrent::run(&pool_, [file, m, p] {
+  QtConcurrent::run(&pool_, [file, m, p, cal] {
     capture::ImportOutcome o;
     try {
       db::Library lib = db::Library::open(file);
-      o = capture::storePhoto(lib, m, p);
+      capture::ImportOptions opts;
+      // In the photo's own transaction: it is stored with its calibration or not at all.
+      if (cal) opts.with_capture = [&lib, cal](std::int64_t id) { lib.setCaptureCalibration(id, cal); };
+      o = capture::storePhoto(lib, m, p, opts);
     } catch (const std::exception& e) {
       o.status = capture::ImportOutcome::Status::Failed;
       o.message = p.original_name + ": " + e.what();
@@ -452,8 +466,7 @@ void CaptureView::store(const capture::Photo& p) {
       say(tr("Not stored: %1").arg(q(o.message)), true);
     } else {
       if (o.capture_id) stored_.push_back(*o.capture_id);
-      say(o.status == S::Imported ? tr("Stored %1 (capture %2).").arg(q(o.message)).arg(o.capture_id.value_or(0))
-                                  : tr("Already in the medium: %1").arg(q(o.message)));
+      say(o.status == S::Imported ? tr("Stored %1").arg(q(o.message)) : tr("Already in the medium: %1").arg(q(o.message)));
       film_->show(file_, medium());
       if (o.capture_id && o.status == S::Imported) emit photoStored(*o.capture_id);
     }

@@ -53,6 +53,7 @@
 #include "realbrush/annotate/extract.hpp"
 #include "realbrush/annotate/overlay.hpp"
 #include "realbrush/runtime/exemplar_data.hpp"
+#include "realbrush/studio/calibrate_view.hpp"
 #include "realbrush/studio/capture_view.hpp"
 #include "realbrush/studio/import_view.hpp"
 #include "realbrush/studio/library_view.hpp"
@@ -510,19 +511,22 @@ void StudioWindow::buildUi() {
   import_view_ = new ImportView;
   capture_view_ = new CaptureView;
   split_view_ = new SplitView;
+  calibrate_view_ = new CalibrateView;
   views_ = new QTabWidget;
   views_->setObjectName(QStringLiteral("views"));
   views_->setDocumentMode(true);
   views_->addTab(library_view_, tr("Library"));
   views_->addTab(import_view_, tr("Import"));
   views_->addTab(capture_view_, tr("Capture"));
+  views_->addTab(calibrate_view_, tr("Calibrate"));
   views_->addTab(split_view_, tr("Split"));
   views_->addTab(split, tr("Annotate"));
   views_->setTabToolTip(0, tr("New, open and recent libraries; the media and what they hold"));
   views_->setTabToolTip(1, tr("Photo files and folders into a medium"));
   views_->setTabToolTip(2, tr("A tethered camera or webcam: live view, capture, timed series"));
-  views_->setTabToolTip(3, tr("A sheet photo's strokes as proposed exemplars: drop, accept"));
-  views_->setTabToolTip(4, tr("Mark and extract the exemplars"));
+  views_->setTabToolTip(3, tr("White card or blank sheet, then the marker sheet: gains, flat field, rectification"));
+  views_->setTabToolTip(4, tr("A sheet photo's strokes as proposed exemplars: drop, accept"));
+  views_->setTabToolTip(5, tr("Mark and extract the exemplars"));
   setCentralWidget(views_);
   connect(views_, &QTabWidget::currentChanged, this, &StudioWindow::onViewChanged);
   connect(library_view_, &LibraryView::newRequested, this, &StudioWindow::newLibraryDialog);
@@ -537,6 +541,10 @@ void StudioWindow::buildUi() {
   });
   connect(capture_view_, &CaptureView::photoStored, this, [this](std::int64_t) {
     if (lib_) library_view_->setLibrary(libraryFile());
+  });
+  connect(calibrate_view_, &CalibrateView::calibrationStored, this, [this](std::int64_t id) {
+    capture_view_->setCalibration(id);
+    say(tr("Calibration %1 stored; the Capture view records it with each photo.").arg(id));
   });
   connect(split_view_, &SplitView::accepted, this, [this](const std::vector<std::int64_t>& ids) {
     refreshLibrary();
@@ -651,8 +659,8 @@ void StudioWindow::buildUi() {
   bar->addAction(extract_action_);
 
   QMenu* viewsm = menuBar()->addMenu(tr("V&iews"));
-  const char* names[] = {"&Library", "&Import", "&Capture", "&Split", "&Annotate"};
-  for (int i = 0; i < 5; ++i) {
+  const char* names[] = {"&Library", "&Import", "&Capture", "Ca&librate", "&Split", "&Annotate"};
+  for (int i = 0; i < 6; ++i) {
     QAction* a = viewsm->addAction(tr(names[i]), this, [this, i] { views_->setCurrentIndex(i); });
     a->setShortcut(QKeySequence(Qt::ALT | Qt::Key(Qt::Key_1 + i)));
   }
@@ -746,6 +754,7 @@ void StudioWindow::onViewChanged() {
   }
   // Photos captured or imported since: in the filmstrips.
   if (lib_ && currentView() == View::Split) split_view_->setLibrary(libraryFile());
+  if (lib_ && currentView() == View::Calibrate && !calibrate_view_->busy()) calibrate_view_->setLibrary(libraryFile());
   if (lib_ && currentView() == View::Import && !import_view_->busy()) import_view_->setLibrary(libraryFile());
 }
 
@@ -805,6 +814,7 @@ std::optional<std::int64_t> StudioWindow::addMedium(const QString& name, const Q
     import_view_->selectMedium(name.trimmed());
     capture_view_->selectMedium(name.trimmed());
     split_view_->selectMedium(name.trimmed());
+    calibrate_view_->selectMedium(name.trimmed());
     say(tr("Added the medium %1.").arg(name.trimmed()));
     return id;
   } catch (const std::exception& e) {
@@ -820,6 +830,7 @@ void StudioWindow::refreshLibrary() {
   import_view_->setLibrary(f);
   capture_view_->setLibrary(f);
   split_view_->setLibrary(f);
+  calibrate_view_->setLibrary(f);
   fillTree();
   filterTree(filter_->text());
   if (current_) {
@@ -884,6 +895,8 @@ bool StudioWindow::openLibrary(const QString& file) {
   import_view_->setLibrary(file);
   capture_view_->setLibrary(file);
   split_view_->setLibrary(file);
+  calibrate_view_->setLibrary(file);
+  capture_view_->setCalibration(std::nullopt);
   if (currentView() == View::Library) {
     // Straight to the work: its exemplars when it has some, else getting photos in.
     int exemplars = 0;

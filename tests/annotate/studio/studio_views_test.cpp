@@ -22,8 +22,10 @@
 
 #include "realbrush/capture/camera.hpp"
 #include "realbrush/capture/import.hpp"
+#include "realbrush/capture/sheet.hpp"
 #include "realbrush/capture/split.hpp"
 #include "realbrush/db/library.hpp"
+#include "realbrush/studio/calibrate_view.hpp"
 #include "realbrush/studio/capture_view.hpp"
 #include "realbrush/studio/import_view.hpp"
 #include "realbrush/studio/library_view.hpp"
@@ -206,6 +208,8 @@ TEST_F(StudioViews, FakeCameraLiveViewRunsThroughATimedSeries) {
   EXPECT_EQ(stored.count(), 3) << cv->messageText().toStdString();
   EXPECT_GT(cv->liveFrames(), frames_before) << "live view kept running through the series";
   EXPECT_TRUE(cv->liveView());
+  ASSERT_TRUE(QTest::qWaitFor([&] { return !cv->thumbnailsLoading(); }, 20000));
+  QTest::qWait(20);
   test::saveShot(win_.get(), "studio-capture");
   cv->setLiveView(false);
   waitCamera(cv);
@@ -399,4 +403,79 @@ TEST_F(StudioViews, SheetFromTheFakeCameraIsSplitAcceptedAndExtractedLikeTheCli)
   const db::MediumStats st = lib.stats(lib.findMedium("oil")->id);
   EXPECT_EQ(st.shape.extracted + st.shape.suspect, 2);
   test::saveShot(win_.get(), "studio-annotate-after-split");
+}
+
+namespace {
+/// Light falling off towards the corners, as a lens and a lamp give it (1 at the centre).
+void vignette(cv::Mat& img) {
+  const double cx = img.cols / 2.0, cy = img.rows / 2.0, r2 = cx * cx + cy * cy;
+  for (int y = 0; y < img.rows; ++y)
+    for (int x = 0; x < img.cols; ++x) {
+      const double g = 1.0 - 0.3 * ((x - cx) * (x - cx) + (y - cy) * (y - cy)) / r2;
+      auto& p = img.at<cv::Vec3b>(y, x);
+      for (int c = 0; c < 3; ++c) p[c] = cv::saturate_cast<uchar>(p[c] * g);
+    }
+}
+}  // namespace
+
+// Calibrate from a white frame and a marker frame taken with the fake camera; the stored
+// calibration is recorded with the next capture.
+TEST_F(StudioViews, CalibrationFromAWhiteAndAMarkerFrameIsUsedOnTheNextCapture) {
+  newLibrary("views_calibrate");
+  const fs::path dir = freshDir("fake_calibrate");
+  const cv::Size size(900, 1100);
+  cv::Mat white(size, CV_8UC3, cv::Scalar(222, 232, 240));  // slightly warm paper: gains differ
+  vignette(white);
+  writePhoto(dir / "1_white.png", white);
+  const capture::SheetLayout layout;
+  const cv::Mat sheet = capture::renderMarkerSheet(layout, 3.0);
+  const cv::Matx33d H(0.95, 0.03, 100, -0.02, 0.97, 60, 1e-5, 2e-5, 1);
+  cv::Mat markers;
+  cv::warpPerspective(sheet, markers, cv::Mat(H), size, cv::INTER_AREA, cv::BORDER_CONSTANT, cv::Scalar(40, 45, 50));
+  vignette(markers);
+  writePhoto(dir / "2_markers.png", markers);
+  cv::Mat strokes = white.clone();
+  cv::line(strokes, {200, 300}, {700, 360}, cv::Scalar(110, 50, 20), 20, cv::LINE_AA);
+  writePhoto(dir / "3_sheet.png", strokes);
+
+  win_->showView(View::Capture);
+  studio::CaptureView* cv = win_->captureView();
+  QSignalSpy connected(cv, &studio::CaptureView::connectedChanged);
+  cv->connectSpec(q("fake:" + dir.string()));
+  ASSERT_TRUE(connected.wait(10000)) << cv->messageText().toStdString();
+  cv->startSeries(2, 0.0);
+  ASSERT_TRUE(QTest::qWaitFor([&] { return !cv->seriesRunning() && !cv->busy(); }, 30000)) << cv->messageText().toStdString();
+  ASSERT_EQ(cv->stored().size(), 2u) << cv->messageText().toStdString();
+
+  win_->showView(View::Calibrate);
+  studio::CalibrateView* cal = win_->calibrateView();
+  cal->setWhite(cv->stored()[0]);
+  cal->setMarkers(cv->stored()[1]);
+  QSignalSpy computed(cal, &studio::CalibrateView::computed);
+  cal->compute();
+  ASSERT_TRUE(computed.wait(60000));
+  ASSERT_TRUE(computed.front().at(0).toBool()) << cal->figuresText().toStdString();
+  EXPECT_TRUE(cal->figuresText().contains("4 markers found")) << cal->figuresText().toStdString();
+  EXPECT_TRUE(cal->figuresText().contains("Flat field gain")) << cal->figuresText().toStdString();
+  ASSERT_FALSE(cal->after().isNull());
+  QTest::qWait(50);
+  test::saveShot(win_.get(), "studio-calibrate");
+  const auto id = cal->store();
+  ASSERT_TRUE(id.has_value()) << cal->figuresText().toStdString();
+  EXPECT_EQ(cv->calibration(), id);
+
+  // The next photo is stored with it.
+  win_->showView(View::Capture);
+  QSignalSpy stored(cv, &studio::CaptureView::photoStored);
+  cv->captureOne();
+  ASSERT_TRUE(stored.wait(20000)) << cv->messageText().toStdString();
+  const db::Library lib = db::Library::open(file_, db::OpenMode::ReadOnly);
+  const db::Capture next = lib.capture(stored.front().at(0).value<std::int64_t>(), false);
+  EXPECT_EQ(next.original_name, "3_sheet.png");
+  EXPECT_EQ(next.calibration_id, id);
+  const db::Calibration c = lib.calibration(*id);
+  EXPECT_TRUE(c.homography.has_value());
+  EXPECT_FALSE(c.flat_field.empty());
+  EXPECT_NE(c.white_rgb[0], c.white_rgb[2]) << "warm paper: red and blue gains differ";
+  EXPECT_TRUE(lib.capture(cv->stored()[0], false).calibration_id == std::nullopt) << "earlier photos unchanged";
 }

@@ -89,6 +89,10 @@ class CaptureView : public QWidget {
   /// Ids of the captures this view stored, in order.
   const std::vector<std::int64_t>& stored() const { return stored_; }
   int failures() const { return failures_; }
+  /// The calibration recorded with each photo stored from now on (the Calibrate view's).
+  void setCalibration(std::optional<std::int64_t> calibration_id);
+  std::optional<std::int64_t> calibration() const { return calibration_; }
+  bool thumbnailsLoading() const;
 
  signals:
   void connectedChanged(bool connected);
@@ -120,6 +124,8 @@ class CaptureView : public QWidget {
   int series_left_ = 0, series_interval_ms_ = 0;
   int storing_ = 0, failures_ = 0;
   bool detecting_ = false;
+  std::optional<std::int64_t> calibration_;
+  QLabel* calibration_label_ = nullptr;
   std::vector<std::string> card_;
   std::vector<std::int64_t> stored_;
   QStringList detected_;

@@ -46,6 +46,7 @@ class LibraryView;
 class ImportView;
 class CaptureView;
 class SplitView;
+class CalibrateView;
 struct Prepared;
 struct Extracted;
 struct Thumbnails;
@@ -58,7 +59,7 @@ class StudioWindow : public QMainWindow {
   ~StudioWindow() override;
 
   /// The studio's views, as tabs: Library, Import, Capture, Split, Annotate.
-  enum class View { Library, Import, Capture, Split, Annotate };
+  enum class View { Library, Import, Capture, Calibrate, Split, Annotate };
   void showView(View v);
   View currentView() const;
   QTabWidget* views() const { return views_; }
@@ -66,6 +67,7 @@ class StudioWindow : public QMainWindow {
   ImportView* importView() const { return import_view_; }
   CaptureView* captureView() const { return capture_view_; }
   SplitView* splitView() const { return split_view_; }
+  CalibrateView* calibrateView() const { return calibrate_view_; }
 
   /// Creates a new, empty library file and opens it. False with the reason said when the
   /// file exists or cannot be created.
@@ -242,6 +244,7 @@ class StudioWindow : public QMainWindow {
   ImportView* import_view_ = nullptr;
   CaptureView* capture_view_ = nullptr;
   SplitView* split_view_ = nullptr;
+  CalibrateView* calibrate_view_ = nullptr;
   QMenu* recent_menu_ = nullptr;
   QToolBar* marks_bar_ = nullptr;
   QActionGroup* tool_group_ = nullptr;
