@@ -14,7 +14,8 @@ list(APPEND RUNTIME_SYNTHESIS_SOURCES
 list(APPEND RUNTIME_SYNTHESIS_SOURCES ${CMAKE_CURRENT_LIST_DIR}/src/synthesis/index_cache.cpp)
 set(RUNTIME_INDEX_HASHED)
 foreach(f synthesis/library_index.cpp synthesis/index_data.hpp synthesis/index_cache.cpp synthesis/index_cache.hpp
-          synthesis/chroma.cpp synthesis/chroma.hpp geometry/exemplar_data.cpp geometry/polyline.cpp geometry/internal.hpp)
+          synthesis/chroma.cpp synthesis/chroma.hpp geometry/exemplar_data.cpp geometry/polyline.cpp geometry/internal.hpp
+          interaction/interaction_index.cpp interaction/interaction_data.hpp interaction/frame.cpp)
   if(EXISTS ${CMAKE_CURRENT_LIST_DIR}/src/${f})
     list(APPEND RUNTIME_INDEX_HASHED ${CMAKE_CURRENT_LIST_DIR}/src/${f})
   endif()

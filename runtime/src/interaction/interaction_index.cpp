@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
+#include "../synthesis/index_cache.hpp"
 #include "interaction_data.hpp"
 #include "realbrush/db/library.hpp"
 #include "realbrush/runtime/interaction.hpp"
@@ -110,7 +111,8 @@ InteractionIndex InteractionIndex::load(const db::Library& library, const std::s
         continue;
       }
       try {
-        d->exemplars.push_back(detail::loadOne(library, e));
+        // From the index cache where the pair's stored records are unchanged (issue 17).
+        d->exemplars.push_back(detail::cachedInteraction(library, e, [&] { return detail::loadOne(library, e); }));
       } catch (const std::exception& ex) {
         d->skipped.push_back(who + ": " + ex.what());
         continue;

@@ -1,5 +1,7 @@
 #include "index_cache.hpp"
 
+#include "realbrush/db/library.hpp"
+
 #include <algorithm>
 #include <atomic>
 #include <bit>
@@ -78,30 +80,30 @@ bool allWithin(const float* f, std::size_t n, float lo, float hi) {
 class Writer {
  public:
   std::vector<std::uint8_t> out;
+  void put(const void* p, std::size_t n) {
+    const std::size_t at = out.size();
+    out.resize(at + n);
+    if (n) std::memcpy(out.data() + at, p, n);
+  }
   template <class T>
   void pod(const T& v) {
-    const auto* p = reinterpret_cast<const std::uint8_t*>(&v);
-    out.insert(out.end(), p, p + sizeof(T));
+    put(&v, sizeof(T));
   }
   void u64(std::uint64_t v) { pod(v); }
   void str(const std::string& s) {
     u64(s.size());
-    out.insert(out.end(), s.begin(), s.end());
+    put(s.data(), s.size());
   }
   void floats(const std::vector<float>& v) {
     u64(v.size());
-    const auto* p = reinterpret_cast<const std::uint8_t*>(v.data());
-    out.insert(out.end(), p, p + v.size() * sizeof(float));
+    put(v.data(), v.size() * sizeof(float));
   }
   void mat(const cv::Mat& m) {
     CV_Assert(m.empty() || m.depth() == CV_32F);
     pod(static_cast<std::int32_t>(m.rows));
     pod(static_cast<std::int32_t>(m.cols));
     pod(static_cast<std::int32_t>(m.empty() ? 0 : m.channels()));
-    for (int r = 0; r < m.rows; ++r) {
-      const auto* p = m.ptr<std::uint8_t>(r);
-      out.insert(out.end(), p, p + m.elemSize() * static_cast<std::size_t>(m.cols));
-    }
+    for (int r = 0; r < m.rows; ++r) put(m.ptr(r), m.elemSize() * static_cast<std::size_t>(m.cols));
   }
 };
 
@@ -305,26 +307,28 @@ std::string cacheEntryName(const std::string& digest, const IndexParams& p) {
   return digest + "-" + hex64(checksum(reinterpret_cast<const std::uint8_t*>(what.data()), what.size())) + ".rbx";
 }
 
-std::vector<std::uint8_t> encodeCachedExemplar(const CachedExemplar& c, const std::string& entry_name) {
+namespace {
+
+/// magic, payload size, entry name, body(w), checksum.
+std::vector<std::uint8_t> frame(const std::string& entry_name, const std::function<void(Writer&)>& body) {
   Writer w;
-  w.out.insert(w.out.end(), kMagic, kMagic + sizeof kMagic);
+  w.put(kMagic, sizeof kMagic);
   w.u64(0);  // payload size, filled below
   w.str(entry_name);
-  w.pod(static_cast<std::uint8_t>(c.usable));
-  if (c.usable) writeExemplar(w, c.x);
-  else w.str(c.failure);
+  body(w);
   const std::uint64_t payload = w.out.size() - 16;
   std::memcpy(w.out.data() + 8, &payload, 8);
   w.u64(checksum(w.out.data(), w.out.size()));
   return std::move(w.out);
 }
 
-std::optional<CachedExemplar> decodeCachedExemplar(const std::uint8_t* bytes, std::size_t size,
-                                                   const std::string& entry_name, const IndexParams& p,
-                                                   std::string* why) {
+/// Checks the framing and checksum, then parses the body with read(r); nullopt with `why`.
+template <class T>
+std::optional<T> unframe(const std::uint8_t* bytes, std::size_t size, const std::string& entry_name, std::string* why,
+                         const std::function<T(Reader&)>& read) {
   const auto fail = [&](const std::string& w) {
     if (why) *why = w;
-    return std::optional<CachedExemplar>();
+    return std::optional<T>();
   };
   if (size < 24 || std::memcmp(bytes, kMagic, sizeof kMagic) != 0) return fail("not a cache entry");
   std::uint64_t payload = 0, sum = 0;
@@ -335,14 +339,9 @@ std::optional<CachedExemplar> decodeCachedExemplar(const std::uint8_t* bytes, st
   try {
     Reader r(bytes + 16, payload);
     if (r.str(256) != entry_name) return fail("entry is another exemplar's");
-    CachedExemplar c;
-    const auto usable = r.pod<std::uint8_t>();
-    if (usable > 1) return fail("bad entry kind");
-    c.usable = usable == 1;
-    if (c.usable) c.x = readExemplar(r, p);
-    else c.failure = r.str(4096);
+    T t = read(r);
     if (r.left() != 0) return fail("bytes left over");
-    return c;
+    return t;
   } catch (const Invalid& e) {
     return fail(e.why);
   } catch (const std::bad_alloc&) {
@@ -350,11 +349,10 @@ std::optional<CachedExemplar> decodeCachedExemplar(const std::uint8_t* bytes, st
   }
 }
 
-std::optional<CachedExemplar> readCachedExemplar(const fs::path& dir, const std::string& entry_name,
-                                                 const IndexParams& p) {
-  const fs::path file = dir / entry_name;
+/// The whole file, read (not mapped: a file cut short by someone else while mapped would be a
+/// SIGBUS); nullopt, and the file removed, when it is not a readable regular file.
+std::optional<std::pair<std::unique_ptr<std::uint8_t[]>, std::size_t>> readWhole(const fs::path& file) {
   std::error_code ec;
-  // Read, not mapped: a file cut short by someone else while mapped would be a SIGBUS.
   const int fd = ::open(file.c_str(), O_RDONLY | O_CLOEXEC | O_NOFOLLOW);
   if (fd < 0) return std::nullopt;
   struct stat st {};
@@ -372,18 +370,58 @@ std::optional<CachedExemplar> readCachedExemplar(const fs::path& dir, const std:
     done += std::size_t(k);
   }
   ::close(fd);
-  auto c = done == size ? decodeCachedExemplar(bytes.get(), size, entry_name, p) : std::nullopt;
+  if (done != size) return std::nullopt;
+  return std::make_pair(std::move(bytes), size);
+}
+
+bool writeEntry(const fs::path& dir, const std::string& entry_name, const std::vector<std::uint8_t>& bytes);
+
+}  // namespace
+
+std::vector<std::uint8_t> encodeCachedExemplar(const CachedExemplar& c, const std::string& entry_name) {
+  return frame(entry_name, [&](Writer& w) {
+    w.pod(static_cast<std::uint8_t>(c.usable));
+    if (c.usable) writeExemplar(w, c.x);
+    else w.str(c.failure);
+  });
+}
+
+std::optional<CachedExemplar> decodeCachedExemplar(const std::uint8_t* bytes, std::size_t size,
+                                                   const std::string& entry_name, const IndexParams& p,
+                                                   std::string* why) {
+  return unframe<CachedExemplar>(bytes, size, entry_name, why, [&](Reader& r) {
+    CachedExemplar c;
+    const auto usable = r.pod<std::uint8_t>();
+    if (usable > 1) throw Invalid{"bad entry kind"};
+    c.usable = usable == 1;
+    if (c.usable) c.x = readExemplar(r, p);
+    else c.failure = r.str(4096);
+    return c;
+  });
+}
+
+std::optional<CachedExemplar> readCachedExemplar(const fs::path& dir, const std::string& entry_name,
+                                                 const IndexParams& p) {
+  const fs::path file = dir / entry_name;
+  auto bytes = readWhole(file);
+  if (!bytes) return std::nullopt;
+  auto c = decodeCachedExemplar(bytes->first.get(), bytes->second, entry_name, p);
+  std::error_code ec;
   if (!c) fs::remove(file, ec);  // damaged or foreign: rebuilt and rewritten by the caller
   return c;
 }
 
 bool writeCachedExemplar(const fs::path& dir, const std::string& entry_name, const CachedExemplar& c) {
+  return writeEntry(dir, entry_name, encodeCachedExemplar(c, entry_name));
+}
+
+namespace {
+bool writeEntry(const fs::path& dir, const std::string& entry_name, const std::vector<std::uint8_t>& bytes) {
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) return false;
-  const std::vector<std::uint8_t> bytes = encodeCachedExemplar(c, entry_name);
   const fs::path tmp = dir / (entry_name + ".tmp-" + std::to_string(::getpid()) + "-" +
-                              hex64(reinterpret_cast<std::uintptr_t>(&c)));
+                              hex64(reinterpret_cast<std::uintptr_t>(&bytes)));
   const int fd = ::open(tmp.c_str(), O_CREAT | O_EXCL | O_WRONLY | O_CLOEXEC, 0644);
   if (fd < 0) return false;
   std::size_t done = 0;
@@ -399,6 +437,76 @@ bool writeCachedExemplar(const fs::path& dir, const std::string& entry_name, con
     return false;
   }
   return true;
+}
+}  // namespace
+
+// --- smear and smudge pairs --------------------------------------------------------------
+
+std::vector<std::uint8_t> encodeCachedInteraction(const InteractionExemplar& x, const std::string& entry_name) {
+  return frame(entry_name, [&](Writer& w) {
+    w.pod(static_cast<std::uint8_t>(x.smudge));
+    w.pod(static_cast<std::uint8_t>(x.has_before));
+    w.mat(x.feature);
+    w.mat(x.feature_mirror);
+    w.mat(x.op);
+    w.mat(x.attenuation);
+    w.pod(x.trailing_ratio);
+  });
+}
+
+std::optional<InteractionExemplar> decodeCachedInteraction(const std::uint8_t* bytes, std::size_t size,
+                                                           const std::string& entry_name, std::string* why) {
+  return unframe<InteractionExemplar>(bytes, size, entry_name, why, [&](Reader& r) {
+    InteractionExemplar x;
+    const auto smudge = r.pod<std::uint8_t>(), before = r.pod<std::uint8_t>();
+    if (smudge > 1 || before > 1) throw Invalid{"bad flags"};
+    x.smudge = smudge == 1;
+    x.has_before = before == 1;
+    // As prepareInteraction makes them: the stored feature (within 0..1) and its mirror, the
+    // canonical operator grid and, for a smudge, its attenuation.
+    x.feature = r.mat(-1e-3f, 1.f + 1e-3f, "feature");
+    if (x.feature.cols < 4 || x.feature.cols > 1024 || x.feature.rows != 2 * x.feature.cols)
+      throw Invalid{"feature is not size x 2 size"};
+    x.feature_mirror = r.mat(-1e-3f, 1.f + 1e-3f, "mirrored feature");
+    if (x.feature_mirror.size() != x.feature.size()) throw Invalid{"mirrored feature size"};
+    x.op = r.mat(-1e3f, 1e3f, "operator");
+    if (x.op.rows != kGridT || x.op.cols != kGridS) throw Invalid{"operator grid size"};
+    x.attenuation = r.mat(-1e3f, 1e3f, "attenuation");
+    if (x.smudge ? x.attenuation.size() != x.op.size() : !x.attenuation.empty())
+      throw Invalid{"attenuation grid size"};
+    x.trailing_ratio = r.range(0.f, 20.f, "trailing ratio");
+    return x;
+  });
+}
+
+InteractionExemplar cachedInteraction(const db::Library& lib, const db::Exemplar& e,
+                                      const std::function<InteractionExemplar()>& build) {
+  const std::optional<fs::path> dir = indexCacheDir();
+  std::string name;
+  if (dir) {
+    try {
+      IndexParams none;
+      none.version = -1;  // not a shape index: its own names
+      name = cacheEntryName(lib.derivedDigest(e.id, {}), none);
+    } catch (const std::exception&) {
+      name.clear();  // unreadable records: building names the problem
+    }
+  }
+  if (!name.empty()) {
+    const fs::path file = *dir / name;
+    if (auto bytes = readWhole(file)) {
+      if (auto x = decodeCachedInteraction(bytes->first.get(), bytes->second, name)) {
+        x->id = e.id;
+        x->name = e.name;
+        return std::move(*x);
+      }
+      std::error_code ec;
+      fs::remove(file, ec);
+    }
+  }
+  InteractionExemplar x = build();
+  if (!name.empty()) writeEntry(*dir, name, encodeCachedInteraction(x, name));
+  return x;
 }
 
 void pruneCache(const fs::path& dir, const std::vector<std::string>& current) {

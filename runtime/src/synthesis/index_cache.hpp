@@ -19,7 +19,13 @@
 #include <string>
 #include <vector>
 
+#include "../interaction/interaction_data.hpp"
 #include "index_data.hpp"
+
+namespace realbrush::db {
+class Library;
+struct Exemplar;
+}  // namespace realbrush::db
 
 namespace realbrush::runtime::detail {
 
@@ -51,6 +57,16 @@ std::optional<CachedExemplar> readCachedExemplar(const std::filesystem::path& di
 /// Writes dir/entry_name through a temp file and a rename; false (and nothing left behind)
 /// when it cannot.
 bool writeCachedExemplar(const std::filesystem::path& dir, const std::string& entry_name, const CachedExemplar& c);
+
+/// A medium's smear or smudge pair as InteractionIndex holds it, from the cache where the
+/// pair's stored records hash to an entry, else build() (whose exceptions pass through: a
+/// broken pair is not cached) and cached. Used by InteractionIndex::load.
+InteractionExemplar cachedInteraction(const db::Library& lib, const db::Exemplar& e,
+                                      const std::function<InteractionExemplar()>& build);
+/// Its entry's serialization (checksummed) and parse, as for shape exemplars.
+std::vector<std::uint8_t> encodeCachedInteraction(const InteractionExemplar& x, const std::string& entry_name);
+std::optional<InteractionExemplar> decodeCachedInteraction(const std::uint8_t* bytes, std::size_t size,
+                                                           const std::string& entry_name, std::string* why = nullptr);
 
 /// Removes entries for the same content written by other builds or parameters (same digest,
 /// another name) of the entries `current` names, and temp files older than a day: a rebuilt

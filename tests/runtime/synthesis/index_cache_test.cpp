@@ -313,3 +313,46 @@ TEST(IndexCache, AnotherBuildsEntriesForTheSameContentAreRemoved) {
   EXPECT_TRUE(fs::exists(files[0]));
   EXPECT_TRUE(fs::exists(files[1]));
 }
+
+TEST(IndexCache, SmearAndSmudgePairEntriesRoundTripAndDamageIsRefused) {
+  detail::InteractionExemplar x;
+  x.smudge = true;
+  x.has_before = true;
+  cv::RNG rng(5);
+  x.feature.create(16, 8, CV_32FC1);
+  rng.fill(x.feature, cv::RNG::UNIFORM, 0.f, 1.f);
+  cv::flip(x.feature, x.feature_mirror, 1);
+  x.op.create(detail::kGridT, detail::kGridS, CV_32FC1);
+  rng.fill(x.op, cv::RNG::UNIFORM, 0.f, 1.f);
+  x.attenuation = cv::Mat(detail::kGridT, detail::kGridS, CV_32FC1, cv::Scalar(0.5));
+  x.trailing_ratio = 1.75f;
+  const std::string name = std::string(64, 'a') + "-0123456789abcdef.rbx";
+  const auto bytes = detail::encodeCachedInteraction(x, name);
+  const auto y = detail::decodeCachedInteraction(bytes.data(), bytes.size(), name);
+  ASSERT_TRUE(y);
+  EXPECT_TRUE(y->smudge && y->has_before);
+  EXPECT_EQ(y->trailing_ratio, 1.75f);
+  for (const auto& [a, b] : {std::pair{&x.feature, &y->feature}, {&x.feature_mirror, &y->feature_mirror},
+                             {&x.op, &y->op}, {&x.attenuation, &y->attenuation}})
+    EXPECT_EQ(cv::norm(*a, *b, cv::NORM_INF), 0.0);
+  std::string why;
+  for (std::size_t at : {std::size_t{3}, bytes.size() / 2, bytes.size() - 1}) {
+    auto bad = bytes;
+    bad[at] ^= 0x04;
+    EXPECT_FALSE(detail::decodeCachedInteraction(bad.data(), bad.size(), name, &why)) << at;
+  }
+  auto cut = bytes;
+  cut.resize(cut.size() - 9);
+  EXPECT_FALSE(detail::decodeCachedInteraction(cut.data(), cut.size(), name, &why));
+  // Well framed but not what prepareInteraction makes: refused with the reason.
+  detail::InteractionExemplar smear = x;
+  smear.smudge = false;  // a smear pair has no attenuation
+  auto odd = detail::encodeCachedInteraction(smear, name);
+  EXPECT_FALSE(detail::decodeCachedInteraction(odd.data(), odd.size(), name, &why));
+  EXPECT_NE(why.find("attenuation"), std::string::npos) << why;
+  detail::InteractionExemplar big = x;
+  big.feature.at<float>(0, 0) = 3.f;
+  odd = detail::encodeCachedInteraction(big, name);
+  EXPECT_FALSE(detail::decodeCachedInteraction(odd.data(), odd.size(), name, &why));
+  EXPECT_NE(why.find("feature out of range"), std::string::npos) << why;
+}
