@@ -48,6 +48,12 @@ struct IndexedExemplar {
   /// Empty: no chroma record (paints L-only).
   cv::Mat chroma;
   int texels_per_sample = 4;
+  /// The same opacity in the photo's crop frame, where samples.t's x, l, r lie: a stroke
+  /// is rendered from it with one (cubic) resampling instead of two bilinear ones, so the
+  /// grain's top octave and the outline's sharpness survive. Level i of the pyramid is
+  /// 2^-i the size (cv::pyrDown), for pieces painted smaller than photographed. Empty: the
+  /// renderer falls back to `opacity`.
+  std::vector<cv::Mat> photo_opacity;  // CV_32FC1 each
   std::vector<std::vector<float>> appearance;  ///< per sample, appearance_bins values
   std::vector<float> turning;                  ///< per sample, windowed turning angle
   /// Paint width / rib width: the ribs reach the outline plus its margin, the paint less.

@@ -303,6 +303,21 @@ IndexedExemplar prepareFromImages(std::int64_t id, const std::string& name, cons
       x.opacity.at<float>(r, c) = a * std::clamp(mw.at<float>(r, c), 0.f, 1.f);
     }
   }
+  // The opacity in the crop frame, by the same rule, and its pyramid (see index_data.hpp).
+  {
+    cv::Mat o(L.size(), CV_32F);
+    for (int y = 0; y < L.rows; ++y)
+      for (int xx = 0; xx < L.cols; ++xx) {
+        const float a = std::clamp((white - L.at<float>(y, xx)) / (white - Li), 0.f, 1.f);
+        o.at<float>(y, xx) = a * (md.at<std::uint8_t>(y, xx) / 255.f);
+      }
+    x.photo_opacity.push_back(o);
+    while (x.photo_opacity.size() < 5 && std::min(x.photo_opacity.back().cols, x.photo_opacity.back().rows) >= 16) {
+      cv::Mat down;
+      cv::pyrDown(x.photo_opacity.back(), down);
+      x.photo_opacity.push_back(down);
+    }
+  }
   if (chroma) x.chroma = chromaGrid(*chroma, mx, my, x.opacity);
   const auto rowOf = [&](float v) {
     return std::clamp(static_cast<int>(std::lround((v / kVMargin + 1.f) * 0.5f * (rows - 1))), 0, rows - 1);

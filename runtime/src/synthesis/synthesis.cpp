@@ -230,7 +230,8 @@ std::vector<Segment> matchPiecewise(const IndexData& d, const Samples& q, const 
   // A mirrored piece costs a little more than the same piece as photographed: mirroring is
   // for fresh material where the photographed one is used up, not a coin toss.
   for (int e = 0; e < E; ++e) {
-    bias[2 * e] = static_cast<float>(rng.uniform()) * p.variety;
+    const float ls = std::log(std::max(q.ref_width, 1e-3f) / std::max(d.exemplars[e].samples.ref_width, 1e-3f));
+    bias[2 * e] = static_cast<float>(rng.uniform()) * p.variety + p.scale_cost * ls * ls;
     bias[2 * e + 1] = bias[2 * e] + p.mirror_cost;
   }
   const int min_piece = std::clamp(N / 2 - 1, 1, std::max(1, p.min_piece));
@@ -481,6 +482,59 @@ float sampleOpacity(const IndexedExemplar& x, float ie, float v) {
   return (p0[c0] * (1 - fc) + p0[c0 + 1] * fc) * (1 - fr) + (p1[c0] * (1 - fc) + p1[c0 + 1] * fc) * fr;
 }
 
+// Catmull-Rom weights at fraction t of the interval between taps 1 and 2.
+inline void cubicWeights(float t, float w[4]) {
+  const float t2 = t * t, t3 = t2 * t;
+  w[0] = 0.5f * (-t3 + 2 * t2 - t);
+  w[1] = 0.5f * (3 * t3 - 5 * t2 + 2);
+  w[2] = 0.5f * (-3 * t3 + 4 * t2 + t);
+  w[3] = 0.5f * (t3 - t2);
+}
+
+// Opacity at (exemplar sample, v) read from the photo's crop frame (one cubic resampling):
+// the point the grid would hold there, found from the samples' ribs as the grid was built,
+// at pyramid level `level`. Falls back to the grid where there is no photo frame.
+float sampleOpacityPhoto(const IndexedExemplar& x, float ie, float v, int level) {
+  if (x.photo_opacity.empty()) return sampleOpacity(x, ie, v);
+  const int n = static_cast<int>(x.samples.t.size());
+  const float c = std::clamp(ie, 0.f, float(n - 1));
+  const int k = std::min(static_cast<int>(c), n - 2);
+  const float s = c - k;
+  const Sample& a = x.samples.t[static_cast<std::size_t>(k)];
+  const Sample& b = x.samples.t[static_cast<std::size_t>(k + 1)];
+  const float vc = std::clamp(v, -detail::kVMargin, detail::kVMargin);
+  const cv::Point2f px = a.x + (b.x - a.x) * s;
+  const cv::Point2f side = vc < 0 ? (a.l + (b.l - a.l) * s) : (a.r + (b.r - a.r) * s);
+  const cv::Point2f q = px + (side - px) * std::abs(vc);
+  const cv::Mat& A = x.photo_opacity[static_cast<std::size_t>(std::clamp(level, 0, int(x.photo_opacity.size()) - 1))];
+  const float f = 1.f / float(1 << std::clamp(level, 0, int(x.photo_opacity.size()) - 1));
+  const float fx = q.x * f, fy = q.y * f;
+  const int x0 = static_cast<int>(std::floor(fx)), y0 = static_cast<int>(std::floor(fy));
+  if (x0 < -2 || y0 < -2 || x0 > A.cols || y0 > A.rows) return 0.f;
+  float wx[4], wy[4];
+  cubicWeights(fx - x0, wx);
+  cubicWeights(fy - y0, wy);
+  float acc = 0;
+  for (int j = 0; j < 4; ++j) {
+    const int yy = y0 - 1 + j;
+    if (yy < 0 || yy >= A.rows) continue;
+    const float* row = A.ptr<float>(yy);
+    float r = 0;
+    for (int i = 0; i < 4; ++i) {
+      const int xx = x0 - 1 + i;
+      if (xx >= 0 && xx < A.cols) r += wx[i] * row[xx];
+    }
+    acc += wy[j] * r;
+  }
+  return std::clamp(acc, 0.f, 1.f);
+}
+
+// The pyramid level for a piece painted at `scale` canvas px per photo px: the finest level
+// that is not sampled more sparsely than one texel a canvas px.
+int levelFor(float scale) {
+  return scale >= 1.f ? 0 : static_cast<int>(std::floor(std::log2(1.f / std::max(scale, 1e-3f))));
+}
+
 float lerpAt(const std::vector<float>& a, float i) {
   const float c = std::clamp(i, 0.f, float(a.size() - 1));
   const int i0 = std::min(static_cast<int>(c), static_cast<int>(a.size()) - 2);
@@ -717,7 +771,7 @@ struct PieceSampler {
       const Segment& sg = segs[s];
       const float w = segs.size() == 1 ? 1.f : sg.weight(k, v);
       if (w <= 0.f) continue;
-      acc += w * sampleOpacity(d.exemplars[sg.exemplar], sg.exemplarAt(k), sg.vOf(v));
+      acc += w * sampleOpacityPhoto(d.exemplars[sg.exemplar], sg.exemplarAt(k), sg.vOf(v), levelFor(sg.scale));
       wsum += w;
     }
     return wsum > 0 ? acc / wsum : 0.f;
@@ -764,7 +818,8 @@ void blendSeamsInGradientDomain(const IndexData& d, const std::vector<Segment>& 
       }
     if (px.size() < 4) continue;
     const auto piece = [&](const Segment& s, int x, int y) {
-      return sampleOpacity(d.exemplars[s.exemplar], s.exemplarAt(k_of.at<float>(y, x)), s.vOf(v_of.at<float>(y, x)));
+      return sampleOpacityPhoto(d.exemplars[s.exemplar], s.exemplarAt(k_of.at<float>(y, x)), s.vOf(v_of.at<float>(y, x)),
+                                levelFor(s.scale));
     };
     std::vector<float> oa(px.size()), ob(px.size());
     std::vector<char> own_a(px.size());

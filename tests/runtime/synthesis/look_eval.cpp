@@ -1,5 +1,5 @@
 // rb-look-eval: issue 11's measures on any library, for real scans (scripts/eval-look.sh).
-//   rb-look-eval LIBRARY MEDIUM [--paths FILE.cyn ...] [--out DIR] [--verbose] [--no-mirror]
+//   rb-look-eval LIBRARY MEDIUM [--paths FILE.cyn ...] [--out DIR] [--verbose] [--no-mirror] [--scale-cost C]
 // Paints the test strokes (straight, S-curve, flick, 3 px drag, tap at 1x, 0.5x, 0.25x of
 // the medium's width) and reports their end taper and end roughness against the medium's
 // exemplars; replays real tablet pen paths (HelpingHand .cyn) and reports the pieces the DP
@@ -80,7 +80,7 @@ void writePng(const cv::Mat& f, const fs::path& p) {
 
 int main(int argc, char** argv) {
   if (argc < 3) {
-    std::fprintf(stderr, "usage: %s LIBRARY MEDIUM [--paths FILE.cyn ...] [--out DIR] [--verbose] [--no-mirror]\n", argv[0]);
+    std::fprintf(stderr, "usage: %s LIBRARY MEDIUM [--paths FILE.cyn ...] [--out DIR] [--verbose] [--no-mirror] [--scale-cost C]\n", argv[0]);
     return 2;
   }
   try {
@@ -96,6 +96,7 @@ int main(int argc, char** argv) {
       else if (a == "--out" && i + 1 < argc) out = argv[++i];
       else if (a == "--verbose") verbose = true;
       else if (a == "--no-mirror") params.mirror_pieces = false;
+      else if (a == "--scale-cost" && i + 1 < argc) params.scale_cost = std::stof(argv[++i]);
       else throw std::runtime_error("unknown argument '" + a + "'");
     }
     fs::create_directories(out);

@@ -59,6 +59,10 @@ struct SynthesisParams {
   /// Per sample taken where the exemplar's ribs fold (a spine along an edge, a hook): such a
   /// piece paints its photo twisted, so it is used only where nothing else fits.
   float fold_cost = 15.f;
+  /// Per sample, times ln(query width / exemplar width)^2: pieces photographed near the
+  /// width painted keep their grain (paper tooth, bristles) at its photographed size; a
+  /// piece scaled 2x costs about 1 a sample at the default.
+  float scale_cost = 2.f;
   int overlap_samples = 3;        ///< cross-dissolve half-width at a join, samples
   int smooth_iterations = 6;      ///< Laplacian passes on the query spine (2 px spacing)
   MergeMode merge = MergeMode::Alpha;
