@@ -53,6 +53,7 @@
 #include "realbrush/annotate/extract.hpp"
 #include "realbrush/annotate/overlay.hpp"
 #include "realbrush/runtime/exemplar_data.hpp"
+#include "realbrush/studio/batch_view.hpp"
 #include "realbrush/studio/calibrate_view.hpp"
 #include "realbrush/studio/capture_view.hpp"
 #include "realbrush/studio/import_view.hpp"
@@ -512,6 +513,7 @@ void StudioWindow::buildUi() {
   capture_view_ = new CaptureView;
   split_view_ = new SplitView;
   calibrate_view_ = new CalibrateView;
+  batch_view_ = new BatchView;
   views_ = new QTabWidget;
   views_->setObjectName(QStringLiteral("views"));
   views_->setDocumentMode(true);
@@ -520,13 +522,15 @@ void StudioWindow::buildUi() {
   views_->addTab(capture_view_, tr("Capture"));
   views_->addTab(calibrate_view_, tr("Calibrate"));
   views_->addTab(split_view_, tr("Split"));
+  views_->addTab(batch_view_, tr("Batch"));
   views_->addTab(split, tr("Annotate"));
   views_->setTabToolTip(0, tr("New, open and recent libraries; the media and what they hold"));
   views_->setTabToolTip(1, tr("Photo files and folders into a medium"));
   views_->setTabToolTip(2, tr("A tethered camera or webcam: live view, capture, timed series"));
   views_->setTabToolTip(3, tr("White card or blank sheet, then the marker sheet: gains, flat field, rectification"));
   views_->setTabToolTip(4, tr("A sheet photo's strokes as proposed exemplars: drop, accept"));
-  views_->setTabToolTip(5, tr("Mark and extract the exemplars"));
+  views_->setTabToolTip(5, tr("Extract all in the background; the failed and suspect ones listed"));
+  views_->setTabToolTip(6, tr("Mark and extract the exemplars"));
   setCentralWidget(views_);
   connect(views_, &QTabWidget::currentChanged, this, &StudioWindow::onViewChanged);
   connect(library_view_, &LibraryView::newRequested, this, &StudioWindow::newLibraryDialog);
@@ -545,6 +549,21 @@ void StudioWindow::buildUi() {
   connect(calibrate_view_, &CalibrateView::calibrationStored, this, [this](std::int64_t id) {
     capture_view_->setCalibration(id);
     say(tr("Calibration %1 stored; the Capture view records it with each photo.").arg(id));
+  });
+  connect(batch_view_, &BatchView::openExemplar, this, [this](std::int64_t id) { selectExemplar(id); });
+  connect(batch_view_, &BatchView::finished, this, [this](int extracted, int suspect, int failed) {
+    // The exemplar shown was extracted again from its saved marks: show what is stored now.
+    if (current_ && !dirty()) {
+      try {
+        current_ = lib_->exemplar(current_->id);
+        showStateResult();
+        startPrepare(current_->state == db::ExemplarState::Extracted || current_->state == db::ExemplarState::Suspect);
+      } catch (const std::exception& e) {
+        say(q(e.what()), true);
+      }
+    }
+    refreshLibrary();
+    say(tr("Batch: %1 extracted, %2 suspect, %3 failed.").arg(extracted).arg(suspect).arg(failed), failed > 0);
   });
   connect(split_view_, &SplitView::accepted, this, [this](const std::vector<std::int64_t>& ids) {
     refreshLibrary();
@@ -659,8 +678,8 @@ void StudioWindow::buildUi() {
   bar->addAction(extract_action_);
 
   QMenu* viewsm = menuBar()->addMenu(tr("V&iews"));
-  const char* names[] = {"&Library", "&Import", "&Capture", "Ca&librate", "&Split", "&Annotate"};
-  for (int i = 0; i < 6; ++i) {
+  const char* names[] = {"&Library", "&Import", "&Capture", "Ca&librate", "&Split", "&Batch", "&Annotate"};
+  for (int i = 0; i < 7; ++i) {
     QAction* a = viewsm->addAction(tr(names[i]), this, [this, i] { views_->setCurrentIndex(i); });
     a->setShortcut(QKeySequence(Qt::ALT | Qt::Key(Qt::Key_1 + i)));
   }
@@ -831,6 +850,7 @@ void StudioWindow::refreshLibrary() {
   capture_view_->setLibrary(f);
   split_view_->setLibrary(f);
   calibrate_view_->setLibrary(f);
+  if (!batch_view_->busy()) batch_view_->setLibrary(f);
   fillTree();
   filterTree(filter_->text());
   if (current_) {
@@ -896,6 +916,7 @@ bool StudioWindow::openLibrary(const QString& file) {
   capture_view_->setLibrary(file);
   split_view_->setLibrary(file);
   calibrate_view_->setLibrary(file);
+  batch_view_->setLibrary(file);
   capture_view_->setCalibration(std::nullopt);
   if (currentView() == View::Library) {
     // Straight to the work: its exemplars when it has some, else getting photos in.

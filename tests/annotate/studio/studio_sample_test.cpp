@@ -2,6 +2,7 @@
 // exemplar's spine drawn, saved and read back, extracted from the studio; a spine off the
 // stroke fails with its reason; a smear pair's background spine; a smudge's footprint density.
 // Screenshots in the build tree.
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 
@@ -127,7 +128,9 @@ TEST_F(StudioOnSampleLibrary, ShapeSpineDrawnSavedExtractedAndAPairsBackgroundSp
   win.setTarget(studio::SpineTarget::Background);
   test::mouseDrag(win.markView(), test::toWidget(win, bg));
   EXPECT_EQ(win.marks().spine, fg);
-  EXPECT_LT(test::maxDistanceTo(win.marks().background_spine, bg), 1.0);
+  // The drag goes through whole widget px: half a pixel's diagonal at this zoom (the views'
+  // tab bar and the tree's filter box leave the photo less room than before).
+  EXPECT_LT(test::maxDistanceTo(win.marks().background_spine, bg), std::max(1.0, 0.75 / win.markView()->zoom()));
   EXPECT_NE(win.marks().background_spine, db::Library::open(file, db::OpenMode::ReadOnly).exemplar(smear).annotation.background_spine);
   ASSERT_TRUE(extract(win)) << win.resultText().toStdString();
   std::printf("[studio] oil-smear-00 extracted from the studio in %.3f s\n", win.lastExtractSeconds());

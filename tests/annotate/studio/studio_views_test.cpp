@@ -20,11 +20,13 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "realbrush/annotate/extract.hpp"
 #include "realbrush/capture/camera.hpp"
 #include "realbrush/capture/import.hpp"
 #include "realbrush/capture/sheet.hpp"
 #include "realbrush/capture/split.hpp"
 #include "realbrush/db/library.hpp"
+#include "realbrush/studio/batch_view.hpp"
 #include "realbrush/studio/calibrate_view.hpp"
 #include "realbrush/studio/capture_view.hpp"
 #include "realbrush/studio/import_view.hpp"
@@ -478,4 +480,59 @@ TEST_F(StudioViews, CalibrationFromAWhiteAndAMarkerFrameIsUsedOnTheNextCapture) 
   EXPECT_FALSE(c.flat_field.empty());
   EXPECT_NE(c.white_rgb[0], c.white_rgb[2]) << "warm paper: red and blue gains differ";
   EXPECT_TRUE(lib.capture(cv->stored()[0], false).calibration_id == std::nullopt) << "earlier photos unchanged";
+}
+
+// Batch: every exemplar extracted in the background, the failed one listed first and a
+// double click from its exemplar; the same states and reasons as rb-annotate extract's code
+// path on a copy of the library.
+TEST_F(StudioViews, BatchExtractsAllListsTheFailedFirstAndOpensThem) {
+  const test::SyntheticLibrary s = test::makeSyntheticLibrary("views_batch");
+  {
+    db::Library lib = db::Library::open(s.file);
+    db::Annotation a = lib.exemplar(s.first).annotation;
+    a.spine = s.true_spine;
+    lib.updateAnnotation(s.first, a);
+    a.spine = {{40, 35}, {140, 32}, {240, 36}, {360, 34}};  // along the paper above the stroke
+    lib.updateAnnotation(s.second, a);
+  }
+  const fs::path cli_file = test::copyLibrary(s.file, "views_batch_cli");
+  file_ = s.file;
+  win_ = std::make_unique<StudioWindow>();
+  win_->resize(1280, 820);
+  win_->show();
+  ASSERT_TRUE(QTest::qWaitForWindowExposed(win_.get()));
+  ASSERT_TRUE(win_->openLibrary(q(s.file)));
+  win_->showView(View::Batch);
+  studio::BatchView* bv = win_->batchView();
+  QSignalSpy finished(bv, &studio::BatchView::finished);
+  bv->extractAll();
+  EXPECT_TRUE(bv->busy());
+  ASSERT_TRUE(finished.wait(60000)) << bv->statusText().toStdString();
+  EXPECT_EQ(finished.front().at(0).toInt(), 1);
+  EXPECT_EQ(finished.front().at(2).toInt(), 1);
+  QTreeWidget* r = bv->results();
+  ASSERT_EQ(r->topLevelItemCount(), 2);
+  EXPECT_EQ(r->topLevelItem(0)->text(0), "stroke-2");
+  EXPECT_EQ(r->topLevelItem(0)->text(2), "failed");
+  EXPECT_EQ(r->topLevelItem(1)->text(2), "extracted");
+  EXPECT_EQ(bv->progress()->value(), 2);
+  test::saveShot(win_.get(), "studio-batch");
+
+  // The CLI's code path on the copy: the same states and reasons.
+  db::Library cli = db::Library::open(cli_file);
+  const annotate::ExtractionReport rep = annotate::extractLibrary(cli);
+  const db::Library mine = db::Library::open(s.file, db::OpenMode::ReadOnly);
+  for (const auto& o : rep.outcomes) {
+    const db::Exemplar a = mine.exemplar(o.id), b = cli.exemplar(o.id);
+    EXPECT_EQ(a.state, b.state) << o.name;
+    EXPECT_EQ(a.failure_reason, b.failure_reason) << o.name;
+    EXPECT_EQ(mine.derived(o.id).size(), cli.derived(o.id).size()) << o.name;
+  }
+  EXPECT_EQ(r->topLevelItem(0)->text(3), QString::fromStdString(cli.exemplar(s.second).failure_reason));
+
+  emit r->itemActivated(r->topLevelItem(0), 0);
+  EXPECT_EQ(win_->currentView(), View::Annotate);
+  ASSERT_TRUE(win_->current().has_value());
+  EXPECT_EQ(win_->current()->id, s.second);
+  EXPECT_EQ(win_->current()->state, db::ExemplarState::Failed);
 }

@@ -47,6 +47,7 @@ class ImportView;
 class CaptureView;
 class SplitView;
 class CalibrateView;
+class BatchView;
 struct Prepared;
 struct Extracted;
 struct Thumbnails;
@@ -59,7 +60,7 @@ class StudioWindow : public QMainWindow {
   ~StudioWindow() override;
 
   /// The studio's views, as tabs: Library, Import, Capture, Split, Annotate.
-  enum class View { Library, Import, Capture, Calibrate, Split, Annotate };
+  enum class View { Library, Import, Capture, Calibrate, Split, Batch, Annotate };
   void showView(View v);
   View currentView() const;
   QTabWidget* views() const { return views_; }
@@ -68,6 +69,7 @@ class StudioWindow : public QMainWindow {
   CaptureView* captureView() const { return capture_view_; }
   SplitView* splitView() const { return split_view_; }
   CalibrateView* calibrateView() const { return calibrate_view_; }
+  BatchView* batchView() const { return batch_view_; }
 
   /// Creates a new, empty library file and opens it. False with the reason said when the
   /// file exists or cannot be created.
@@ -245,6 +247,7 @@ class StudioWindow : public QMainWindow {
   CaptureView* capture_view_ = nullptr;
   SplitView* split_view_ = nullptr;
   CalibrateView* calibrate_view_ = nullptr;
+  BatchView* batch_view_ = nullptr;
   QMenu* recent_menu_ = nullptr;
   QToolBar* marks_bar_ = nullptr;
   QActionGroup* tool_group_ = nullptr;
