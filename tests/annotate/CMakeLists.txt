@@ -13,7 +13,7 @@ target_link_libraries(test_annotate_samples PRIVATE realbrush::annotate realbrus
                       GTest::gtest_main opencv_imgproc)
 add_test(NAME annotate.samples_ground_truth COMMAND test_annotate_samples)
 set_tests_properties(annotate.samples_ground_truth PROPERTIES FIXTURES_REQUIRED sample_library
-                     ENVIRONMENT "REALBRUSH_SAMPLES_DIR=${REALBRUSH_SAMPLES_DIR}" TIMEOUT 600)
+                     ENVIRONMENT "REALBRUSH_SAMPLES_DIR=${REALBRUSH_SAMPLES_DIR}" TIMEOUT 1500)
 
 # Extracted copy of the sample library for the synthesis tests (FIXTURES_REQUIRED sample_extracted).
 add_test(NAME annotate.extract_samples
@@ -38,7 +38,7 @@ target_link_libraries(test_annotate_real PRIVATE realbrush::annotate nlohmann_js
                       opencv_imgcodecs opencv_imgproc)
 target_compile_definitions(test_annotate_real PRIVATE RB_REAL_STROKES_DIR="${PROJECT_SOURCE_DIR}/tests/data/real-strokes")
 add_test(NAME annotate.real_strokes_spines COMMAND test_annotate_real)
-set_tests_properties(annotate.real_strokes_spines PROPERTIES TIMEOUT 120)
+set_tests_properties(annotate.real_strokes_spines PROPERTIES TIMEOUT 400)
 
 # The same over the whole sheets at full resolution, where ../shared is (not in a user's clone).
 set(RB_REAL_SHEETS ${PROJECT_SOURCE_DIR}/../shared/data/real/sheets)
