@@ -16,6 +16,7 @@ add_library(realbrush_studio STATIC
   include/realbrush/studio/split_view.hpp src/split_view.cpp
   include/realbrush/studio/calibrate_view.hpp src/calibrate_view.cpp
   include/realbrush/studio/batch_view.hpp src/batch_view.cpp
+  src/media_box.hpp src/media_box.cpp
   include/realbrush/studio/studio_window.hpp src/studio_window.cpp)
 add_library(realbrush::studio ALIAS realbrush_studio)
 set_target_properties(realbrush_studio PROPERTIES AUTOMOC ON)

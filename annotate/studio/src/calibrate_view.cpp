@@ -1,3 +1,4 @@
+#include "media_box.hpp"
 #include "realbrush/studio/calibrate_view.hpp"
 
 #include <algorithm>
@@ -78,8 +79,7 @@ CalibrateView::CalibrateView(QWidget* parent) : QWidget(parent) {
   medium_ = new QComboBox;
   medium_->setMinimumContentsLength(12);
   connect(medium_, &QComboBox::currentIndexChanged, this, [this] {
-    film_->show(file_, medium_->currentIndex() >= 0 ? std::optional<std::int64_t>(medium_->currentData().toLongLong())
-                                                    : std::nullopt);
+    film_->show(file_, detail::chosenMedium(medium_));
   });
   row->addWidget(medium_);
   white_button_ = new QPushButton(tr("Chosen photo is the white / blank sheet"));
@@ -142,32 +142,12 @@ void CalibrateView::setLibrary(const QString& file) {
     result_.reset();
   }
   file_ = file;
-  const QString was = medium_->currentText();
-  {
-    const QSignalBlocker b(medium_);
-    medium_->clear();
-    if (!file.isEmpty()) {
-      try {
-        const db::Library lib = db::Library::open(file.toStdString(), db::OpenMode::ReadOnly);
-        for (const auto& m : lib.media()) medium_->addItem(q(m.name), QVariant::fromValue<qlonglong>(m.id));
-      } catch (const std::exception& e) {
-        figures_->setText(q(e.what()));
-      }
-    }
-    const int i = medium_->findText(was);
-    if (i >= 0) medium_->setCurrentIndex(i);
-  }
-  film_->show(file_, medium_->currentIndex() >= 0 ? std::optional<std::int64_t>(medium_->currentData().toLongLong())
-                                                  : std::nullopt);
+  if (const QString error = detail::fillMedia(medium_, file); !error.isEmpty()) figures_->setText(error);
+  film_->show(file_, detail::chosenMedium(medium_));
   updateControls();
 }
 
-bool CalibrateView::selectMedium(const QString& name) {
-  const int i = medium_->findText(name);
-  if (i < 0) return false;
-  medium_->setCurrentIndex(i);
-  return true;
-}
+bool CalibrateView::selectMedium(const QString& name) { return detail::chooseMedium(medium_, name); }
 
 void CalibrateView::setWhite(std::int64_t id) {
   white_ = id;

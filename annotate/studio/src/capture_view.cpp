@@ -1,3 +1,4 @@
+#include "media_box.hpp"
 #include "realbrush/studio/capture_view.hpp"
 
 #include <algorithm>
@@ -199,21 +200,7 @@ CaptureView::~CaptureView() {
 
 void CaptureView::setLibrary(const QString& file) {
   file_ = file;
-  const QString was = medium_->currentText();
-  {
-    const QSignalBlocker b(medium_);
-    medium_->clear();
-    if (!file.isEmpty()) {
-      try {
-        const db::Library lib = db::Library::open(file.toStdString(), db::OpenMode::ReadOnly);
-        for (const auto& m : lib.media()) medium_->addItem(q(m.name), QVariant::fromValue<qlonglong>(m.id));
-      } catch (const std::exception& e) {
-        say(q(e.what()), true);
-      }
-    }
-    const int i = medium_->findText(was);
-    if (i >= 0) medium_->setCurrentIndex(i);
-  }
+  if (const QString error = detail::fillMedia(medium_, file); !error.isEmpty()) say(error, true);
   film_->show(file_, medium());
   connect_button_->setText(connected_ ? tr("Disconnect") : tr("Connect"));
   const bool can_store = connected_ && medium();
@@ -224,16 +211,10 @@ void CaptureView::setLibrary(const QString& file) {
   live_box_->setEnabled(connected_);
 }
 
-bool CaptureView::selectMedium(const QString& name) {
-  const int i = medium_->findText(name);
-  if (i < 0) return false;
-  medium_->setCurrentIndex(i);
-  return true;
-}
+bool CaptureView::selectMedium(const QString& name) { return detail::chooseMedium(medium_, name); }
 
 std::optional<std::int64_t> CaptureView::medium() const {
-  if (medium_->currentIndex() < 0) return std::nullopt;
-  return medium_->currentData().toLongLong();
+  return detail::chosenMedium(medium_);
 }
 
 QString CaptureView::messageText() const { return message_->text(); }

@@ -1,3 +1,4 @@
+#include "media_box.hpp"
 #include "realbrush/studio/import_view.hpp"
 
 #include <algorithm>
@@ -201,21 +202,7 @@ ImportView::~ImportView() { pool_.waitForDone(); }
 
 void ImportView::setLibrary(const QString& file) {
   file_ = file;
-  const QString was = medium_->currentText();
-  {
-    const QSignalBlocker b(medium_);
-    medium_->clear();
-    if (!file.isEmpty()) {
-      try {
-        const db::Library lib = db::Library::open(file.toStdString(), db::OpenMode::ReadOnly);
-        for (const auto& m : lib.media()) medium_->addItem(q(m.name), QVariant::fromValue<qlonglong>(m.id));
-      } catch (const std::exception& e) {
-        status_->setText(q(e.what()));
-      }
-    }
-    const int i = medium_->findText(was);
-    if (i >= 0) medium_->setCurrentIndex(i);
-  }
+  if (const QString error = detail::fillMedia(medium_, file); !error.isEmpty()) status_->setText(error);
   const bool ok = !file.isEmpty() && medium_->count() > 0;
   files_button_->setEnabled(ok && !busy_);
   folder_button_->setEnabled(ok && !busy_);
@@ -226,16 +213,10 @@ void ImportView::setLibrary(const QString& file) {
 }
 
 std::optional<std::int64_t> ImportView::medium() const {
-  if (medium_->currentIndex() < 0) return std::nullopt;
-  return medium_->currentData().toLongLong();
+  return detail::chosenMedium(medium_);
 }
 
-bool ImportView::selectMedium(const QString& name) {
-  const int i = medium_->findText(name);
-  if (i < 0) return false;
-  medium_->setCurrentIndex(i);
-  return true;
-}
+bool ImportView::selectMedium(const QString& name) { return detail::chooseMedium(medium_, name); }
 
 bool ImportView::thumbnailsLoading() const { return film_->loading(); }
 QString ImportView::exifText() const { return exif_->toPlainText(); }

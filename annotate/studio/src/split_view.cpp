@@ -1,3 +1,4 @@
+#include "media_box.hpp"
 #include "realbrush/studio/split_view.hpp"
 
 #include <algorithm>
@@ -185,8 +186,7 @@ SplitView::SplitView(QWidget* parent) : QWidget(parent) {
   medium_ = new QComboBox;
   medium_->setMinimumContentsLength(12);
   connect(medium_, &QComboBox::currentIndexChanged, this, [this] {
-    film_->show(file_, medium_->currentIndex() >= 0 ? std::optional<std::int64_t>(medium_->currentData().toLongLong())
-                                                    : std::nullopt);
+    film_->show(file_, detail::chosenMedium(medium_));
   });
   row->addWidget(medium_);
   row->addSpacing(12);
@@ -227,32 +227,12 @@ SplitView::~SplitView() { pool_.waitForDone(); }
 
 void SplitView::setLibrary(const QString& file) {
   file_ = file;
-  const QString was = medium_->currentText();
-  {
-    const QSignalBlocker b(medium_);
-    medium_->clear();
-    if (!file.isEmpty()) {
-      try {
-        const db::Library lib = db::Library::open(file.toStdString(), db::OpenMode::ReadOnly);
-        for (const auto& m : lib.media()) medium_->addItem(q(m.name), QVariant::fromValue<qlonglong>(m.id));
-      } catch (const std::exception& e) {
-        status_->setText(q(e.what()));
-      }
-    }
-    const int i = medium_->findText(was);
-    if (i >= 0) medium_->setCurrentIndex(i);
-  }
-  film_->show(file_, medium_->currentIndex() >= 0 ? std::optional<std::int64_t>(medium_->currentData().toLongLong())
-                                                  : std::nullopt);
+  if (const QString error = detail::fillMedia(medium_, file); !error.isEmpty()) status_->setText(error);
+  film_->show(file_, detail::chosenMedium(medium_));
   updateStatus();
 }
 
-bool SplitView::selectMedium(const QString& name) {
-  const int i = medium_->findText(name);
-  if (i < 0) return false;
-  medium_->setCurrentIndex(i);
-  return true;
-}
+bool SplitView::selectMedium(const QString& name) { return detail::chooseMedium(medium_, name); }
 
 void SplitView::setRole(const QString& role) { role_->setCurrentText(role); }
 void SplitView::setPrefix(const QString& prefix) { prefix_->setText(prefix); }
