@@ -36,7 +36,7 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr char kMagic[8] = {'R', 'B', 'I', 'X', 'C', 'A', 'C', '1'};
-constexpr std::uint32_t kLayout = 1;       // bump with any change of what is written below
+constexpr std::uint32_t kLayout = 2;       // bump with any change of what is written below
 constexpr std::uint64_t kMaxEntry = 1ull << 30;
 constexpr std::uint64_t kMaxSamples = 1u << 20;
 constexpr int kMaxSide = 1 << 15;
@@ -98,6 +98,12 @@ class Writer {
     u64(v.size());
     put(v.data(), v.size() * sizeof(float));
   }
+  void mat8(const cv::Mat& m) {
+    CV_Assert(!m.empty() && m.type() == CV_8UC1);
+    pod(static_cast<std::int32_t>(m.rows));
+    pod(static_cast<std::int32_t>(m.cols));
+    for (int r = 0; r < m.rows; ++r) put(m.ptr(r), static_cast<std::size_t>(m.cols));
+  }
   void mat(const cv::Mat& m) {
     CV_Assert(m.empty() || m.depth() == CV_32F);
     pod(static_cast<std::int32_t>(m.rows));
@@ -153,6 +159,17 @@ class Reader {
       if (!std::isfinite(f) || f < lo || f > hi) throw Invalid{std::string(what) + " out of range"};
     return v;
   }
+  /// A CV_8UC1 image, not empty (every value is valid).
+  cv::Mat mat8(const char* what) {
+    const auto rows = pod<std::int32_t>(), cols = pod<std::int32_t>();
+    if (rows <= 0 || cols <= 0 || rows > kMaxSide || cols > kMaxSide) throw Invalid{std::string(what) + ": bad size"};
+    const std::size_t bytes = std::size_t(rows) * std::size_t(cols);
+    need(bytes);
+    cv::Mat m(rows, cols, CV_8UC1);
+    std::memcpy(m.data, p_ + at_, bytes);
+    at_ += bytes;
+    return m;
+  }
   /// A CV_32F image of `channels` channels (0: any of 1..4) or empty, every value within lo..hi.
   cv::Mat mat(float lo, float hi, const char* what, int channels = 1) {
     const auto rows = pod<std::int32_t>(), cols = pod<std::int32_t>(), ch = pod<std::int32_t>();
@@ -178,25 +195,21 @@ class Reader {
   std::size_t at_ = 0;
 };
 
-// The crop-frame opacity pyramid, where IndexedExemplar has one (a member being added while
-// this was written: with and without it this compiles, and entries are keyed by index_data.hpp).
-template <class X>
-void writePhotoOpacity(Writer& w, const X& x) {
-  if constexpr (requires { x.photo_opacity; }) {
-    w.u64(x.photo_opacity.size());
-    for (const cv::Mat& o : x.photo_opacity) w.mat(o);
-  } else {
-    w.u64(0);
-  }
+// The crop-frame opacity pyramid (8-bit), each level half the size of the one before.
+void writePhotoOpacity(Writer& w, const IndexedExemplar& x) {
+  w.u64(x.photo_opacity.size());
+  for (const cv::Mat& o : x.photo_opacity) w.mat8(o);
 }
-template <class X>
-void readPhotoOpacity(Reader& r, X& x) {
+void readPhotoOpacity(Reader& r, IndexedExemplar& x) {
   const std::uint64_t levels = r.u64();
   if (levels > 16) throw Invalid{"too many opacity levels"};
   for (std::uint64_t i = 0; i < levels; ++i) {
-    // pyrDown of values in 0..1 may round a hair past them.
-    cv::Mat o = r.mat(-1e-4f, 1.f + 1e-4f, "photo opacity");
-    if constexpr (requires { x.photo_opacity; }) x.photo_opacity.push_back(std::move(o));
+    cv::Mat o = r.mat8("photo opacity");
+    if (i > 0) {
+      const cv::Mat& up = x.photo_opacity.back();
+      if (o.cols != (up.cols + 1) / 2 || o.rows != (up.rows + 1) / 2) throw Invalid{"photo opacity: bad level size"};
+    }
+    x.photo_opacity.push_back(std::move(o));
   }
 }
 

@@ -53,7 +53,7 @@ struct IndexedExemplar {
   /// grain's top octave and the outline's sharpness survive. Level i of the pyramid is
   /// 2^-i the size (cv::pyrDown), for pieces painted smaller than photographed. Empty: the
   /// renderer falls back to `opacity`.
-  std::vector<cv::Mat> photo_opacity;  // CV_32FC1 each
+  std::vector<cv::Mat> photo_opacity;  // CV_8UC1 each, 255 = opaque (the photo's own depth)
   std::vector<std::vector<float>> appearance;  ///< per sample, appearance_bins values
   std::vector<float> turning;                  ///< per sample, windowed turning angle
   /// Paint width / rib width: the ribs reach the outline plus its margin, the paint less.

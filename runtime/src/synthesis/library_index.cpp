@@ -305,11 +305,11 @@ IndexedExemplar prepareFromImages(std::int64_t id, const std::string& name, cons
   }
   // The opacity in the crop frame, by the same rule, and its pyramid (see index_data.hpp).
   {
-    cv::Mat o(L.size(), CV_32F);
+    cv::Mat o(L.size(), CV_8U);
     for (int y = 0; y < L.rows; ++y)
       for (int xx = 0; xx < L.cols; ++xx) {
         const float a = std::clamp((white - L.at<float>(y, xx)) / (white - Li), 0.f, 1.f);
-        o.at<float>(y, xx) = a * (md.at<std::uint8_t>(y, xx) / 255.f);
+        o.at<std::uint8_t>(y, xx) = cv::saturate_cast<std::uint8_t>(a * md.at<std::uint8_t>(y, xx));
       }
     x.photo_opacity.push_back(o);
     while (x.photo_opacity.size() < 5 && std::min(x.photo_opacity.back().cols, x.photo_opacity.back().rows) >= 16) {

@@ -518,7 +518,7 @@ float sampleOpacityPhoto(const IndexedExemplar& x, float ie, float v, int level)
   for (int j = 0; j < 4; ++j) {
     const int yy = y0 - 1 + j;
     if (yy < 0 || yy >= A.rows) continue;
-    const float* row = A.ptr<float>(yy);
+    const std::uint8_t* row = A.ptr<std::uint8_t>(yy);
     float r = 0;
     for (int i = 0; i < 4; ++i) {
       const int xx = x0 - 1 + i;
@@ -526,7 +526,7 @@ float sampleOpacityPhoto(const IndexedExemplar& x, float ie, float v, int level)
     }
     acc += wy[j] * r;
   }
-  return std::clamp(acc, 0.f, 1.f);
+  return std::clamp(acc * (1.f / 255.f), 0.f, 1.f);
 }
 
 // The pyramid level for a piece painted at `scale` canvas px per photo px: the finest level
