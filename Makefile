@@ -19,13 +19,14 @@ configure: deps $(BUILD)/build.ninja
 build: configure
 	cmake --build $(BUILD) -j $(JOBS)
 
+# The tests keep their index cache in the build folder, not in the user's ~/.cache.
 test: build
-	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
+	cd $(BUILD) && REALBRUSH_INDEX_CACHE=$$PWD/index-cache ctest --output-on-failure -j $(JOBS)
 
 test-asan: deps
 	cmake -S . -B $(BUILD_ASAN) -G Ninja -DCMAKE_BUILD_TYPE=Debug -DREALBRUSH_SANITIZE=ON
 	cmake --build $(BUILD_ASAN) -j $(JOBS)
-	cd $(BUILD_ASAN) && ctest --output-on-failure -j $(JOBS)
+	cd $(BUILD_ASAN) && REALBRUSH_INDEX_CACHE=$$PWD/index-cache ctest --output-on-failure -j $(JOBS)
 
 demo: build
 	bash scripts/demo.sh $(BUILD) $(DEMO_DIR)
