@@ -2,6 +2,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <memory>
 #include <string>
 #include <vector>
@@ -69,6 +70,17 @@ struct IndexedExemplar {
   /// Per sample: 1 where the ribs fold next to it (matching pays SynthesisParams::fold_cost).
   std::vector<float> folded;
 };
+
+/// The photo (crop frame) point of an exemplar at sample `k` + fraction `s` (0..1 towards
+/// k + 1) and v (-kVMargin..kVMargin; -1 the left rib's end, 1 the right's): what both the
+/// (sample, v) grid and the crop-frame renderer read.
+inline cv::Point2f photoPoint(const Samples& x, int k, float s, float v) {
+  const Sample& a = x.t[static_cast<std::size_t>(k)];
+  const Sample& b = x.t[static_cast<std::size_t>(k + 1)];
+  const cv::Point2f px = a.x + (b.x - a.x) * s;
+  const cv::Point2f side = v < 0 ? a.l + (b.l - a.l) * s : a.r + (b.r - a.r) * s;
+  return px + (side - px) * std::abs(v);
+}
 
 struct KdTree;  // nanoflann, in library_index.cpp
 

@@ -280,12 +280,9 @@ IndexedExemplar prepareFromImages(std::int64_t id, const std::string& name, cons
   for (int c = 0; c < cols; ++c) {
     const int k = std::min(c / R, n - 2);
     const float s = float(c - k * R) / R;
-    const Sample& a = x.samples.t[k];
-    const Sample& b = x.samples.t[k + 1];
-    const cv::Point2f px = lerp(a.x, b.x, s), pl = lerp(a.l, b.l, s), pr = lerp(a.r, b.r, s);
     for (int r = 0; r < rows; ++r) {
       const float v = kVMargin * (-1.f + 2.f * r / (rows - 1));
-      const cv::Point2f q = v < 0 ? px + (pl - px) * (-v) : px + (pr - px) * v;
+      const cv::Point2f q = photoPoint(x.samples, k, s, v);
       mx.at<float>(r, c) = q.x;
       my.at<float>(r, c) = q.y;
     }

@@ -159,6 +159,7 @@ struct Segment {
   float ex_first = 0;       // exemplar sample at `first`
   float step = 1;           // exemplar samples per query sample
   float scale = 1;          // query px per exemplar px
+  int level = 0;            // photo-opacity pyramid level the piece is read from: levelFor(scale)
   bool mirror = false;      // used mirrored across its spine: v -> -v, left and right ribs swapped
   float vOf(float v) const { return mirror ? -v : v; }
   // Cross-dissolve at the left and right joins: centre and half-width in query samples.
@@ -491,23 +492,18 @@ inline void cubicWeights(float t, float w[4]) {
   w[3] = 0.5f * (t3 - t2);
 }
 
-// Opacity at (exemplar sample, v) read from the photo's crop frame (one cubic resampling):
-// the point the grid would hold there, found from the samples' ribs as the grid was built,
-// at pyramid level `level`. Falls back to the grid where there is no photo frame.
+// Opacity at (exemplar sample, v) read from the photo's crop frame (one cubic resampling)
+// at the point the grid would hold there (detail::photoPoint), from pyramid level `level`
+// (Segment::level). Falls back to the grid where there is no photo frame.
 float sampleOpacityPhoto(const IndexedExemplar& x, float ie, float v, int level) {
   if (x.photo_opacity.empty()) return sampleOpacity(x, ie, v);
   const int n = static_cast<int>(x.samples.t.size());
   const float c = std::clamp(ie, 0.f, float(n - 1));
   const int k = std::min(static_cast<int>(c), n - 2);
-  const float s = c - k;
-  const Sample& a = x.samples.t[static_cast<std::size_t>(k)];
-  const Sample& b = x.samples.t[static_cast<std::size_t>(k + 1)];
-  const float vc = std::clamp(v, -detail::kVMargin, detail::kVMargin);
-  const cv::Point2f px = a.x + (b.x - a.x) * s;
-  const cv::Point2f side = vc < 0 ? (a.l + (b.l - a.l) * s) : (a.r + (b.r - a.r) * s);
-  const cv::Point2f q = px + (side - px) * std::abs(vc);
-  const cv::Mat& A = x.photo_opacity[static_cast<std::size_t>(std::clamp(level, 0, int(x.photo_opacity.size()) - 1))];
-  const float f = 1.f / float(1 << std::clamp(level, 0, int(x.photo_opacity.size()) - 1));
+  const cv::Point2f q = detail::photoPoint(x.samples, k, c - k, std::clamp(v, -detail::kVMargin, detail::kVMargin));
+  const int lv = std::min(level, static_cast<int>(x.photo_opacity.size()) - 1);
+  const cv::Mat& A = x.photo_opacity[static_cast<std::size_t>(lv)];
+  const float f = 1.f / float(1 << lv);
   const float fx = q.x * f, fy = q.y * f;
   const int x0 = static_cast<int>(std::floor(fx)), y0 = static_cast<int>(std::floor(fy));
   if (x0 < -2 || y0 < -2 || x0 > A.cols || y0 > A.rows) return 0.f;
@@ -547,7 +543,10 @@ float lerpAt(const std::vector<float>& a, float i) {
 // texture is. The stroke's outline is the exemplars', not a ribbon of the pen's width.
 Samples ribsFromPieces(const IndexData& d, const Samples& q, std::vector<Segment>& segs, bool explicit_widths) {
   const int N = static_cast<int>(q.t.size());
-  for (Segment& s : segs) s.scale = q.spacing / (d.exemplars[s.exemplar].samples.spacing * s.step);
+  for (Segment& s : segs) {
+    s.scale = q.spacing / (d.exemplars[s.exemplar].samples.spacing * s.step);
+    s.level = levelFor(s.scale);
+  }
   std::vector<float> hl(static_cast<std::size_t>(N), 0.f), hr(static_cast<std::size_t>(N), 0.f);
   const float hw = 0.5f * q.ref_width / d.paint_fraction;
   int ext = 0;  // samples of the start extension (before the first rib)
@@ -771,7 +770,7 @@ struct PieceSampler {
       const Segment& sg = segs[s];
       const float w = segs.size() == 1 ? 1.f : sg.weight(k, v);
       if (w <= 0.f) continue;
-      acc += w * sampleOpacityPhoto(d.exemplars[sg.exemplar], sg.exemplarAt(k), sg.vOf(v), levelFor(sg.scale));
+      acc += w * sampleOpacityPhoto(d.exemplars[sg.exemplar], sg.exemplarAt(k), sg.vOf(v), sg.level);
       wsum += w;
     }
     return wsum > 0 ? acc / wsum : 0.f;
@@ -819,7 +818,7 @@ void blendSeamsInGradientDomain(const IndexData& d, const std::vector<Segment>& 
     if (px.size() < 4) continue;
     const auto piece = [&](const Segment& s, int x, int y) {
       return sampleOpacityPhoto(d.exemplars[s.exemplar], s.exemplarAt(k_of.at<float>(y, x)), s.vOf(v_of.at<float>(y, x)),
-                                levelFor(s.scale));
+                                s.level);
     };
     std::vector<float> oa(px.size()), ob(px.size());
     std::vector<char> own_a(px.size());
