@@ -243,6 +243,22 @@ bool foldsBack(const runtime::Polyline& c, double width) {
   return false;
 }
 
+// An end of a polyline: its point e, the point f three samples in, the unit tangent d out of
+// the end; none for a polyline too short or degenerate there.
+struct CurveEnd {
+  cv::Point2f e, f, d;
+};
+std::optional<CurveEnd> curveEnd(const runtime::Polyline& p, bool at_front) {
+  if (p.size() < 3) return std::nullopt;
+  const size_t k = std::min<size_t>(3, p.size() - 1);
+  CurveEnd x{at_front ? p.front() : p.back(), at_front ? p[k] : p[p.size() - 1 - k], {}};
+  const cv::Point2f d = x.e - x.f;
+  const double dn = cv::norm(d);
+  if (dn < 1e-6) return std::nullopt;
+  x.d = d * static_cast<float>(1.0 / dn);
+  return x;
+}
+
 /// Principal curve (Hastie & Stuetzle): each vertex moves to the kernel-weighted mean of the
 /// body's pixels that project near it, repeatedly. Returns the curve and the mean squared
 /// distance of the pixels to it.
@@ -250,15 +266,10 @@ bool foldsBack(const runtime::Polyline& c, double width) {
 /// principal curve's ends in at every pass (the pixels beyond an end are averaged with those
 /// inside it); on a stroke about as wide as long the curve shrinks to a point without this.
 void reachBodyEdge(runtime::Polyline& c, const cv::Mat& body) {
-  if (c.size() < 3) return;
   for (const bool at_front : {true, false}) {
-    const size_t k = std::min<size_t>(3, c.size() - 1);
-    const cv::Point2f e = at_front ? c.front() : c.back();
-    const cv::Point2f f = at_front ? c[k] : c[c.size() - 1 - k];
-    cv::Point2f d = e - f;
-    const double dn = cv::norm(d);
-    if (dn < 1e-6) continue;
-    d *= static_cast<float>(1.0 / dn);
+    const auto end = curveEnd(c, at_front);
+    if (!end) continue;
+    const cv::Point2f e = end->e, d = end->d;
     const float t = marchInside(body, e, d);
     if (t > 1.0f) {
       if (at_front) c.insert(c.begin(), e + t * d);
@@ -424,24 +435,9 @@ runtime::Polyline skeletonSpine(const cv::Mat& mask_in, std::optional<cv::Point2
   cutFront(dense);
   std::reverse(dense.begin(), dense.end());
   dense = runtime::smoothPolyline(runtime::resampleBySpacing(dense, 3.0), 6);
-  // An end of the polyline: its point e, the point f three samples in, the unit tangent d
-  // out of the end; none for a polyline too short or degenerate there.
-  struct End {
-    cv::Point2f e, f, d;
-  };
-  auto endOf = [](const runtime::Polyline& p, bool at_front) -> std::optional<End> {
-    if (p.size() < 3) return std::nullopt;
-    const size_t k = std::min<size_t>(3, p.size() - 1);
-    End x{at_front ? p.front() : p.back(), at_front ? p[k] : p[p.size() - 1 - k], {}};
-    const cv::Point2f d = x.e - x.f;
-    const double dn = cv::norm(d);
-    if (dn < 1e-6) return std::nullopt;
-    x.d = d * static_cast<float>(1.0 / dn);
-    return x;
-  };
   // Extend along the end tangents, stopping half a half-width short of the tip (as vectorize).
   auto extend = [&](runtime::Polyline& p, bool at_front) {
-    const auto end = endOf(p, at_front);
+    const auto end = curveEnd(p, at_front);
     if (!end) return;
     const cv::Point2f e = end->e, d = end->d;
     const float t = marchInside(soft, e, d) - 0.5f * halfWidthAt(e);
@@ -456,7 +452,7 @@ runtime::Polyline skeletonSpine(const cv::Mat& mask_in, std::optional<cv::Point2
   // while the skeleton ran on into the point. Go on to the skeleton's end when it lies well
   // beyond (the corners of a blunt tip lie beside the end, not beyond it).
   auto reach = [&](runtime::Polyline& p, bool at_front, cv::Point2f skel_end) {
-    const auto end = endOf(p, at_front);
+    const auto end = curveEnd(p, at_front);
     if (!end) return;
     const cv::Point2f e = end->e, f = end->f, d = end->d;
     const cv::Point2f off = skel_end - e;
@@ -608,14 +604,9 @@ SpineSuggestion suggestAtScale(const cv::Mat& mask, std::optional<cv::Point2f> s
   constexpr float kEndChord = 0.5f;
   best = runtime::resampleBySpacing(best, 3.0);
   auto extend = [&](bool at_front) {
-    if (best.size() < 3) return;
-    const size_t k = std::min<size_t>(3, best.size() - 1);
-    const cv::Point2f e = at_front ? best.front() : best.back();
-    const cv::Point2f f = at_front ? best[k] : best[best.size() - 1 - k];
-    cv::Point2f d = e - f;
-    const double dn = cv::norm(d);
-    if (dn < 1e-6) return;
-    d *= static_cast<float>(1.0 / dn);
+    const auto end = curveEnd(best, at_front);
+    if (!end) return;
+    const cv::Point2f e = end->e, d = end->d;
     const cv::Point2f nrm(-d.y, d.x);
     auto chord = [&](cv::Point2f q) { return marchInside(body, q, nrm) + marchInside(body, q, -nrm); };
     const float w0 = chord(e);
@@ -649,13 +640,9 @@ SpineSuggestion suggestAtScale(const cv::Mat& mask, std::optional<cv::Point2f> s
     cv::Mat bdist;
     cv::distanceTransform(body, bdist, cv::DIST_L2, 3);
     auto reach = [&](bool at_front) {
-      const size_t k = std::min<size_t>(3, best.size() - 1);
-      const cv::Point2f e = at_front ? best.front() : best.back();
-      const cv::Point2f f = at_front ? best[k] : best[best.size() - 1 - k];
-      cv::Point2f d = e - f;
-      const double dn = cv::norm(d);
-      if (dn < 1e-6) return;
-      d *= static_cast<float>(1.0 / dn);
+      const auto end = curveEnd(best, at_front);
+      if (!end) return;
+      const cv::Point2f e = end->e, f = end->f, d = end->d;
       const cv::Point2f tip = cv::norm(sk.front() - e) < cv::norm(sk.back() - e) ? sk.front() : sk.back();
       const cv::Point2f off = tip - e;
       const float along = off.dot(d), across = std::abs(off.x * d.y - off.y * d.x);
