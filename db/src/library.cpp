@@ -246,9 +246,16 @@ Library Library::create(const std::filesystem::path& file) {
     std::filesystem::remove(tmp, ec);
     std::filesystem::remove(tmp.string() + "-wal", ec);
     std::filesystem::remove(tmp.string() + "-shm", ec);
+    std::filesystem::remove(tmp.string() + "-journal", ec);  // the migration's rollback journal
     throw;
   }
-  return open(file);
+  // The complete, empty library is in place under its name: another process may be opening
+  // it already (two imports creating one library), so a failure to open it here leaves it.
+  try {
+    return open(file);
+  } catch (const Error& e) {
+    throw Error(std::string(e.what()) + " (the new library was created empty; opening it again may work)");
+  }
 }
 
 void Library::transaction(const std::function<void()>& fn) {

@@ -209,16 +209,40 @@ std::optional<Exemplar> Library::findExemplar(std::int64_t medium_id, const std:
   return readExemplar(s, *impl_);
 }
 
-std::vector<Exemplar> Library::exemplars(std::int64_t medium_id, std::optional<Role> role) const {
+namespace {
+/// The medium's exemplars in id order; with `unreadable`, a row failing the read checks is
+/// left out and its error kept there, otherwise it throws.
+std::vector<Exemplar> listExemplars(const detail::LibraryState& impl, std::int64_t medium_id,
+                                    std::optional<Role> role, std::vector<std::string>* unreadable) {
   std::string sql = std::string(kExemplarSelect) + "WHERE e.medium_id = ? ";
   if (role) sql += "AND e.role = ? ";
   sql += "ORDER BY e.id";
-  auto s = impl_->stmt(sql, impl_->mediumLabel(medium_id) + ": exemplars");
+  auto s = impl.stmt(sql, impl.mediumLabel(medium_id) + ": exemplars");
   s.bind(1, medium_id);
   if (role) s.bind(2, toString(*role));
   std::vector<Exemplar> out;
-  while (s.step()) out.push_back(readExemplar(s, *impl_));
+  while (s.step()) {
+    if (!unreadable) {
+      out.push_back(readExemplar(s, impl));
+      continue;
+    }
+    try {
+      out.push_back(readExemplar(s, impl));
+    } catch (const Error& e) {  // this row's content: the statement itself goes on
+      unreadable->push_back(e.what());
+    }
+  }
   return out;
+}
+}  // namespace
+
+std::vector<Exemplar> Library::exemplars(std::int64_t medium_id, std::optional<Role> role) const {
+  return listExemplars(*impl_, medium_id, role, nullptr);
+}
+
+std::vector<Exemplar> Library::exemplars(std::int64_t medium_id, std::optional<Role> role,
+                                         std::vector<std::string>& unreadable) const {
+  return listExemplars(*impl_, medium_id, role, &unreadable);
 }
 
 std::vector<std::int64_t> Library::exemplarIdsOfCapture(std::int64_t capture_id) const {

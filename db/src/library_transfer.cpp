@@ -214,7 +214,7 @@ void Library::exportMedium(std::int64_t medium_id, const std::filesystem::path& 
   tmp += ".exporting-" + std::to_string(::getpid());
   auto cleanup = [&] {
     std::error_code ec;
-    for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(tmp.string() + suffix, ec);
+    for (const char* suffix : {"", "-wal", "-shm", "-journal"}) std::filesystem::remove(tmp.string() + suffix, ec);
   };
   try {
     {

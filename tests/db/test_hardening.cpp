@@ -306,3 +306,41 @@ TEST(Hardening, SixteenBitPngDecodingPastTheByteLimitIsRefused) {
   b.insert(b.end(), {16, 2, 0, 0, 0, 0, 0, 0, 0});
   EXPECT_HAS(errorOf([&] { checkDecodeWork(b, BlobLimits{}, "deep.png"); }), "deep.png: png 16384x7300 decodes to bytes (717619200)");
 }
+
+// One row failing the read checks (a reason past the limit, a mask blob that is not a PNG)
+// throws from the strict listing, but the listing with an `unreadable` list leaves out that
+// row alone and names it, so its medium still lists (and paints with) the rest.
+TEST(Hardening, ListingSkipsAndNamesAnUnreadableExemplarKeepingTheRest) {
+  TempDir dir;
+  auto path = dir / "lib.rblib";
+  {
+    auto lib = Library::create(path);
+    auto s = rbtest::fillSmall(lib);
+    Exemplar e = lib.exemplar(s.exemplar);
+    for (const char* name : {"oil-02", "oil-03", "oil-04"}) {
+      e.name = name;
+      lib.addExemplar(e);
+    }
+  }
+  rbtest::rawExec(path, "UPDATE exemplars SET state = 'failed', failure_reason = replace(hex(zeroblob(20000)), '0', 'x') "
+                        "WHERE name = 'oil-02';"
+                        "UPDATE annotations SET mask = x'00112233' WHERE exemplar_id = (SELECT id FROM exemplars WHERE name = 'oil-04')");
+  auto lib = Library::open(path, OpenMode::ReadOnly);
+  const auto medium = lib.media().at(0).id;
+  EXPECT_HAS(errorOf([&] { lib.exemplars(medium); }), "exemplar 2 'oil-02': failure_reason");
+  std::vector<std::string> unreadable;
+  const auto rows = lib.exemplars(medium, std::nullopt, unreadable);
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[0].name, "oil-01");
+  EXPECT_EQ(rows[1].name, "oil-03");
+  ASSERT_EQ(unreadable.size(), 2u) << joined(unreadable);
+  EXPECT_HAS(unreadable[0], "exemplar 2 'oil-02': failure_reason: stored text is 40000 bytes");
+  EXPECT_HAS(unreadable[1], "exemplar 4 'oil-04': mask");
+  // With a role filter the same rows are named, and nothing else is.
+  unreadable.clear();
+  EXPECT_EQ(lib.exemplars(medium, Role::Shape, unreadable).size(), 2u);
+  EXPECT_EQ(unreadable.size(), 2u);
+  unreadable.clear();
+  EXPECT_TRUE(lib.exemplars(medium, Role::Smear, unreadable).empty());
+  EXPECT_TRUE(unreadable.empty());
+}

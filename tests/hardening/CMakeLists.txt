@@ -12,3 +12,15 @@ endforeach()
 add_executable(hardening_tests import_test.cpp)
 target_link_libraries(hardening_tests PRIVATE realbrush::capture realbrush::db GTest::gtest_main opencv_imgcodecs)
 gtest_discover_tests(hardening_tests TEST_PREFIX "hardening." DISCOVERY_TIMEOUT 60)
+# One unreadable exemplar row skipped and named, its medium still painting (runtime side).
+add_executable(hardening_listing_tests listing_test.cpp ${PROJECT_SOURCE_DIR}/tests/runtime/synthesis/synthetic_media.cpp)
+target_include_directories(hardening_listing_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/runtime/synthesis
+                           ${PROJECT_SOURCE_DIR}/runtime/src/synthesis)
+target_link_libraries(hardening_listing_tests PRIVATE realbrush::runtime realbrush::db SQLite::SQLite3 nlohmann_json::nlohmann_json
+                      GTest::gtest_main opencv_core opencv_imgproc)
+gtest_discover_tests(hardening_listing_tests TEST_PREFIX "hardening." DISCOVERY_TIMEOUT 60)
+# I/O errors and a full disk injected into every write/sync/truncate/open of the write paths.
+add_executable(hardening_fault_tests fault_test.cpp fault_vfs.cpp)
+target_link_libraries(hardening_fault_tests PRIVATE realbrush::capture realbrush::db SQLite::SQLite3
+                      GTest::gtest_main opencv_core opencv_imgcodecs)
+gtest_discover_tests(hardening_fault_tests TEST_PREFIX "hardening." DISCOVERY_TIMEOUT 60)

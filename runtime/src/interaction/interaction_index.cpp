@@ -104,7 +104,7 @@ InteractionIndex InteractionIndex::load(const db::Library& library, const std::s
   auto d = std::make_shared<detail::InteractionData>();
   d->medium = medium;
   for (db::Role role : {db::Role::Smear, db::Role::Smudge}) {
-    for (const db::Exemplar& e : library.exemplars(m->id, role)) {
+    for (const db::Exemplar& e : library.exemplars(m->id, role, d->skipped)) {  // unreadable rows named there
       const std::string who = "exemplar '" + e.name + "' (id " + std::to_string(e.id) + ")";
       if (e.state != db::ExemplarState::Extracted) {
         d->skipped.push_back(who + ": not extracted");

@@ -465,7 +465,8 @@ MediumIndex MediumIndex::load(const db::Library& library, const std::string& med
   d->params = params;
   // Each extracted exemplar from the index cache (index_cache.hpp) where its stored records
   // still hash to an entry; the others are built from their images, in parallel, and cached.
-  const std::vector<db::Exemplar> shapes = library.exemplars(m->id, db::Role::Shape);
+  std::vector<std::string> unreadable;  // rows failing db's read checks: skipped and named, as below
+  const std::vector<db::Exemplar> shapes = library.exemplars(m->id, db::Role::Shape, unreadable);
   std::vector<detail::CachedExemplar> prepared(shapes.size());
   std::vector<std::string> entries(shapes.size());
   std::vector<std::size_t> misses;
@@ -514,6 +515,7 @@ MediumIndex MediumIndex::load(const db::Library& library, const std::string& med
       d->exemplars.push_back(std::move(prepared[i].x));
     }
   }
+  d->skipped.insert(d->skipped.end(), unreadable.begin(), unreadable.end());
   return MediumIndex(detail::finishIndex(std::move(d)));
 }
 

@@ -132,6 +132,12 @@ class Library {
   std::optional<Exemplar> findExemplar(std::int64_t medium_id, const std::string& name) const;
   std::vector<Exemplar> exemplars(std::int64_t medium_id,
                                   std::optional<Role> role = std::nullopt) const;
+  /// The same listing, but a row that fails the read checks (an oversized text field, a mask
+  /// that does not decode, a number out of range) is left out and its error, naming the
+  /// exemplar, appended to `unreadable`: a medium with one bad row still lists the rest (the
+  /// runtime paints with them and warns about that one). Errors reading the file still throw.
+  std::vector<Exemplar> exemplars(std::int64_t medium_id, std::optional<Role> role,
+                                  std::vector<std::string>& unreadable) const;
   /// Ids of the exemplars made from this capture (cheap: reads no annotation).
   std::vector<std::int64_t> exemplarIdsOfCapture(std::int64_t capture_id) const;
   /// Replaces the exemplar's marks, in one transaction with: its derived data is dropped and
