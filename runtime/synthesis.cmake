@@ -7,6 +7,7 @@ list(APPEND RUNTIME_SYNTHESIS_SOURCES
   ${CMAKE_CURRENT_LIST_DIR}/src/synthesis/script.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/synthesis/library_index.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/synthesis/synthesis.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/synthesis/quality_pass.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/synthesis/painting.cpp)
 # The index cache (src/synthesis/index_cache.hpp) names its entries by the source of the code
 # that prepares exemplars: cmake re-runs when one of these changes, so an edited

@@ -61,6 +61,7 @@ int main(int argc, char** argv) {
   std::string script_file, library_file, out_file, trace_file;
   bool naive = false;
   bool no_smear = false, no_glaze = false;
+  std::string quality = "quick";
   std::string merge = "alpha";
   std::string colour_model = "L";
   app.add_option("script", script_file, "stroke script (JSON, see runtime/README.md)")->required();
@@ -80,6 +81,11 @@ int main(int argc, char** argv) {
   app.add_flag("--no-glaze", no_glaze,
                "transparent media (judged so on their smudge pairs, e.g. watercolor) cover the paint under them "
                "like opaque ones instead of glazing over it");
+  app.add_option("--quality", quality,
+                 "quick: strokes as warped and merged (default); high: each paint stroke also gets the quality "
+                 "pass, multiscale patch synthesis from its exemplar pieces (§5.2; about 1-2 s for a 400 px stroke). "
+                 "A stroke's \"quality\" in the script overrides it")
+      ->check(CLI::IsMember({"quick", "high"}));
   app.add_option("--merge", merge, "merging of matched segments: alpha (cross-dissolve) or seam")
       ->check(CLI::IsMember({"alpha", "seam"}));
   CLI11_PARSE(app, argc, argv);
@@ -109,6 +115,7 @@ int main(int argc, char** argv) {
                                                    : SynthesisParams::ColourModel::UserLightness;
     PaintOptions options;
     options.smear = !no_smear;
+    options.quality_high = quality == "high";
     options.interaction.glaze = !no_glaze;
     const PaintReport report = paintScript(script, library, *canvas, params, options);
     for (const std::string& w : report.warnings) std::cerr << "rb-paint: warning: " << w << "\n";

@@ -104,6 +104,7 @@ nlohmann::json PaintReport::traceJson(bool naive) const {
                          {"skipped", s.skipped},
                          {"rect", {s.rect.x, s.rect.y, s.rect.width, s.rect.height}},
                          {"milliseconds", s.milliseconds},
+                         {"quality", s.quality_high ? "high" : "quick"},
                          {"segments", segs}});
   }
   return {{"version", 1}, {"strokes", strokes_j}, {"warnings", warnings}};
@@ -163,6 +164,11 @@ PaintReport paintScript(const Script& script, LibraryIndex& library, Canvas& can
                      : synthesizeStroke(library.medium(s.medium), toQuery(s), s.color, sp, bounds);
     } catch (const std::exception& e) {
       throw ScriptError("stroke " + std::to_string(s.index) + ": " + e.what());
+    }
+    // The quality pass (§5.2), when asked for: the stroke's texture re-synthesized from its pieces.
+    if (!smudging && (s.quality == "high" || (s.quality.empty() && options.quality_high))) {
+      refineStroke(library.medium(s.medium), out, s.seed, options.quality);
+      r.quality_high = true;
     }
     r.rect = out.rect;
     r.segments = out.segments;

@@ -82,6 +82,12 @@ ScriptStroke parseStroke(const json& s, int index, Polyline* svg_points, const A
     if (st.colour_model != "L" && st.colour_model != "user" && st.colour_model != "full" && st.colour_model != "paper")
       fail(where, "colour_model \"" + st.colour_model + "\" is not supported (\"L\", \"full\" or \"paper\")");
   }
+  if (s.contains("quality")) {
+    if (!s["quality"].is_string()) fail(where, "\"quality\" must be a string");
+    st.quality = s["quality"].get<std::string>();
+    if (st.quality != "quick" && st.quality != "high")
+      fail(where, "quality \"" + st.quality + "\" is not supported (\"quick\" or \"high\")");
+  }
   if (s.contains("seed")) {
     if (!s["seed"].is_number_unsigned())
       fail(where, "\"seed\" must be a non-negative integer");

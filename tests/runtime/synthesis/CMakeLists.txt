@@ -56,3 +56,12 @@ if(TARGET realbrush_runtime AND TARGET realbrush_annotate AND TARGET realbrush_s
   gtest_discover_tests(synthesis_colour_tests TEST_PREFIX "synthesis." DISCOVERY_MODE PRE_TEST
                        PROPERTIES TIMEOUT 120)
 endif()
+
+# The quality pass (issue 14, §5.2) on a streaky synthetic medium.
+if(TARGET realbrush_runtime)
+  add_executable(synthesis_quality_tests quality_pass_test.cpp synthetic_media.cpp)
+  target_include_directories(synthesis_quality_tests PRIVATE ${PROJECT_SOURCE_DIR}/runtime/src/synthesis)
+  target_link_libraries(synthesis_quality_tests PRIVATE realbrush::runtime opencv_imgproc opencv_imgcodecs
+                        nlohmann_json::nlohmann_json GTest::gtest_main)
+  gtest_discover_tests(synthesis_quality_tests TEST_PREFIX "synthesis." DISCOVERY_MODE PRE_TEST PROPERTIES TIMEOUT 60)
+endif()

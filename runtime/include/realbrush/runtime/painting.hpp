@@ -8,6 +8,7 @@
 #include <nlohmann/json_fwd.hpp>
 
 #include "realbrush/runtime/canvas.hpp"
+#include "realbrush/runtime/quality_pass.hpp"
 #include "realbrush/runtime/script.hpp"
 #include "realbrush/runtime/stroke_interaction.hpp"
 #include "realbrush/runtime/synthesis.hpp"
@@ -45,6 +46,7 @@ struct StrokeReport {
   std::vector<SegmentTrace> segments;
   bool skipped = false;               ///< wholly off the canvas
   double milliseconds = 0;
+  bool quality_high = false;          ///< the quality pass ran on it
 };
 
 struct PaintReport {
@@ -58,6 +60,9 @@ struct PaintReport {
 struct PaintOptions {
   bool smear = true;  ///< smear where paint crosses paint of a medium with smear exemplars
   InteractionSynthesisParams interaction;
+  /// Every paint stroke gets the quality pass (a stroke's "quality" overrides this either way).
+  bool quality_high = false;
+  QualityParams quality;
 };
 
 /// Paints every stroke in order: "paint" strokes are synthesized and smear into the paint

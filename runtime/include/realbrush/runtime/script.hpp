@@ -46,6 +46,9 @@ struct ScriptStroke {
   /// "L" (or "user"), "full" or "paper": this stroke's colour model (SynthesisParams::
   /// ColourModel); empty: the run's (rb-paint --colour-model).
   std::string colour_model;
+  /// "high": the stroke gets the quality pass (texture synthesis, §5.2; quality_pass.hpp);
+  /// "quick": it does not; empty: the run's (rb-paint --quality).
+  std::string quality;
   std::uint64_t seed = 0;    ///< defaults to the index
   std::optional<float> width;  ///< base width in px; default: the medium's typical width
   float brush_size = 1.0f;   ///< multiplies the base width
