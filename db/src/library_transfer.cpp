@@ -138,7 +138,9 @@ std::int64_t copyMedium(const LibraryState& src, std::int64_t medium_id, Library
         }
         return false;
       });
-  for (const auto& [old_ex, new_ex] : exemplars) {
+  for (const auto& pair : exemplars) {
+    // Plain copies, not structured bindings: clang 14 (the fuzz build) cannot capture those.
+    const std::int64_t old_ex = pair.first, new_ex = pair.second;
     const std::string ex = src.exemplarLabel(old_ex);
     auto fix_annotation = [&](const std::string& col, Statement& sel, Statement& ins, int d) {
       if (col == "exemplar_id") {

@@ -74,17 +74,58 @@ std::string fileNameFor(const std::string& name) {
   return out;
 }
 
+namespace {
+/// Length of the well-formed UTF-8 sequence at p (n bytes left) and its code point; 0 when
+/// it is not one (a stray continuation byte, an overlong form, a surrogate, past U+10FFFF, cut short).
+std::size_t utf8Sequence(const unsigned char* p, std::size_t n, char32_t& cp) {
+  const unsigned char c = p[0];
+  std::size_t len = c >= 0xf0 && c <= 0xf4 ? 4 : c >= 0xe0 ? 3 : c >= 0xc2 && c <= 0xdf ? 2 : 0;
+  if (c >= 0xf5) len = 0;
+  if (len == 0 || len > n) return 0;
+  cp = c & (len == 2 ? 0x1f : len == 3 ? 0x0f : 0x07);
+  for (std::size_t i = 1; i < len; ++i) {
+    if ((p[i] & 0xc0) != 0x80) return 0;
+    cp = (cp << 6) | (p[i] & 0x3f);
+  }
+  if ((len == 3 && cp < 0x800) || (len == 4 && (cp < 0x10000 || cp > 0x10ffff)) || (cp >= 0xd800 && cp <= 0xdfff))
+    return 0;
+  return len;
+}
+}  // namespace
+
 std::string printable(const std::string& text) {
   static const char* hex = "0123456789abcdef";
   std::string out;
   out.reserve(text.size());
-  for (unsigned char c : text) {
-    if (c < 0x20 || c == 0x7f) {
-      out += "\\x";
-      out += hex[c >> 4];
-      out += hex[c & 15];
+  const auto escape = [&](unsigned char c) {
+    out += "\\x";
+    out += hex[c >> 4];
+    out += hex[c & 15];
+  };
+  const auto* p = reinterpret_cast<const unsigned char*>(text.data());
+  for (std::size_t i = 0; i < text.size();) {
+    const unsigned char c = p[i];
+    if (c < 0x80) {
+      if (c < 0x20 || c == 0x7f) escape(c); else out += static_cast<char>(c);
+      ++i;
+      continue;
+    }
+    char32_t cp = 0;
+    const std::size_t len = utf8Sequence(p + i, text.size() - i, cp);
+    // Invalid UTF-8 byte by byte; C1 controls (U+0080..U+009F: a terminal may read U+009B as
+    // CSI), line/paragraph separators and the bidirectional overrides and isolates (they
+    // reorder what follows on the line) as their bytes.
+    const bool control = cp <= 0x9f || cp == 0x2028 || cp == 0x2029 || (cp >= 0x202a && cp <= 0x202e) ||
+                         (cp >= 0x2066 && cp <= 0x2069) || cp == 0x200e || cp == 0x200f;
+    if (len == 0) {
+      escape(c);
+      ++i;
+    } else if (control) {
+      for (std::size_t k = 0; k < len; ++k) escape(p[i + k]);
+      i += len;
     } else {
-      out += static_cast<char>(c);
+      out.append(text, i, len);
+      i += len;
     }
   }
   return out;

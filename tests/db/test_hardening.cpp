@@ -68,6 +68,14 @@ TEST(Hardening, SafeFileNamesAndPrintableText) {
   EXPECT_EQ(fileNameFor("x").find('/'), std::string::npos);
   EXPECT_EQ(printable("a\x1b[2Jb\r\n"), "a\\x1b[2Jb\\x0d\\x0a");
   EXPECT_EQ(printable("plain 'oil' (2)"), "plain 'oil' (2)");
+  // Beyond 7-bit: C1 controls (U+009B is CSI on some terminals), invalid UTF-8, bidi overrides
+  // are escaped byte by byte; well-formed text in any script passes as it is.
+  EXPECT_EQ(printable("a\xc2\x9b" "2Jb"), "a\\xc2\\x9b2Jb");
+  EXPECT_EQ(printable("x\x9b" "y\xff\xc3"), "x\\x9by\\xff\\xc3");
+  EXPECT_EQ(printable("\xe0\x80\xaf"), "\\xe0\\x80\\xaf");  // overlong '/'
+  EXPECT_EQ(printable("\xed\xa0\x80"), "\\xed\\xa0\\x80");  // a surrogate
+  EXPECT_EQ(printable("ab\xe2\x80\xae" "c"), "ab\\xe2\\x80\\xaec");  // U+202E right-to-left override
+  EXPECT_EQ(printable("Öl, 墨, \xf0\x9f\x96\x8c"), "Öl, 墨, \xf0\x9f\x96\x8c");
 }
 
 TEST(Hardening, CheckReportsStoredNamesThatArePaths) {

@@ -59,7 +59,8 @@ std::string nameProblem(const std::string& name);
 /// A stored name as one safe file-name component, for names written before nameProblem was
 /// enforced: '/', '\\', '%', control characters as %XX; "", "." and ".." escaped.
 std::string fileNameFor(const std::string& name);
-/// Text safe to print on a terminal: control characters (ESC, CR, ...) and DEL as \xNN.
+/// Text safe to print on a terminal: control characters (ESC, CR, ...), DEL, C1 controls,
+/// bidirectional overrides and bytes that are not well-formed UTF-8 as \xNN (each byte).
 std::string printable(const std::string& text);
 
 /// Schema version this build writes. Opening a newer file fails with a clear message.
