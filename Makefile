@@ -4,7 +4,7 @@ BUILD_ASAN ?= build-asan
 JOBS       ?= $(shell nproc)
 DEMO_DIR   ?= out/demo
 
-.PHONY: all deps configure build test test-asan demo bench eval soak clean
+.PHONY: all deps configure build test test-asan demo bench eval soak fuzz clean
 
 all: build
 
@@ -45,6 +45,14 @@ eval: build
 SOAK ?= 1000
 soak: build
 	bash scripts/soak.sh $(SOAK) $(BUILD)/capture/rb-capture $(BUILD)/annotate/rb-annotate $(BUILD)/db/rb-media
+
+# libFuzzer (issue 18): each target of tests/fuzz for FUZZ_TIME seconds in a clang build
+# (FUZZ_BUILD, ASan + UBSan); fails on a crash, leak, hang or memory blow-up (scripts/fuzz.sh).
+# Not part of `make test`, which replays the committed corpus (fuzz.replay.*).
+FUZZ_BUILD ?= build-fuzz
+FUZZ_TIME  ?= 60
+fuzz: deps
+	bash scripts/fuzz.sh $(FUZZ_BUILD) $(FUZZ_TIME) $(FUZZ_TARGETS)
 
 clean:
 	rm -rf $(BUILD) $(BUILD_ASAN) out

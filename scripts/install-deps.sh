@@ -8,8 +8,9 @@ PACKAGES=(
   libgphoto2-dev gphoto2 libv4l-dev v4l-utils
   libeigen3-dev libsqlite3-dev sqlite3 libssl-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  nlohmann-json3-dev libcli11-dev libraw-dev libnanoflann-dev libtiff-dev libexif-dev libjpeg-dev
+  nlohmann-json3-dev libcli11-dev libraw-dev libnanoflann-dev libtiff-dev libexif-dev libjpeg-dev libzip-dev
   xvfb xauth imagemagick xdotool
+  clang libclang-rt-14-dev  # make fuzz: libFuzzer, ASan and UBSan runtimes (scripts/fuzz.sh)
 )
 missing=()
 for p in "${PACKAGES[@]}"; do
