@@ -21,6 +21,6 @@ target_link_libraries(hardening_listing_tests PRIVATE realbrush::runtime realbru
 gtest_discover_tests(hardening_listing_tests TEST_PREFIX "hardening." DISCOVERY_TIMEOUT 60)
 # I/O errors and a full disk injected into every write/sync/truncate/open of the write paths.
 add_executable(hardening_fault_tests fault_test.cpp fault_vfs.cpp)
-target_link_libraries(hardening_fault_tests PRIVATE realbrush::capture realbrush::db SQLite::SQLite3
-                      GTest::gtest_main opencv_core opencv_imgcodecs)
+target_link_libraries(hardening_fault_tests PRIVATE realbrush::capture realbrush::annotate realbrush::db SQLite::SQLite3
+                      GTest::gtest_main opencv_core opencv_imgcodecs opencv_imgproc)
 gtest_discover_tests(hardening_fault_tests TEST_PREFIX "hardening." DISCOVERY_TIMEOUT 60)

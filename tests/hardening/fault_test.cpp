@@ -353,3 +353,48 @@ TEST_P(FaultLoop, EveryInjectedFailureLeavesTheLibraryAsItWasAndARetrySucceeds) 
 }
 
 INSTANTIATE_TEST_SUITE_P(WritePaths, FaultLoop, ::testing::Range(0, 9));
+
+#include <opencv2/imgproc.hpp>
+
+#include "realbrush/annotate/extract.hpp"
+
+// Extraction on a full disk: every write from the Nth on fails while rb-annotate's
+// extractLibrary stores a stroke's records (and then tries to mark it failed). It reports the
+// error and the library holds what it held before; with room again a rerun equals a clean one.
+TEST(FaultLoopExtraction, ExtractionOnAFullDiskLeavesTheLibraryAsItWas) {
+  fault::install();
+  Tmp t;
+  {
+    auto lib = db::Library::create(t.dir / "base.rblib");
+    const auto m = lib.addMedium({0, "ink", "", ""});
+    cv::Mat photo(90, 160, CV_8UC3, cv::Scalar(228, 236, 242));
+    std::vector<cv::Point> pts;
+    for (int x = 20; x <= 140; x += 4) pts.emplace_back(x, 45 + static_cast<int>(12 * std::sin(x / 25.0)));
+    cv::polylines(photo, pts, false, cv::Scalar(48, 37, 42), 9, cv::LINE_AA);
+    cv::GaussianBlur(photo, photo, {0, 0}, 1.0);
+    db::Capture c;
+    c.medium_id = m;
+    c.bytes = db::encodePng(photo);
+    c.format = "png";
+    c.width = photo.cols;
+    c.height = photo.rows;
+    c.original_name = "stroke.png";
+    db::Exemplar e;
+    e.medium_id = m;
+    e.capture_id = lib.addCapture(c);
+    e.name = "stroke";
+    e.annotation.region = {0, 0, photo.cols, photo.rows};
+    lib.addExemplar(e);
+  }
+  std::string clean_state;
+  const Case c{"extract a stroke", true, [&](const fs::path& d) {
+                 auto lib = db::Library::open(d / "lib.rblib");
+                 const auto r = realbrush::annotate::extractLibrary(lib);
+                 if (r.failed > 0) throw std::runtime_error(r.outcomes.at(0).reason);
+               }};
+  const Figures f = faultLoop(t, c, {"disk full from the Nth write on", fault::kWrite, SQLITE_FULL, true});
+  EXPECT_GT(f.failures, 0);
+  const auto lib = db::Library::open(t.dir / "work" / "lib.rblib", db::OpenMode::ReadOnly);
+  EXPECT_EQ(lib.exemplars(lib.media().at(0).id).at(0).state, db::ExemplarState::Extracted)
+      << "the clean run should extract the stroke: " << lib.exemplars(lib.media().at(0).id).at(0).failure_reason;
+}
