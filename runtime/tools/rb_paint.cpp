@@ -83,7 +83,7 @@ int main(int argc, char** argv) {
                "like opaque ones instead of glazing over it");
   app.add_option("--quality", quality,
                  "quick: strokes as warped and merged (default); high: each paint stroke also gets the quality "
-                 "pass, multiscale patch synthesis from its exemplar pieces (§5.2; about 1-2 s for a 400 px stroke). "
+                 "pass, multiscale patch synthesis from its exemplar pieces (§5.2; about 0.6 s of one core for a 400 x 40 px stroke). "
                  "A stroke's \"quality\" in the script overrides it")
       ->check(CLI::IsMember({"quick", "high"}));
   app.add_option("--merge", merge, "merging of matched segments: alpha (cross-dissolve) or seam")

@@ -116,15 +116,6 @@ inline float readF(const cv::Mat& A, float x, float y) {
          (at(x0, y0 + 1) * (1 - fx) + at(x0 + 1, y0 + 1) * fx) * fy;
 }
 
-float lerpAt(const std::vector<float>& a, float i) {
-  if (a.empty()) return 0.f;
-  if (a.size() == 1) return a[0];
-  const float c = std::clamp(i, 0.f, float(a.size() - 1));
-  const int i0 = std::min(static_cast<int>(c), static_cast<int>(a.size()) - 2);
-  const float f = c - i0;
-  return a[i0] * (1 - f) + a[i0 + 1] * f;
-}
-
 // Index masks: distance from the mask's boundary, and the interior threshold tau * max.
 struct IndexMask {
   cv::Mat dist;  // CV_32F
@@ -406,9 +397,18 @@ QualityReport refineStroke(const MediumIndex& index, SynthesizedStroke& stroke, 
       const float step = tr.query_last > tr.query_first
                              ? (tr.exemplar_last - tr.exemplar_first) / float(tr.query_last - tr.query_first)
                              : sf.spacing / (std::max(1e-3f, x.samples.spacing) * std::max(1e-3f, tr.scale));
-      const float margin = float(0.5 * detail::kSamplesPerWidth);
+      const float margin = std::max(0.f, p.meld_samples);
       const float lo = std::max(0.f, tr.query_first - margin), hi = std::min(float(N - 1), tr.query_last + margin);
       const float dk = float(f) / sf.spacing, dv = float(f) / sf.half_width;
+      // The piece's size across (its median rib over the query's, over the samples it
+      // covers): one scale for the whole piece, both ways, so a piece stretched along is
+      // read at its photographed proportions. Local rib ratios would magnify the texture
+      // wherever an exemplar's rib is cut short (a dry stretch).
+      std::vector<float> ribs_q(sf.rib.begin() + std::clamp(tr.query_first, 0, N - 1),
+                                sf.rib.begin() + std::clamp(tr.query_last, 0, N - 1) + 1);
+      std::nth_element(ribs_q.begin(), ribs_q.begin() + ribs_q.size() / 2, ribs_q.end());
+      const float rib_q = std::max(1e-3f, ribs_q[ribs_q.size() / 2]);
+      const float photo_per_canvas = std::max(1e-3f, x.median_rib_width) / rib_q;
       const std::uint64_t salt = seed * 0x9E37ull + std::uint64_t(lv) * 131 + g;
       const float jk = unitFraction(salt), jv = unitFraction(salt ^ 0x5555ull);
       for (float kq = lo + jk * dk; kq <= hi; kq += dk) {
@@ -416,11 +416,8 @@ QualityReport refineStroke(const MediumIndex& index, SynthesizedStroke& stroke, 
         if (ie < 0.f || ie > float(ne - 1)) continue;
         const int k0 = std::min(static_cast<int>(ie), ne - 2);
         const float fr = ie - k0;
-        const float rib_e = lerpAt(x.rib_left, ie) + lerpAt(x.rib_right, ie);
-        const float rib_q = lerpAt(sf.rib, kq);
-        if (rib_e < 1e-3f || rib_q < 1e-3f) continue;
         // Photo px per target px, and the pyramid level that is not sampled sparser than that.
-        const float r = float(f) * rib_e / rib_q;
+        const float r = float(f) * photo_per_canvas;
         const int plv = std::clamp(r >= 1.f ? static_cast<int>(std::floor(std::log2(r))) : 0, 0,
                                    static_cast<int>(x.photo_opacity.size()) - 1);
         const float rl = r / float(1 << plv);
@@ -639,8 +636,10 @@ QualityReport refineStroke(const MediumIndex& index, SynthesizedStroke& stroke, 
         const float* ar = acc.ptr<float>(y);
         const float* wr = wsum.ptr<float>(y);
         float* er = E.ptr<float>(y);
+        const float* ir = init.ptr<float>(y);
+        // A pixel no matched patch covers keeps what it has; at full size, the initial guess.
         for (int x = 0; x < size.width; ++x)
-          er[x] = !fr[x] ? 0.f : wr[x] > 0 ? ar[x] / wr[x] : er[x];
+          er[x] = !fr[x] ? 0.f : wr[x] > 0 ? ar[x] / wr[x] : lv == 0 ? ir[x] : er[x];
       }
       // Colour correction at the coarse scales: the density follows the initial guess.
       if (lv > 0) matchDensityLocally(E, init, foot, std::max(3, p.colour_window | 1));

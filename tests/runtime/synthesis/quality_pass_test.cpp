@@ -93,16 +93,6 @@ double autocorrelationLength(const cv::Mat& img, cv::Rect box) {
   return maxlag;
 }
 
-// Variance of the high-pass (minus a sigma-1.5 blur) over a box.
-double fineEnergy(const cv::Mat& img, cv::Rect box) {
-  cv::Mat blur;
-  cv::GaussianBlur(img, blur, cv::Size(0, 0), 1.5);
-  cv::Mat hp = img - blur;
-  cv::Scalar m, sd;
-  cv::meanStdDev(hp(box), m, sd);
-  return sd[0] * sd[0];
-}
-
 cv::Mat exemplarOpacity(const SyntheticStroke& s) { return (95.f - s.L) / 70.f; }
 
 StrokeQuery straight(float length, float width, std::uint64_t seed = 1) {

@@ -39,6 +39,10 @@ struct QualityParams {
   /// Weight of a patch's turn off the principal angle, as shift_weight: a turn to the interior
   /// window's edge costs this share of a shift of max_shift.
   float turn_weight = 1.0f;
+  /// Each piece offers patches this many query samples past its ends (the melding zone;
+  /// synthesis cross-dissolves over 3). Wider lets a piece's photographed continuation, which
+  /// the stroke did not use, reach into its neighbour's part.
+  float meld_samples = 3.f;
   int pca_dims = 8;           ///< patch descriptors are projected on this many principal axes
   int neighbours = 6;         ///< kNN per search; the first that meets the constraints is taken
   /// Approximate search: a neighbour within (1 + eps) of the nearest distance is accepted.
