@@ -10,7 +10,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   nlohmann-json3-dev libcli11-dev libraw-dev libnanoflann-dev libtiff-dev libexif-dev libjpeg-dev libzip-dev
   xvfb xauth imagemagick xdotool
-  clang libclang-rt-14-dev  # make fuzz: libFuzzer, ASan and UBSan runtimes (scripts/fuzz.sh)
+  clang-16 libclang-rt-16-dev  # make fuzz: libFuzzer, ASan, UBSan (clang 14 lacks C++20 binding captures)
 )
 missing=()
 for p in "${PACKAGES[@]}"; do

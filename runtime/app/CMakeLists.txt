@@ -19,7 +19,7 @@ add_library(realbrush_app STATIC
 add_library(realbrush::app ALIAS realbrush_app)
 set_target_properties(realbrush_app PROPERTIES AUTOMOC ON)
 target_include_directories(realbrush_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(realbrush_app PUBLIC realbrush::runtime Qt6::Widgets nlohmann_json::nlohmann_json
+target_link_libraries(realbrush_app PUBLIC realbrush::runtime realbrush::export Qt6::Widgets nlohmann_json::nlohmann_json
                       PRIVATE Qt6::Concurrent opencv_imgproc opencv_imgcodecs realbrush::db)
 
 add_executable(rb-paint-app main.cpp)

@@ -17,6 +17,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "realbrush/runtime/canvas.hpp"
+#include "realbrush/runtime/export.hpp"
 #include "realbrush/runtime/library_index.hpp"
 #include "realbrush/runtime/painting.hpp"
 #include "realbrush/runtime/script.hpp"
@@ -66,7 +67,13 @@ int main(int argc, char** argv) {
   std::string colour_model = "L";
   app.add_option("script", script_file, "stroke script (JSON, see runtime/README.md)")->required();
   app.add_option("--library,-l", library_file, "media library (.rblib)")->required();
-  app.add_option("-o,--output", out_file, "output PNG")->required();
+  int depth = 8;
+  app.add_option("-o,--output", out_file,
+                 "output: a PNG (the flattened picture), or an OpenRaster file (.ora: each layer of canvas.layers "
+                 "as a PNG, with stack.xml and the merged picture; MyPaint, Krita and GIMP open it)")
+      ->required();
+  app.add_option("--depth", depth, "bits per channel of a PNG output: 8 (default) or 16 (.ora layers are 8-bit)")
+      ->check(CLI::IsMember({8, 16}));
   app.add_option("--trace", trace_file, "write which exemplars and samples each stroke used (JSON)");
   app.add_flag("--naive", naive, "baseline: stretch one nearly straight exemplar along each stroke");
   app.add_option("--colour-model", colour_model,
@@ -94,16 +101,26 @@ int main(int argc, char** argv) {
     const auto t0 = std::chrono::steady_clock::now();
     const Script script = loadScript(script_file);
     const cv::Size size(script.width, script.height);
+    const std::string ext = fs::path(out_file).extension().string();
+    const bool ora = ext == ".ora" || ext == ".ORA";
+    if (ora && depth != 8) throw std::runtime_error(out_file + ": --depth 16 is for PNG output; .ora layers are 8-bit");
     std::unique_ptr<TiledCanvas> canvas;
+    cv::Mat resized;  // the background photo at the canvas size, if any
     if (script.background_photo.empty()) {
       canvas = std::make_unique<TiledCanvas>(size, script.paper);
     } else {
       const cv::Mat photo = cv::imread(script.background_photo.string(), cv::IMREAD_COLOR);
       if (photo.empty())
         throw ScriptError("canvas: background photo " + script.background_photo.string() + " cannot be read");
-      cv::Mat resized;
       cv::resize(photo, resized, size, 0, 0, cv::INTER_AREA);
       canvas = std::make_unique<TiledCanvas>(size, resized);
+    }
+    // canvas.layers: one transparent paint layer on the paper colour per layer above the background.
+    std::vector<std::unique_ptr<TiledCanvas>> paint_layers;
+    std::vector<Canvas*> layers{canvas.get()};
+    for (std::size_t i = 1; i < script.layers.size(); ++i) {
+      paint_layers.push_back(std::make_unique<TiledCanvas>(size, script.paper));
+      layers.push_back(paint_layers.back().get());
     }
     if (!fs::exists(library_file)) throw std::runtime_error(library_file + ": no such library file");
     LibraryIndex library(library_file);
@@ -117,11 +134,36 @@ int main(int argc, char** argv) {
     options.smear = !no_smear;
     options.quality_high = quality == "high";
     options.interaction.glaze = !no_glaze;
-    const PaintReport report = paintScript(script, library, *canvas, params, options);
+    const PaintReport report = paintScript(script, library, layers, params, options);
     for (const std::string& w : report.warnings) std::cerr << "rb-paint: warning: " << w << "\n";
-    const cv::Mat image = canvas->toBgr();
+    std::vector<LayerImage> stack;
+    for (std::size_t i = 0; i < layers.size(); ++i)
+      stack.push_back({static_cast<const TiledCanvas*>(i == 0 ? canvas.get() : paint_layers[i - 1].get()),
+                       script.layers[i].opacity, script.layers[i].visible});
+    const cv::Rect all({0, 0}, size);
+    const bool opaque = flattensOpaque(stack);
     Outputs outputs;
-    outputs.stage(out_file, [&](const fs::path& p) { return cv::imwrite(p.string(), image); });
+    if (ora) {
+      std::vector<OraLayer> ora_layers;
+      for (std::size_t i = 0; i < stack.size(); ++i) {
+        // The background as itself (opaque); paint layers as their own straight-alpha paint.
+        cv::Mat px = i == 0 ? flattenLayers({{stack[0].canvas, 1.f, true}}, resized, script.paper, all, CV_8U, true)
+                            : paintLayerBgra(*stack[i].canvas);
+        ora_layers.push_back({script.layers[i].name, px, script.layers[i].opacity, script.layers[i].visible});
+      }
+      const cv::Mat merged = flattenLayers(stack, resized, script.paper, all, CV_8U, !opaque);
+      outputs.stage(out_file, [&](const fs::path& p) {
+        writeOpenRaster(p, ora_layers, merged);
+        return true;
+      });
+    } else if (!script.layered && depth == 8) {
+      // A script without layers: the canvas as it always was written.
+      const cv::Mat image = canvas->toBgr();
+      outputs.stage(out_file, [&](const fs::path& p) { return cv::imwrite(p.string(), image); });
+    } else {
+      const cv::Mat image = flattenLayers(stack, resized, script.paper, all, depth == 16 ? CV_16U : CV_8U, !opaque);
+      outputs.stage(out_file, [&](const fs::path& p) { return cv::imwrite(p.string(), image); });
+    }
     if (!trace_file.empty()) {
       const std::string text = report.traceJson(naive).dump(1);
       outputs.stage(trace_file, [&](const fs::path& p) {

@@ -8,7 +8,13 @@
 #include <QApplication>
 #include <QCheckBox>
 #include <QCloseEvent>
+#include <QDialog>
+#include <QDialogButtonBox>
 #include <QDockWidget>
+#include <QFormLayout>
+#include <QHBoxLayout>
+#include <QImageReader>
+#include <QLineEdit>
 #include <QDoubleSpinBox>
 #include <QListWidget>
 #include <QSettings>
@@ -126,9 +132,13 @@ void MainWindow::buildUi() {
   auto* save_session = new QAction(tr("&Save session..."), this);
   save_session->setShortcut(QKeySequence::Save);
   connect(save_session, &QAction::triggered, this, &MainWindow::saveSessionDialog);
-  auto* save_png = new QAction(tr("&Export PNG..."), this);
+  auto* save_png = new QAction(tr("&Export..."), this);
   save_png->setShortcut(QKeySequence(tr("Ctrl+E")));
-  connect(save_png, &QAction::triggered, this, &MainWindow::savePngDialog);
+  save_png->setToolTip(tr("PNG 8 or 16 bit (the flattened picture) or OpenRaster .ora (every layer; MyPaint, Krita, GIMP)"));
+  connect(save_png, &QAction::triggered, this, &MainWindow::exportDialog);
+  auto* new_canvas = new QAction(tr("&New canvas..."), this);
+  new_canvas->setShortcut(QKeySequence::New);
+  connect(new_canvas, &QAction::triggered, this, [this] { showNewCanvasDialog(); });
   auto* quit = new QAction(tr("&Quit"), this);
   quit->setShortcut(QKeySequence(tr("Ctrl+Q")));  // QKeySequence::Quit is empty on some platforms
   connect(quit, &QAction::triggered, this, &QWidget::close);
@@ -182,6 +192,7 @@ void MainWindow::buildUi() {
   connect(wider, &QAction::triggered, this, [this] { changeWidth(1.15); });
 
   QMenu* file = menuBar()->addMenu(tr("&File"));
+  file->addAction(new_canvas);
   file->addAction(open_lib);
   file->addAction(open_session);
   file->addAction(save_session);
@@ -286,6 +297,19 @@ void MainWindow::buildUi() {
   connect(pressure_box_, &QDoubleSpinBox::valueChanged, this, [](double v) { QSettings().setValue("pressureCurve", v); });
   bar->addWidget(pressure_box_);
   bar->addWidget(new QLabel(tr("  ")));
+  bar->addWidget(new QLabel(tr("  Colour model ")));
+  colour_model_box_ = new QComboBox;
+  colour_model_box_->setObjectName("colourModel");
+  colour_model_box_->addItem(tr("L"), QString());
+  colour_model_box_->addItem(tr("full"), QStringLiteral("full"));
+  colour_model_box_->addItem(tr("paper"), QStringLiteral("paper"));
+  colour_model_box_->setToolTip(tr("L: your colour, texture from the exemplars' lightness; full: also the exemplars' own "
+                                   "chroma (sparkles, hue shifts); paper: every colour as dark as the photographed ink. "
+                                   "Saved with each stroke"));
+  colour_model_box_->setCurrentIndex(std::max(0, colour_model_box_->findData(QSettings().value("colourModel").toString())));
+  connect(colour_model_box_, &QComboBox::currentIndexChanged, this,
+          [this](int) { QSettings().setValue("colourModel", colour_model_box_->currentData().toString()); });
+  bar->addWidget(colour_model_box_);
   smear_box_ = new QCheckBox(tr("Smear"));
   smear_box_->setChecked(true);
   smear_box_->setToolTip(tr("Paint drags the wet paint it crosses along (media with smear exemplars)"));
@@ -314,6 +338,7 @@ void MainWindow::buildUi() {
   }
   updateRecentColours();
   buildStrokePanel();
+  buildLayersPanel();
 
   autosave_timer_ = new QTimer(this);
   autosave_timer_->setSingleShot(true);
@@ -350,26 +375,17 @@ void MainWindow::showError(const QString& title, const QString& text) {
 }
 
 void MainWindow::refreshAll() {
-  view_->setImage(toImage(session_->canvas().toBgr()));
+  view_->setImage(toImage(session_->flattened()));
+  updateLayersPanel();
 }
 
 void MainWindow::refreshRect(const cv::Rect& r0) {
   const cv::Rect r = r0 & cv::Rect(0, 0, session_->size().width, session_->size().height);
   if (r.empty()) return;
-  // The same conversion as TiledCanvas::toBgr, for the stroke's rectangle only.
-  cv::Mat lab, coverage, bgr, bgr8;
-  session_->canvas().read(r, lab, coverage);
-  cv::cvtColor(lab, bgr, cv::COLOR_Lab2BGR);
-  bgr.convertTo(bgr8, CV_8UC3, 255.0);
+  // The layers flattened over the stroke's rectangle only (the same pixels as flattened()).
+  const cv::Mat bgr8 = session_->flattened(r);
   QImage& img = view_->image();
-  for (int y = 0; y < r.height; ++y) {
-    uchar* dst = img.scanLine(r.y + y) + 3 * r.x;
-    const uchar* src = bgr8.ptr<uchar>(y);
-    const uchar* c = coverage.ptr<uchar>(y);
-    for (int x = 0; x < r.width; ++x) {
-      if (c[x]) std::copy(src + 3 * x, src + 3 * x + 3, dst + 3 * x);
-    }
-  }
+  for (int y = 0; y < r.height; ++y) std::copy_n(bgr8.ptr<uchar>(y), 3 * r.width, img.scanLine(r.y + y) + 3 * r.x);
   view_->canvasChanged(QRect(r.x, r.y, r.width, r.height), true);  // now: the latency counts the repaint
 }
 
@@ -502,6 +518,7 @@ void MainWindow::onStroke(const QVector<QPointF>& points, const QVector<float>& 
   in.color = runtime::Rgb8(static_cast<uchar>(colour_.red()), static_cast<uchar>(colour_.green()),
                            static_cast<uchar>(colour_.blue()));
   in.smear = smear_box_->isChecked();
+  if (in.tool == "paint") in.colour_model = colour_model_box_->currentData().toString().toStdString();
   in.width = static_cast<float>(width_box_->value());
   for (const QPointF& p : points) in.points.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()));
   const double gamma = pressure_box_->value();
@@ -768,6 +785,33 @@ bool MainWindow::saveSessionPrompted() {
   return saveSession(f);
 }
 
+bool MainWindow::exportPicture(const QString& file, int bits) {
+  const bool ora = QFileInfo(file).suffix().compare("ora", Qt::CaseInsensitive) == 0;
+  try {
+    if (ora) session_->saveOra(toPath(file));
+    else session_->savePng(toPath(file), bits);
+  } catch (const std::exception& e) {
+    showError(tr("Export"), q(e.what()));
+    return false;
+  }
+  say(ora ? tr("Wrote %1 (%2 layers)").arg(QFileInfo(file).fileName()).arg(session_->layerCount())
+          : tr("Wrote %1 (%2-bit)").arg(QFileInfo(file).fileName()).arg(bits));
+  return true;
+}
+
+void MainWindow::exportDialog() {
+  const QString png8 = tr("PNG, 8 bits a channel (*.png)"), png16 = tr("PNG, 16 bits a channel (*.png)"),
+                ora = tr("OpenRaster, every layer (*.ora)");
+  QString chosen;
+  QString f = QFileDialog::getSaveFileName(this, tr("Export picture"), tr("painting.png"),
+                                           png8 + ";;" + png16 + ";;" + ora, &chosen);
+  if (f.isEmpty()) return;
+  const QString want = chosen == ora ? "ora" : "png";
+  const QString suffix = QFileInfo(f).suffix().toLower();
+  if (suffix != "png" && suffix != "ora") f += "." + want;
+  exportPicture(f, chosen == png16 ? 16 : 8);
+}
+
 void MainWindow::savePngDialog() {
   QString f = QFileDialog::getSaveFileName(this, tr("Export picture"), tr("painting.png"), tr("PNG images (*.png)"));
   if (f.isEmpty()) return;
@@ -875,6 +919,220 @@ bool MainWindow::offerRecovery(const QString& root) {
 }
 
 // --- picking a stroke ---------------------------------------------------------------------
+
+// --- document: new canvas, layers ------------------------------------------------------------
+
+void MainWindow::setColourModel(const QString& model) {
+  colour_model_box_->setCurrentIndex(std::max(0, colour_model_box_->findData(model == "L" ? QString() : model)));
+}
+
+QString MainWindow::colourModel() const { return colour_model_box_->currentData().toString(); }
+
+QDialog* MainWindow::showNewCanvasDialog() {
+  auto* dlg = new QDialog(this);
+  dlg->setObjectName("newCanvasDialog");
+  dlg->setWindowTitle(tr("New canvas"));
+  dlg->setAttribute(Qt::WA_DeleteOnClose);
+  auto* form = new QFormLayout(dlg);
+  auto* w = new QSpinBox;
+  w->setObjectName("canvasWidth");
+  auto* h = new QSpinBox;
+  h->setObjectName("canvasHeight");
+  for (QSpinBox* b : {w, h}) {
+    b->setRange(1, runtime::TiledCanvas::kMaxSide);
+    b->setSuffix(tr(" px"));
+  }
+  w->setValue(session_->size().width);
+  h->setValue(session_->size().height);
+  auto* size_row = new QHBoxLayout;
+  size_row->addWidget(w);
+  size_row->addWidget(new QLabel(QStringLiteral("x")));
+  size_row->addWidget(h);
+  form->addRow(tr("Size"), size_row);
+  auto* paper = new QPushButton;
+  paper->setObjectName("paperColour");
+  auto paper_colour = std::make_shared<QColor>(session_->background().paper[0], session_->background().paper[1],
+                                               session_->background().paper[2]);
+  auto showPaper = [paper, paper_colour] {
+    paper->setText(paper_colour->name());
+    QPixmap px(16, 16);
+    px.fill(*paper_colour);
+    paper->setIcon(QIcon(px));
+  };
+  showPaper();
+  connect(paper, &QPushButton::clicked, dlg, [dlg, paper_colour, showPaper] {
+    const QColor c = QColorDialog::getColor(*paper_colour, dlg, tr("Paper colour"));
+    if (c.isValid()) *paper_colour = c;
+    showPaper();
+  });
+  form->addRow(tr("Paper colour"), paper);
+  auto* photo = new QLineEdit;
+  photo->setObjectName("photo");
+  photo->setPlaceholderText(tr("none: plain paper"));
+  auto* browse = new QPushButton(tr("Browse..."));
+  auto* photo_row = new QHBoxLayout;
+  photo_row->addWidget(photo, 1);
+  photo_row->addWidget(browse);
+  form->addRow(tr("Photo to paint over"), photo_row);
+  // A chosen photo gives the canvas its size (the user may change it after).
+  connect(photo, &QLineEdit::textChanged, dlg, [photo, w, h] {
+    if (!QFileInfo(photo->text()).isFile()) return;
+    const QSize sz = QImageReader(photo->text()).size();
+    if (sz.isValid()) {
+      w->setValue(std::min(sz.width(), runtime::TiledCanvas::kMaxSide));
+      h->setValue(std::min(sz.height(), runtime::TiledCanvas::kMaxSide));
+    }
+  });
+  connect(browse, &QPushButton::clicked, dlg, [dlg, photo] {
+    const QString f = QFileDialog::getOpenFileName(dlg, tr("Photo to paint over"), QString(),
+                                                   tr("Images (*.png *.jpg *.jpeg *.tif *.tiff)"));
+    if (f.isEmpty()) return;
+    photo->setText(f);
+  });
+  auto* layer = new QCheckBox(tr("Start with a paint layer"));
+  layer->setObjectName("paintLayer");
+  layer->setChecked(true);
+  layer->setToolTip(tr("Paint on a layer of its own above the paper or photo (a photo then does not smear)"));
+  form->addRow(QString(), layer);
+  auto* buttons = new QDialogButtonBox(QDialogButtonBox::Ok | QDialogButtonBox::Cancel);
+  form->addRow(buttons);
+  connect(buttons, &QDialogButtonBox::rejected, dlg, &QDialog::reject);
+  connect(buttons, &QDialogButtonBox::accepted, dlg, [this, dlg, w, h, paper_colour, photo, layer] {
+    if (!maybeKeepWork(tr("starting a new canvas"))) return;
+    Background bg;
+    bg.paper = runtime::Rgb8(static_cast<uchar>(paper_colour->red()), static_cast<uchar>(paper_colour->green()),
+                             static_cast<uchar>(paper_colour->blue()));
+    bg.photo = toPath(photo->text().trimmed());
+    if (!newCanvas(cv::Size(w->value(), h->value()), bg)) return;  // the error is shown; the dialog stays
+    if (layer->isChecked()) {
+      session_->addLayer();
+      session_->markSaved();  // an empty canvas with a layer is nothing to lose
+      refreshAll();
+      updateControls();
+    }
+    say(tr("New %1 x %2 canvas").arg(w->value()).arg(h->value()));
+    dlg->accept();
+  });
+  dlg->setModal(false);  // tests fill it in; a user may look at the canvas meanwhile
+  dlg->show();
+  return dlg;
+}
+
+void MainWindow::buildLayersPanel() {
+  layers_dock_ = new QDockWidget(tr("Layers"), this);
+  layers_dock_->setObjectName("layersPanel");
+  auto* box = new QWidget;
+  auto* layout = new QVBoxLayout(box);
+  layers_list_ = new QListWidget;
+  layers_list_->setObjectName("layers");
+  layers_list_->setToolTip(tr("Top layer first. The checkbox shows or hides a layer; the selected one is painted on; "
+                              "double click to rename. A stroke smears and smudges its own layer's paint only"));
+  layout->addWidget(layers_list_, 1);
+  auto* opacity_row = new QHBoxLayout;
+  opacity_row->addWidget(new QLabel(tr("Opacity")));
+  layer_opacity_ = new QSpinBox;
+  layer_opacity_->setObjectName("layerOpacity");
+  layer_opacity_->setRange(0, 100);
+  layer_opacity_->setSuffix(tr(" %"));
+  opacity_row->addWidget(layer_opacity_, 1);
+  layout->addLayout(opacity_row);
+  auto* buttons = new QHBoxLayout;
+  auto button = [&](const char* name, const QString& text, const QString& tip) {
+    auto* b = new QToolButton;
+    b->setObjectName(name);
+    b->setText(text);
+    b->setToolTip(tip);
+    buttons->addWidget(b);
+    return b;
+  };
+  QToolButton* add = button("addLayer", tr("Add"), tr("A new paint layer above the current one"));
+  delete_layer_ = button("deleteLayer", tr("Delete"), tr("Delete the current paint layer and its strokes (undoable)"));
+  layer_up_ = button("layerUp", tr("Up"), tr("Move the current paint layer up"));
+  layer_down_ = button("layerDown", tr("Down"), tr("Move the current paint layer down"));
+  layout->addLayout(buttons);
+  connect(add, &QToolButton::clicked, this, &MainWindow::addLayer);
+  connect(delete_layer_, &QToolButton::clicked, this, &MainWindow::deleteLayer);
+  connect(layer_up_, &QToolButton::clicked, this, [this] { moveLayer(+1); });
+  connect(layer_down_, &QToolButton::clicked, this, [this] { moveLayer(-1); });
+  connect(layer_opacity_, &QSpinBox::valueChanged, this, &MainWindow::setLayerOpacity);
+  connect(layers_list_, &QListWidget::currentRowChanged, this, [this](int row) {
+    if (updating_layers_ || row < 0) return;
+    session_->setCurrentLayer(static_cast<int>(session_->layerCount()) - 1 - row);
+    updateLayersPanel();
+    say(tr("Painting on %1").arg(q(session_->layer(session_->currentLayer()).name)));
+  });
+  connect(layers_list_, &QListWidget::itemChanged, this, [this](QListWidgetItem* item) {
+    if (updating_layers_) return;
+    const int i = static_cast<int>(session_->layerCount()) - 1 - layers_list_->row(item);
+    const bool vis = item->checkState() == Qt::Checked;
+    if (session_->setLayerVisible(i, vis)) layersEdited(vis ? tr("Shown") : tr("Hidden"));
+    else if (session_->renameLayer(i, item->text().toStdString())) layersEdited(tr("Renamed"));
+  });
+  layers_dock_->setWidget(box);
+  layers_dock_->setMinimumWidth(200);
+  addDockWidget(Qt::RightDockWidgetArea, layers_dock_);
+}
+
+void MainWindow::updateLayersPanel() {
+  if (!layers_list_) return;
+  updating_layers_ = true;
+  const int n = static_cast<int>(session_->layerCount());
+  const int cur = session_->currentLayer();
+  layers_list_->clear();
+  for (int i = n - 1; i >= 0; --i) {
+    const LayerInfo l = session_->layer(static_cast<std::size_t>(i));
+    auto* item = new QListWidgetItem(q(l.name));
+    item->setFlags(Qt::ItemIsSelectable | Qt::ItemIsEnabled | Qt::ItemIsUserCheckable | Qt::ItemIsEditable);
+    item->setCheckState(l.visible ? Qt::Checked : Qt::Unchecked);
+    if (l.opacity < 1.f) item->setText(tr("%1 (%2%)").arg(q(l.name)).arg(std::lround(l.opacity * 100)));
+    if (i == 0) item->setToolTip(session_->background().photo.empty() ? tr("The paper") : tr("The photo (paint smears it when painted on here)"));
+    layers_list_->addItem(item);
+  }
+  layers_list_->setCurrentRow(n - 1 - cur);
+  layer_opacity_->setValue(static_cast<int>(std::lround(session_->layer(cur).opacity * 100)));
+  delete_layer_->setEnabled(cur >= 1);
+  layer_up_->setEnabled(cur >= 1 && cur < n - 1);
+  layer_down_->setEnabled(cur >= 2);
+  updating_layers_ = false;
+}
+
+void MainWindow::layersEdited(const QString& what) {
+  refreshAll();
+  noteChange();
+  say(tr("%1: %2 (Undo brings it back)").arg(what, q(session_->layer(session_->currentLayer()).name)));
+}
+
+void MainWindow::addLayer() {
+  session_->addLayer();
+  layersEdited(tr("Added"));
+}
+
+bool MainWindow::deleteLayer() {
+  const int cur = session_->currentLayer();
+  const std::string name = session_->layer(cur).name;
+  if (!session_->removeLayer(cur)) {
+    say(tr("The background layer cannot be deleted"), true);
+    return false;
+  }
+  selectStroke(-1);
+  refreshAll();
+  noteChange();
+  say(tr("Deleted %1 and its strokes (Undo brings it back)").arg(q(name)));
+  return true;
+}
+
+bool MainWindow::moveLayer(int delta) {
+  const int cur = session_->currentLayer();
+  if (!session_->moveLayer(cur, cur + delta)) return false;
+  layersEdited(delta > 0 ? tr("Moved up") : tr("Moved down"));
+  return true;
+}
+
+void MainWindow::setLayerOpacity(int percent) {
+  if (updating_layers_) return;
+  if (session_->setLayerOpacity(session_->currentLayer(), static_cast<float>(percent) / 100.f))
+    layersEdited(tr("Opacity %1%").arg(percent));
+}
 
 void MainWindow::buildStrokePanel() {
   stroke_dock_ = new QDockWidget(tr("Stroke"), this);

@@ -112,9 +112,18 @@ nlohmann::json PaintReport::traceJson(bool naive) const {
 
 PaintReport paintScript(const Script& script, LibraryIndex& library, Canvas& canvas,
                         const SynthesisParams& params, const PaintOptions& options) {
+  return paintScript(script, library, std::vector<Canvas*>{&canvas}, params, options);
+}
+
+PaintReport paintScript(const Script& script, LibraryIndex& library, const std::vector<Canvas*>& layers,
+                        const SynthesisParams& params, const PaintOptions& options) {
+  if (layers.empty() || !layers[0]) throw std::invalid_argument("paintScript: no canvas to paint on");
   // Every medium first: a typo in stroke 40 fails before 39 strokes of work.
   for (const ScriptStroke& s : script.strokes) {
     if (s.tool == "dry") continue;
+    if (s.layer < 0 || static_cast<std::size_t>(s.layer) >= layers.size() || !layers[s.layer])
+      throw ScriptError("stroke " + std::to_string(s.index) + ": layer " + std::to_string(s.layer) +
+                        " is not one of the " + std::to_string(layers.size()) + " layers painted on");
     try {
       library.medium(s.medium);
       if (s.tool == "smudge" && library.interactions(s.medium).smudgeCount() == 0)
@@ -125,7 +134,7 @@ PaintReport paintScript(const Script& script, LibraryIndex& library, Canvas& can
     }
   }
   PaintReport report;
-  const cv::Rect bounds(0, 0, canvas.size().width, canvas.size().height);
+  const cv::Rect bounds(0, 0, layers[0]->size().width, layers[0]->size().height);
   // Exemplars a medium's index could not use (a broken blob, a bad vectorization) are named
   // once per medium a stroke uses, before painting; the medium paints with the rest.
   std::set<std::string> told;
@@ -148,12 +157,14 @@ PaintReport paintScript(const Script& script, LibraryIndex& library, Canvas& can
     r.seed = s.seed;
     r.tool = s.tool;
     if (s.tool == "dry") {
-      canvas.dry();
+      for (Canvas* c : layers)  // all the paint dries, on every layer
+        if (c) c->dry();
       r.milliseconds = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
       report.strokes.push_back(std::move(r));
       continue;
     }
     const bool smudging = s.tool == "smudge";
+    Canvas& canvas = *layers[s.layer];  // a stroke smears and smudges its own layer's paint only
     SynthesizedStroke out;
     SynthesisParams sp = params;  // a stroke's own colour model, when it names one
     if (s.colour_model == "full") sp.colour_model = SynthesisParams::ColourModel::Full;
@@ -213,6 +224,137 @@ PaintReport paintScript(const Script& script, LibraryIndex& library, Canvas& can
     report.strokes.push_back(std::move(r));
   }
   return report;
+}
+
+
+// --- Layers ------------------------------------------------------------------------------------
+
+bool flattensOpaque(const std::vector<LayerImage>& layers) {
+  return !layers.empty() && layers[0].visible && layers[0].opacity >= 1.0f;
+}
+
+namespace {
+
+// Float BGR 0..1 to the output depth: as TiledCanvas::toBgr for 8 bits (convertTo rounds).
+void toDepth(const cv::Mat& bgr_f, int depth, cv::Mat& out) {
+  bgr_f.convertTo(out, depth, depth == CV_16U ? 65535.0 : 255.0);
+}
+
+}  // namespace
+
+cv::Mat flattenLayers(const std::vector<LayerImage>& layers, const cv::Mat& background_bgr, Rgb8 paper,
+                      const cv::Rect& rect, int depth, bool with_alpha) {
+  if (layers.empty() || !layers[0].canvas) throw std::invalid_argument("flattenLayers: no background layer");
+  if (depth != CV_8U && depth != CV_16U) throw std::invalid_argument("flattenLayers: depth must be 8 or 16 bits");
+  const TiledCanvas& bg = *layers[0].canvas;
+  if ((rect & cv::Rect({0, 0}, bg.size())) != rect || rect.empty())
+    throw std::out_of_range("flattenLayers: the rectangle is not inside the canvas");
+  CV_Assert(background_bgr.empty() || (background_bgr.type() == CV_8UC3 && background_bgr.size() == bg.size()));
+  // The background's own bytes where it is unpainted, its Lab converted as toBgr converts it
+  // where it is: the picture of a painting without paint layers is the background's, exactly.
+  cv::Mat base8;
+  if (background_bgr.empty()) base8 = cv::Mat(rect.size(), CV_8UC3, cv::Scalar(paper[2], paper[1], paper[0]));
+  else base8 = background_bgr(rect).clone();
+  cv::Mat out;
+  base8.convertTo(out, depth, depth == CV_16U ? 257.0 : 1.0);
+  cv::Mat lab0, cov0;
+  bg.read(rect, lab0, cov0);
+  {
+    cv::Mat f, d;
+    cv::cvtColor(lab0, f, cv::COLOR_Lab2BGR);
+    toDepth(f, depth, d);
+    d.copyTo(out, cov0);
+  }
+  // Premultiplied CIELAB and alpha, bottom up; `mixed` marks pixels the stack changes.
+  const float o0 = layers[0].visible ? std::clamp(layers[0].opacity, 0.f, 1.f) : 0.f;
+  cv::Mat cp = lab0 * o0;
+  cv::Mat alpha(rect.size(), CV_32FC1, cv::Scalar(o0));
+  cv::Mat mixed(rect.size(), CV_8UC1, cv::Scalar(o0 < 1.f ? 255 : 0));
+  for (std::size_t i = 1; i < layers.size(); ++i) {
+    const LayerImage& li = layers[i];
+    const float o = std::clamp(li.opacity, 0.f, 1.f);
+    if (!li.canvas || !li.visible || o <= 0.f) continue;
+    CV_Assert(li.canvas->size() == bg.size());
+    cv::Mat l, cov, a;
+    li.canvas->read(rect, l, cov);
+    li.canvas->readOpacity(rect, a);
+    const Lab p = li.canvas->paper();
+    for (int y = 0; y < rect.height; ++y) {
+      const cv::Vec3f* lr = l.ptr<cv::Vec3f>(y);
+      const float* ar = a.ptr<float>(y);
+      cv::Vec3f* cr = cp.ptr<cv::Vec3f>(y);
+      float* alr = alpha.ptr<float>(y);
+      uchar* mr = mixed.ptr<uchar>(y);
+      for (int x = 0; x < rect.width; ++x) {
+        const float A = ar[x];
+        if (A <= 0.f) continue;
+        const float ao = A * o;
+        for (int k = 0; k < 3; ++k) cr[x][k] = o * (lr[x][k] - (1.f - A) * p[k]) + (1.f - ao) * cr[x][k];
+        alr[x] = ao + (1.f - ao) * alr[x];
+        mr[x] = 255;
+      }
+    }
+  }
+  cv::Mat straight(rect.size(), CV_32FC3);
+  for (int y = 0; y < rect.height; ++y) {
+    const cv::Vec3f* cr = cp.ptr<cv::Vec3f>(y);
+    const float* alr = alpha.ptr<float>(y);
+    cv::Vec3f* sr = straight.ptr<cv::Vec3f>(y);
+    for (int x = 0; x < rect.width; ++x)
+      sr[x] = alr[x] >= 1.f ? cr[x] : alr[x] > 1e-6f ? cr[x] * (1.f / alr[x]) : cv::Vec3f(100.f, 0.f, 0.f);
+  }
+  {
+    cv::Mat f, d;
+    cv::cvtColor(straight, f, cv::COLOR_Lab2BGR);
+    toDepth(f, depth, d);
+    d.copyTo(out, mixed);
+  }
+  if (!with_alpha) return out;
+  cv::Mat a_out;
+  alpha.convertTo(a_out, depth, depth == CV_16U ? 65535.0 : 255.0);
+  cv::Mat ch[4];
+  cv::split(out, ch);
+  ch[3] = a_out;
+  cv::Mat bgra;
+  cv::merge(ch, 4, bgra);
+  return bgra;
+}
+
+cv::Mat paintLayerBgra(const TiledCanvas& layer, int depth) {
+  if (depth != CV_8U && depth != CV_16U) throw std::invalid_argument("paintLayerBgra: depth must be 8 or 16 bits");
+  const cv::Rect all({0, 0}, layer.size());
+  cv::Mat l, cov, a;
+  layer.read(all, l, cov);
+  layer.readOpacity(all, a);
+  // Un-composited in sRGB, not CIELAB: other programs (Krita, GIMP, MyPaint) lay an
+  // OpenRaster layer over what is under it in sRGB, and over the paper this gives back the
+  // layer as painted here (to 8-bit rounding).
+  const Lab p = layer.paper();
+  cv::Mat c, pc;
+  cv::cvtColor(l, c, cv::COLOR_Lab2BGR);
+  cv::cvtColor(cv::Mat(1, 1, CV_32FC3, cv::Scalar(p[0], p[1], p[2])), pc, cv::COLOR_Lab2BGR);
+  const cv::Vec3f paper_bgr = pc.at<cv::Vec3f>(0, 0);
+  cv::Mat f(all.size(), CV_32FC3, cv::Scalar(0.f, 0.f, 0.f));
+  for (int y = 0; y < all.height; ++y) {
+    const cv::Vec3f* cr = c.ptr<cv::Vec3f>(y);
+    const float* ar = a.ptr<float>(y);
+    cv::Vec3f* fr = f.ptr<cv::Vec3f>(y);
+    for (int x = 0; x < all.width; ++x) {
+      const float A = ar[x];
+      if (A <= 0.f) continue;
+      for (int k = 0; k < 3; ++k) fr[x][k] = std::clamp((cr[x][k] - (1.f - A) * paper_bgr[k]) / A, 0.f, 1.f);
+    }
+  }
+  cv::Mat bgr, a_out;
+  toDepth(f, depth, bgr);
+  a.convertTo(a_out, depth, depth == CV_16U ? 65535.0 : 255.0);
+  cv::Mat ch[4];
+  cv::split(bgr, ch);
+  ch[3] = a_out;
+  for (int k = 0; k < 3; ++k) ch[k].setTo(0, a_out == 0);
+  cv::Mat bgra;
+  cv::merge(ch, 4, bgra);
+  return bgra;
 }
 
 }  // namespace realbrush::runtime

@@ -42,7 +42,7 @@ Area areaOf(int width, int height) {
   return {-m, -m, width + m, height + m};
 }
 
-ScriptStroke parseStroke(const json& s, int index, Polyline* svg_points, const Area& area) {
+ScriptStroke parseStroke(const json& s, int index, Polyline* svg_points, const Area& area, int layer_count) {
   const std::string where = "stroke " + std::to_string(index);
   if (!s.is_object()) fail(where, "must be an object");
   ScriptStroke st;
@@ -52,6 +52,7 @@ ScriptStroke parseStroke(const json& s, int index, Polyline* svg_points, const A
     // Not a stroke: the paint so far dries (waiting, a hair dryer, fixative on charcoal).
     for (const char* k : {"medium", "points", "svg"})
       if (s.contains(k)) fail(where, std::string("a \"dry\" entry takes no \"") + k + "\" (it paints nothing)");
+    if (s.contains("layer")) fail(where, "a \"dry\" entry takes no \"layer\" (all the paint dries)");
     st.tool = "dry";
     return st;
   }
@@ -81,6 +82,14 @@ ScriptStroke parseStroke(const json& s, int index, Polyline* svg_points, const A
     st.colour_model = s["colour_model"].get<std::string>();
     if (st.colour_model != "L" && st.colour_model != "user" && st.colour_model != "full" && st.colour_model != "paper")
       fail(where, "colour_model \"" + st.colour_model + "\" is not supported (\"L\", \"full\" or \"paper\")");
+  }
+  if (s.contains("layer")) {
+    if (!s["layer"].is_number_integer()) fail(where, "\"layer\" must be an integer (an index into canvas.layers)");
+    const long long l = s["layer"].get<long long>();
+    if (l < 0 || l >= layer_count)
+      fail(where, "\"layer\" " + std::to_string(l) + " is not one of the canvas's layers (0.." +
+                      std::to_string(layer_count - 1) + ")");
+    st.layer = static_cast<int>(l);
   }
   if (s.contains("quality")) {
     if (!s["quality"].is_string()) fail(where, "\"quality\" must be a string");
@@ -197,6 +206,35 @@ Script parseScript(const json& j, const std::filesystem::path& base_dir) {
       script.background_photo = p.is_absolute() ? p : base_dir / p;
     }
   }
+  if (c.contains("layers")) {
+    // Bottom first; [0] is the background (paper or photo), the rest transparent paint layers.
+    const json& ls = c["layers"];
+    if (!ls.is_array() || ls.empty() || ls.size() > static_cast<std::size_t>(Script::kMaxLayers))
+      throw ScriptError("canvas: \"layers\" must be an array of 1.." + std::to_string(Script::kMaxLayers) +
+                        " layers (the first is the background)");
+    script.layers.clear();
+    for (std::size_t i = 0; i < ls.size(); ++i) {
+      const std::string where = "canvas: layer " + std::to_string(i);
+      const json& l = ls[i];
+      if (!l.is_object()) fail(where, "must be an object");
+      ScriptLayer layer;
+      layer.name = i == 0 ? "Background" : "Layer " + std::to_string(i);
+      if (l.contains("name")) {
+        if (!l["name"].is_string()) fail(where, "\"name\" must be a string");
+        layer.name = l["name"].get<std::string>();
+      }
+      if (l.contains("opacity")) {
+        layer.opacity = finiteNumber(l["opacity"], where, "\"opacity\"");
+        if (layer.opacity < 0.f || layer.opacity > 1.f) fail(where, "\"opacity\" must be in 0..1");
+      }
+      if (l.contains("visible")) {
+        if (!l["visible"].is_boolean()) fail(where, "\"visible\" must be true or false");
+        layer.visible = l["visible"].get<bool>();
+      }
+      script.layers.push_back(std::move(layer));
+    }
+    script.layered = true;
+  }
   if (!j.contains("strokes") || !j["strokes"].is_array()) throw ScriptError("script: needs a \"strokes\" array");
   const json& strokes = j["strokes"];
   if (strokes.size() > static_cast<std::size_t>(Script::kMaxStrokes))
@@ -205,7 +243,7 @@ Script parseScript(const json& j, const std::filesystem::path& base_dir) {
   double total_length = 0;
   long long total_points = 0;
   for (std::size_t i = 0; i < strokes.size(); ++i) {
-    script.strokes.push_back(parseStroke(strokes[i], static_cast<int>(i), nullptr, area));
+    script.strokes.push_back(parseStroke(strokes[i], static_cast<int>(i), nullptr, area, static_cast<int>(script.layers.size())));
     total_length += script.strokes.back().length;
     total_points += static_cast<long long>(script.strokes.back().points.size());
     if (total_length > Script::kMaxScriptLength)

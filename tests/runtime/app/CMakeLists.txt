@@ -8,10 +8,10 @@ if(TARGET realbrush_app AND Qt6Test_FOUND)
   target_link_libraries(app_test_support PUBLIC realbrush::app Qt6::Test GTest::gtest opencv_imgproc)
 
   # On the synthetic test media, in memory: needs no fixture.
-  add_executable(app_tests app_synthetic_test.cpp app_zoom_test.cpp app_painter_test.cpp app_crash_test.cpp synthetic_library.cpp ${PROJECT_SOURCE_DIR}/tests/runtime/synthesis/synthetic_media.cpp)
+  add_executable(app_tests app_synthetic_test.cpp app_zoom_test.cpp app_painter_test.cpp app_crash_test.cpp app_layers_test.cpp synthetic_library.cpp ${PROJECT_SOURCE_DIR}/tests/runtime/synthesis/synthetic_media.cpp)
   target_include_directories(app_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/runtime/synthesis
                              ${PROJECT_SOURCE_DIR}/runtime/src/synthesis)
-  target_link_libraries(app_tests PRIVATE app_test_support opencv_imgcodecs)
+  target_link_libraries(app_tests PRIVATE app_test_support opencv_imgcodecs PkgConfig::LIBZIP)
 
   # The app killed at random moments (app_crash_test.cpp): this is what gets killed. Its own
   # main, so it is linked without app_test_main.cpp.
@@ -35,7 +35,7 @@ if(TARGET realbrush_app AND Qt6Test_FOUND)
   # On the extracted sample media: needs the sample_extracted fixture; compares with rb-paint.
   add_executable(app_sample_tests app_sample_test.cpp)
   target_compile_definitions(app_sample_tests PRIVATE RB_PAINT="$<TARGET_FILE:rb-paint>")
-  target_link_libraries(app_sample_tests PRIVATE app_test_support opencv_imgcodecs)
+  target_link_libraries(app_sample_tests PRIVATE app_test_support opencv_imgcodecs PkgConfig::LIBZIP)
   add_dependencies(app_sample_tests rb-paint)
   add_test(NAME app.OnSampleMedia COMMAND app_sample_tests)
   set_tests_properties(app.OnSampleMedia PROPERTIES FIXTURES_REQUIRED sample_extracted TIMEOUT 600

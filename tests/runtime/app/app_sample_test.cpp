@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <string>
 
 #include <QApplication>
@@ -21,10 +22,12 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <zip.h>
 
 #include "app_test_support.hpp"
 #include "realbrush/app/canvas_view.hpp"
 #include "realbrush/app/main_window.hpp"
+#include "realbrush/runtime/painting.hpp"
 
 namespace fs = std::filesystem;
 using namespace realbrush;
@@ -267,4 +270,115 @@ TEST(AppOnSampleMedia, PaintsSmearsSmudgesAndRbPaintReRendersTheSession) {
   EXPECT_EQ(test::maxAbsDiff(cv::imread(app_png.string(), cv::IMREAD_COLOR), cv::imread(cli_png.string(), cv::IMREAD_COLOR)), 0)
       << "rb-paint on the rerolled session";
   win.selectTool(app::Tool::Paint);
+}
+
+namespace {
+
+// The members of an OpenRaster file that carry pixels, decoded (libzip, as a reader would).
+std::map<std::string, cv::Mat> oraImages(const fs::path& file, std::string* stack_xml) {
+  std::map<std::string, cv::Mat> out;
+  int err = 0;
+  zip_t* z = zip_open(file.c_str(), ZIP_RDONLY, &err);
+  if (!z) return out;
+  for (zip_int64_t i = 0; i < zip_get_num_entries(z, 0); ++i) {
+    zip_stat_t st;
+    if (zip_stat_index(z, static_cast<zip_uint64_t>(i), 0, &st) != 0) continue;
+    std::vector<uchar> buf(st.size);
+    zip_file_t* f = zip_fopen_index(z, static_cast<zip_uint64_t>(i), 0);
+    if (!f) continue;
+    zip_fread(f, buf.data(), buf.size());
+    zip_fclose(f);
+    const std::string name = st.name;
+    if (name == "stack.xml" && stack_xml) *stack_xml = std::string(buf.begin(), buf.end());
+    if (name.size() > 4 && name.substr(name.size() - 4) == ".png") out[name] = cv::imdecode(buf, cv::IMREAD_UNCHANGED);
+  }
+  zip_close(z);
+  return out;
+}
+
+}  // namespace
+
+// Layers on the sample media: a watercolour wash on the paper, oil on a paint layer over it at
+// 60%, a finger on a third layer (it moves its own layer's paint only), a hidden layer. The saved
+// session through rb-paint gives the app's PNG (8 and 16 bit) and OpenRaster layers exactly.
+TEST(AppOnSampleMedia, LayeredSessionRendersThroughRbPaintToTheAppsPixels) {
+  ASSERT_TRUE(fs::exists(libraryFile())) << libraryFile();
+  MainWindow win(cv::Size(480, 320));
+  win.resize(900, 560);
+  win.show();
+  ASSERT_TRUE(QTest::qWaitForWindowExposed(&win));
+  win.setLibrary(app::loadLibrary(libraryFile()));
+  ASSERT_TRUE(win.session().hasLibrary()) << win.lastMessage().toStdString();
+  QWidget* view = win.canvasView();
+  const auto stroke = [&](const std::vector<QPoint>& path) {
+    mouseDrag(view, path);
+    EXPECT_TRUE(win.lastOutcome().ok) << win.lastMessage().toStdString();
+  };
+  app::PaintSession& s = win.session();
+  ASSERT_TRUE(win.setMedium("watercolor"));
+  win.setColour(QColor(0xe0, 0xb0, 0x30));
+  win.setBrushWidth(50);
+  stroke(segment({40, 160}, {440, 170}));                       // background
+  win.addLayer();
+  ASSERT_TRUE(win.setMedium("oil"));
+  win.setColour(QColor(0xb0, 0x30, 0x20));
+  win.setBrushWidth(30);
+  stroke(segment({240, 30}, {250, 290}));                       // layer 1
+  stroke(segment({120, 60}, {380, 260}));                       // layer 1, smears into the first
+  win.addLayer();
+  win.setColour(QColor(0x20, 0x50, 0xa0));
+  stroke(segment({60, 250}, {200, 80}));                        // layer 2
+  const cv::Mat layer1 = runtime::paintLayerBgra(s.layerCanvas(1));
+  win.selectTool(app::Tool::Smudge);
+  win.setBrushWidth(26);
+  stroke(segment({100, 190}, {220, 200}));                      // a finger on layer 2
+  EXPECT_EQ(s.entry(s.strokeCount() - 1).value("layer", 0), 2);
+  EXPECT_EQ(test::maxAbsDiff(runtime::paintLayerBgra(s.layerCanvas(1)), layer1), 0)
+      << "the finger on layer 2 leaves layer 1's paint as it was";
+  win.selectTool(app::Tool::Paint);
+  win.addLayer();
+  ASSERT_TRUE(win.setMedium("charcoal"));
+  win.setColour(QColor(0x20, 0x20, 0x20));
+  stroke(segment({30, 40}, {450, 40}));                         // layer 3, then hidden
+  win.layersList()->item(0)->setCheckState(Qt::Unchecked);  // the top row: layer 3
+  EXPECT_FALSE(s.layer(3).visible);
+  s.setCurrentLayer(1);
+  win.setLayerOpacity(60);
+  EXPECT_FLOAT_EQ(s.layer(1).opacity, 0.6f);
+  QTest::qWait(50);
+  std::cout << "[app] layers " << test::saveShot(&win, "sample-layers") << "\n";
+
+  const fs::path dir = fs::path(test::shotsDir()) / "layers-roundtrip";
+  fs::create_directories(dir);
+  const fs::path script = dir / "session.json";
+  ASSERT_TRUE(win.saveSession(QString::fromStdString(script.string())));
+  for (const std::string ext : {"png", "16.png", "ora"}) {
+    const fs::path app_out = dir / ("app." + ext), cli_out = dir / ("rb-paint." + ext);
+    fs::remove(cli_out);
+    ASSERT_TRUE(win.exportPicture(QString::fromStdString(app_out.string()), ext == "16.png" ? 16 : 8));
+    const std::string cmd = std::string(RB_PAINT) + " '" + script.string() + "' --library '" + libraryFile().string() +
+                            "' -o '" + cli_out.string() + "'" + (ext == "16.png" ? " --depth 16" : "");
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    if (ext != "ora") {
+      const cv::Mat a = cv::imread(app_out.string(), cv::IMREAD_UNCHANGED), b = cv::imread(cli_out.string(), cv::IMREAD_UNCHANGED);
+      ASSERT_FALSE(a.empty());
+      EXPECT_EQ(a.type(), ext == "png" ? CV_8UC3 : CV_16UC3);
+      ASSERT_EQ(a.type(), b.type());
+      EXPECT_EQ(cv::norm(a, b, cv::NORM_INF), 0) << "rb-paint " << ext << " differs from the app's";
+      if (ext == "png") {
+        EXPECT_EQ(test::maxAbsDiff(a, test::displayedBgr(win)), 0) << "the view shows the picture";
+      }
+      continue;
+    }
+    std::string xa, xb;
+    const auto a = oraImages(app_out, &xa), b = oraImages(cli_out, &xb);
+    EXPECT_EQ(a.size(), 6u) << "4 layers, the merged image and the thumbnail";
+    ASSERT_EQ(a.size(), b.size());
+    EXPECT_EQ(xa, xb) << "the same stack.xml";
+    for (const auto& [name, img] : a) {
+      ASSERT_TRUE(b.count(name)) << name;
+      ASSERT_EQ(img.type(), b.at(name).type()) << name;
+      EXPECT_EQ(cv::norm(img, b.at(name), cv::NORM_INF), 0) << name;
+    }
+  }
 }

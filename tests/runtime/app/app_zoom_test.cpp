@@ -17,6 +17,7 @@
 #include <QLabel>
 #include <QNativeGestureEvent>
 #include <QPointingDevice>
+#include <QDockWidget>
 #include <QScrollArea>
 #include <QScrollBar>
 #include <QSignalSpy>
@@ -47,6 +48,8 @@ struct Zoomed {
   QScrollArea* area;
   Zoomed(cv::Size canvas, QSize window) : win(canvas) {
     win.setLibrary(app::describeLibrary(test::syntheticLibrary(), "synthetic (in memory)"));
+    // The zoom cases need the canvas's room at these small window sizes: the Layers panel goes.
+    if (auto* layers = win.findChild<QDockWidget*>("layersPanel")) layers->hide();
     win.resize(window);
     win.show();
     EXPECT_TRUE(QTest::qWaitForWindowExposed(&win));

@@ -73,4 +73,40 @@ struct PaintOptions {
 PaintReport paintScript(const Script& script, LibraryIndex& library, Canvas& canvas,
                         const SynthesisParams& params = {}, const PaintOptions& options = {});
 
+/// The same on a painting's layers (Script::layers, bottom first; layers[0] the background):
+/// each stroke paints, smears and smudges on layers[stroke.layer] only; a "dry" entry dries
+/// every layer. Throws ScriptError when a stroke names a layer beyond `layers`.
+PaintReport paintScript(const Script& script, LibraryIndex& library, const std::vector<Canvas*>& layers,
+                        const SynthesisParams& params = {}, const PaintOptions& options = {});
+
+// --- Layers (runtime/README.md, "Layers") ----------------------------------------------------
+// A painting is a stack of TiledCanvases, bottom first. [0] is the background: the paper or
+// photo canvas every script without layers paints on. Each paint layer above it is a
+// TiledCanvas on the document's paper colour, so its pixel l with opacity A holds the paint
+// colour P = (l - (1 - A) paper) / A at alpha A: paint composites on it exactly as on the
+// background, and it is transparent where nothing is painted.
+
+/// One layer as it is flattened.
+struct LayerImage {
+  const TiledCanvas* canvas = nullptr;
+  float opacity = 1.0f;  ///< 0..1, multiplies the layer's own alpha
+  bool visible = true;
+};
+
+/// The layers flattened over `rect` (inside the canvas), in CIELAB "over": premultiplied
+/// C' = o (l - (1 - A) paper) + (1 - A o) C' per paint layer, so a paint layer at opacity 1
+/// over paper is exactly its own pixels. `background_bgr` is the background as it was before
+/// any paint (the photo, CV_8UC3 canvas size) or empty for the paper colour `paper`: pixels no
+/// layer painted keep its exact bytes, and with one visible opaque layer the result equals
+/// TiledCanvas::toBgr. depth CV_8U or CV_16U; 3 channels (BGR, the background visible and
+/// opaque), or 4 (BGRA) when with_alpha.
+cv::Mat flattenLayers(const std::vector<LayerImage>& layers, const cv::Mat& background_bgr, Rgb8 paper,
+                      const cv::Rect& rect, int depth = CV_8U, bool with_alpha = false);
+/// Is the flattened picture opaque everywhere (the background visible at opacity 1)?
+bool flattensOpaque(const std::vector<LayerImage>& layers);
+/// A paint layer's own pixels as straight-alpha BGRA (CV_8UC4 or CV_16UC4): alpha A and the
+/// colour that, laid over the paper in sRGB with alpha A (as Krita, GIMP and MyPaint lay an
+/// OpenRaster layer), gives the layer as painted; 0 where it holds no paint.
+cv::Mat paintLayerBgra(const TiledCanvas& layer, int depth = CV_8U);
+
 }  // namespace realbrush::runtime

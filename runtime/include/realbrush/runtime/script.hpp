@@ -50,6 +50,9 @@ struct ScriptStroke {
   /// "quick": it does not; empty: the run's (rb-paint --quality).
   std::string quality;
   std::uint64_t seed = 0;    ///< defaults to the index
+  /// Which of Script::layers it paints on (0, the default: the background, as every script
+  /// without layers paints). A stroke smears and smudges only the paint of its own layer.
+  int layer = 0;
   std::optional<float> width;  ///< base width in px; default: the medium's typical width
   float brush_size = 1.0f;   ///< multiplies the base width
   Polyline points;
@@ -57,7 +60,17 @@ struct ScriptStroke {
   double length = 0;            ///< of the path, px (filled by parseScript)
 };
 
+/// One layer of a script's canvas.layers, bottom first. Layer 0 is the background (the
+/// paper or photo, painted on as a canvas without layers is); the others are transparent
+/// paint layers. How they flatten: runtime/README.md, "Layers".
+struct ScriptLayer {
+  std::string name;
+  float opacity = 1.0f;  ///< 0..1
+  bool visible = true;
+};
+
 struct Script {
+  static constexpr int kMaxLayers = 64;
   static constexpr int kMaxStrokes = 100000;
   static constexpr int kMaxPointsPerStroke = 100000;
   /// Work bounds, checked while the script is read (before anything is allocated for it):
@@ -72,6 +85,10 @@ struct Script {
   Rgb8 paper{244, 239, 228};
   std::filesystem::path background_photo;  ///< empty: plain paper
   std::vector<ScriptStroke> strokes;
+  /// At least one: [0] the background. A script without "layers" has just that one.
+  std::vector<ScriptLayer> layers{ScriptLayer{"Background"}};
+  /// Did the script name its layers (canvas.layers)? rb-paint then renders through them.
+  bool layered = false;
 };
 
 /// Validates everything that does not need the library (media are checked when painting).

@@ -21,6 +21,7 @@
 class QAction;
 class QCheckBox;
 class QCloseEvent;
+class QDialog;
 class QDockWidget;
 class QDoubleSpinBox;
 class QListWidget;
@@ -117,6 +118,28 @@ class MainWindow : public QMainWindow {
   static QString lastLibrary();
 
   bool savePng(const QString& file);
+  /// File > Export: by the extension, OpenRaster (.ora: every layer, stack.xml, the merged
+  /// picture) or PNG with `bits` 8 or 16 a channel (the flattened picture).
+  bool exportPicture(const QString& file, int bits = 8);
+
+  // --- document: new canvas, layers --------------------------------------------------------
+  /// File > New canvas (Ctrl+N): a non-modal dialog "newCanvasDialog" (size "canvasWidth" /
+  /// "canvasHeight", paper colour "paperColour", a photo to paint over "photo", "paintLayer":
+  /// start with a paint layer). Its OK makes the canvas (asking first about unsaved work).
+  QDialog* showNewCanvasDialog();
+  /// The Layers panel: one row per layer, top first, checked when visible; the current
+  /// layer is the current row.
+  QListWidget* layersList() const { return layers_list_; }
+  /// What the panel's buttons do (all undoable): a paint layer above the current one,
+  /// delete the current paint layer (and its strokes), move it up or down, its opacity.
+  void addLayer();
+  bool deleteLayer();
+  bool moveLayer(int delta);
+  void setLayerOpacity(int percent);
+  /// The colour model new strokes are saved with: "" (L, the user's colour), "full" or
+  /// "paper" (issue 14; the stroke's "colour_model"). Remembered.
+  void setColourModel(const QString& model);
+  QString colourModel() const;
   bool saveSession(const QString& file);
   bool openSession(const QString& file);
   /// Command line: open this session script once the library being loaded is in.
@@ -154,6 +177,10 @@ class MainWindow : public QMainWindow {
   void closeEvent(QCloseEvent* e) override;
   void buildUi();
   void buildStrokePanel();
+  void buildLayersPanel();
+  void updateLayersPanel();
+  void layersEdited(const QString& what);
+  void exportDialog();
   void showStrokePanel();
   void noteChange();
   void rememberColour(const QColor& c);
@@ -203,6 +230,15 @@ class MainWindow : public QMainWindow {
   QList<QColor> recent_colours_;
   bool width_chosen_ = false;  // the user set a width: choosing a medium keeps it
   bool applying_medium_width_ = false;
+
+  QDockWidget* layers_dock_ = nullptr;
+  QListWidget* layers_list_ = nullptr;
+  QSpinBox* layer_opacity_ = nullptr;
+  QToolButton* delete_layer_ = nullptr;
+  QToolButton* layer_up_ = nullptr;
+  QToolButton* layer_down_ = nullptr;
+  bool updating_layers_ = false;
+  QComboBox* colour_model_box_ = nullptr;
 
   QDockWidget* stroke_dock_ = nullptr;
   QLabel* stroke_label_ = nullptr;

@@ -3,6 +3,7 @@
 // canvas snapshots. No Qt here: the widgets call it, the tests call it directly too.
 #pragma once
 
+#include <algorithm>
 #include <cstddef>
 #include <deque>
 #include <filesystem>
@@ -40,6 +41,18 @@ struct StrokeInput {
   /// Empty (mouse) or one per point: the pen's tilt, degrees (x right, y towards the user),
   /// as Qt reports it. Saved as the stroke's "tilt" array, which rb-paint ignores.
   std::vector<cv::Point2f> tilt;
+  /// The layer it paints on (0: the background). PaintSession::paint sets it to the
+  /// session's current layer.
+  int layer = 0;
+  /// "" (rb-paint's default, L), "L", "full" or "paper": saved as the stroke's "colour_model".
+  std::string colour_model;
+};
+
+/// One layer of the session as the layers panel shows it (layer 0 is the background).
+struct LayerInfo {
+  std::string name;
+  float opacity = 1.0f;
+  bool visible = true;
 };
 
 /// What the app knows of one painted entry of the session besides its script JSON: where it
@@ -116,7 +129,37 @@ class PaintSession {
   /// Returns false (and records nothing) when no paint is wet.
   bool dry();
 
+  /// The background layer's canvas (paper or photo; where every stroke paints in a session
+  /// without paint layers).
   const runtime::TiledCanvas& canvas() const { return *current_.canvas; }
+
+  // --- layers (runtime/README.md, "Layers") -------------------------------------------------
+  // Layer 0 is the background; paint layers 1.. lie above it, bottom first. A stroke paints,
+  // smears and smudges on its own layer only. Every change is undoable.
+  std::size_t layerCount() const { return 1 + current_.paint.size(); }
+  LayerInfo layer(std::size_t i) const;
+  const runtime::TiledCanvas& layerCanvas(std::size_t i) const;
+  /// Where paint() paints (not saved, not undone; kept inside 0..layerCount()-1).
+  int currentLayer() const { return std::min<int>(current_layer_, static_cast<int>(layerCount()) - 1); }
+  void setCurrentLayer(int i);
+  /// A new empty paint layer at `position` (1..layerCount(); default: above the current one),
+  /// made current. Returns its index.
+  int addLayer(const std::string& name = {}, int position = -1);
+  /// Deletes paint layer i (>= 1) and the strokes on it. False for the background.
+  bool removeLayer(int i);
+  /// Moves paint layer `from` to position `to` (both >= 1); the strokes keep their layer.
+  bool moveLayer(int from, int to);
+  bool setLayerOpacity(int i, float opacity);
+  bool setLayerVisible(int i, bool visible);
+  bool renameLayer(int i, const std::string& name);
+  /// The picture as the layers flatten (runtime::flattenLayers) over `rect` (canvas px):
+  /// 8-bit BGR, the background visible and opaque; BGRA otherwise (with_alpha) or, without,
+  /// composited over white.
+  cv::Mat flattened(const cv::Rect& rect, int depth = CV_8U, bool with_alpha = false) const;
+  cv::Mat flattened() const { return flattened(cv::Rect({0, 0}, size())); }
+  /// OpenRaster: every layer (the background opaque, paint layers straight alpha) with
+  /// its name, opacity and visibility, and the flattened picture. Atomic; throws naming it.
+  void saveOra(const std::filesystem::path& file) const;
   cv::Size size() const { return current_.canvas->size(); }
   const Background& background() const { return background_; }
   /// Entries of the script: strokes and "dry" entries.
@@ -138,7 +181,9 @@ class PaintSession {
   /// Both write a temporary sibling and rename it over `file`: a failed write leaves an old
   /// file intact. Throw std::runtime_error naming the file and the cause.
   void saveScript(const std::filesystem::path& file) const;
-  void savePng(const std::filesystem::path& file) const;
+  /// The flattened picture, 8 or 16 bits a channel (RGBA when the background is hidden or
+  /// not opaque).
+  void savePng(const std::filesystem::path& file, int bits = 8) const;
 
   /// A session from an rb-paint script, every stroke painted (as rb-paint would) with
   /// `library`. Throws ScriptError / std::runtime_error naming the file or stroke.
@@ -147,8 +192,14 @@ class PaintSession {
                                                   std::filesystem::path library_file = {});
 
  private:
+  struct PaintLayer {
+    LayerInfo info;
+    std::shared_ptr<runtime::TiledCanvas> canvas;  // shared with undo snapshots; cloned before painting
+  };
   struct State {
     std::unique_ptr<runtime::TiledCanvas> canvas;
+    std::vector<PaintLayer> paint;  // layers 1.., bottom first
+    LayerInfo background{"Background"};
     std::vector<nlohmann::json> strokes;
     std::vector<std::shared_ptr<const StrokeInfo>> info;  // one per stroke
     std::uint64_t rev = 0;
@@ -168,6 +219,11 @@ class PaintSession {
   std::unique_ptr<runtime::TiledCanvas> freshCanvas() const;
   nlohmann::json canvasJson() const;
   void pushUndo(State s);
+  /// Applies `edit` to a copy of the current state; when it returns true the copy becomes
+  /// current and the old state goes on the undo stack.
+  bool editLayers(const std::function<bool(State&)>& edit);
+  std::vector<runtime::LayerImage> layerImages(const State& st) const;
+  int current_layer_ = 0;
 
   Background background_;
   cv::Mat photo_bgr_;  // resized to the canvas, as rb-paint does
