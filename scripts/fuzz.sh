@@ -11,11 +11,13 @@ shift 2 || true
 ROOT="$(cd "$(dirname "$0")/.." && pwd)"
 TARGETS=("$@")
 [ ${#TARGETS[@]} -gt 0 ] || TARGETS=(script_json svg_path derived_json cache_entry library_file record_json image_header)
-command -v clang++ >/dev/null || { echo "fuzz: clang++ is missing (scripts/install-deps.sh installs clang)" >&2; exit 2; }
+# Clang 16 (Debian 12's clang-16): clang 14 cannot capture structured bindings (C++20), which the code does.
+CXX_FUZZ="${CXX_FUZZ:-clang++-16}" CC_FUZZ="${CC_FUZZ:-clang-16}"
+command -v "$CXX_FUZZ" >/dev/null || { echo "fuzz: $CXX_FUZZ is missing (scripts/install-deps.sh installs clang-16)" >&2; exit 2; }
 SAN="-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
 if [ ! -f "$BUILD/build.ninja" ]; then
   cmake -S "$ROOT" -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-    -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
+    -DCMAKE_C_COMPILER="$CC_FUZZ" -DCMAKE_CXX_COMPILER="$CXX_FUZZ" \
     -DCMAKE_C_FLAGS="$SAN" -DCMAKE_CXX_FLAGS="$SAN" \
     -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" -DREALBRUSH_FUZZ=ON
 fi

@@ -214,8 +214,11 @@ void verifyJpeg(const std::vector<std::uint8_t>& b, const std::string& what) {
   d.scale_denom = 8;
   d.dct_method = JDCT_IFAST;
   jpeg_start_decompress(&d);
-  std::vector<JSAMPLE> row(static_cast<std::size_t>(d.output_width) * static_cast<std::size_t>(d.output_components));
-  JSAMPROW rows[1] = {row.data()};
+  // The row lives in libjpeg's own pool, freed by jpeg_destroy_decompress: an error longjmps
+  // out of jpeg_read_scanlines past this frame, so nothing here may own memory (a std::vector
+  // leaked its buffer on every corrupt JPEG: fuzz corpus image_header/leak-row-buffer.jpg).
+  JSAMPARRAY rows = (*d.mem->alloc_sarray)(reinterpret_cast<j_common_ptr>(&d), JPOOL_IMAGE,
+                                           d.output_width * static_cast<JDIMENSION>(d.output_components), 1);
   while (d.output_scanline < d.output_height) jpeg_read_scanlines(&d, rows, 1);
   jpeg_finish_decompress(&d);
   jpeg_destroy_decompress(&d);
