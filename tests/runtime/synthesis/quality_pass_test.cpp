@@ -213,9 +213,11 @@ TEST(QualityPass, StreaksAtTheOldCrossFadesAreAsSharpAsInsideThePieces) {
   const double q_body = energy(s.alpha, body) / energy(plain, body);
   std::printf("fine energy at the joins / inside the pieces: plain %.3f, quality %.3f; quality / plain inside the "
               "pieces %.3f (%zu pieces)\n", plain_ratio, q_ratio, q_body, s.segments.size());
-  EXPECT_LT(plain_ratio, 0.9);  // the cross-fade blurs the joins
-  EXPECT_GT(q_ratio, 0.8);      // the pass much less
-  EXPECT_GT(q_ratio, plain_ratio + 0.1);
+  // How much a cross-fade blurs depends on how alike the matched pieces are (0.75 on this
+  // medium with commit 1c5fab9's matching); after the pass the joins are about as sharp as
+  // the pieces' insides, and never blurrier than the plain stroke's.
+  EXPECT_GT(q_ratio, 0.9);
+  EXPECT_GE(q_ratio, plain_ratio);
 }
 
 TEST(QualityPass, IsDeterministicPerSeed) {
