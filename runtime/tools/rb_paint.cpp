@@ -153,7 +153,14 @@ int main(int argc, char** argv) {
       }
       const cv::Mat merged = flattenLayers(stack, resized, script.paper, all, CV_8U, !opaque);
       outputs.stage(out_file, [&](const fs::path& p) {
-        writeOpenRaster(p, ora_layers, merged);
+        try {
+          writeOpenRaster(p, ora_layers, merged);
+        } catch (const ExportError& e) {
+          // Named as the target, not the temporary it was writing.
+          std::string m = e.what();
+          if (const auto at = m.find(p.string()); at != std::string::npos) m.replace(at, p.string().size(), out_file);
+          throw std::runtime_error(m);
+        }
         return true;
       });
     } else if (!script.layered && depth == 8) {

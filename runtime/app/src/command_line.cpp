@@ -41,7 +41,8 @@ CommandLine parseCommandLine(const QCoreApplication& app) {
       "stroke is synthesized from the library's exemplars when the pen lifts. Paint strokes smear\n"
       "into wet paint they cross (media with smear exemplars); the Smudge tool is a finger.\n"
       "File > Save session writes an rb-paint stroke script: `rb-paint SCRIPT --library LIBRARY\n"
-      "-o OUT.png` re-renders the same picture. File > Export PNG saves the picture.\n"
+      "-o OUT.png` re-renders the same picture (its layers too). File > Export saves the picture as\n"
+      "PNG (8 or 16 bit) or OpenRaster (.ora, every layer); File > New canvas sets size, paper, photo.\n"
       "The painting is autosaved; after a crash the next start offers to recover it."));
   parser.addHelpOption();
   parser.addVersionOption();
