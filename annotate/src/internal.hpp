@@ -30,6 +30,28 @@ Levels lightnessLevels(const cv::Mat& L, const ExtractParams& p);
 cv::Mat selectStroke(const cv::Mat& raw, const runtime::Polyline& spine, const ExtractParams& p,
                      const char* what);
 
+/// The selected stroke `sel` with the faint paint (faintPaint) that runs on from it beyond the
+/// raw paint's outline: each faint piece that touches the stroke and no other mark (a grid
+/// line, a neighbour) joins it, and is added to `raw` too (for bristleHull). Empty `faint`:
+/// `sel` as it is.
+/// `others`: the other marks' paint where `raw` does not hold it (a mask override made by
+/// split holds this stroke alone); empty: raw's pieces outside `sel`.
+/// `dir`: the bristle direction (bristleHull's); a piece reaching across it past the stroke's
+/// band (a 0.15 margin) is not a trail. Zero: no band.
+cv::Mat withTrails(cv::Mat& raw, const cv::Mat& sel, const cv::Mat& faint, const cv::Mat& others = {},
+                   cv::Point2f dir = {0, 0});
+
+/// A shape stroke's masks from the raw paint: `body`, the selected stroke with its dry lanes
+/// spanned (bristleHull; spines are suggested from it: a spine ends where the solid paint
+/// does), and `mask`, the body with the faint trails that run on from it (withTrails, then
+/// bristleHull again; only for a dry stroke, whose lanes bristleHull spanned): what u,v must
+/// cover. Throws as selectStroke.
+struct StrokeMasks {
+  cv::Mat body, mask;
+};
+StrokeMasks strokeAndBody(const cv::Mat& raw, const runtime::Polyline& spine, const ExtractParams& p, const cv::Mat& faint,
+                          const cv::Mat& others = {});
+
 /// Throws ExtractError when the mask (in `area` of a photo of size `photo`) touches the
 /// photo's edge.
 void checkNotCut(const cv::Mat& mask, const cv::Rect& area, cv::Size photo, const char* what);
@@ -49,8 +71,17 @@ cv::Mat filledHoles(const cv::Mat& mask);
 /// lanes and nothing to join is returned as it is. `direction`: the bristle direction found.
 cv::Mat bristleHull(const cv::Mat& raw, const cv::Mat& sel, const ExtractParams& p, cv::Point2f* direction = nullptr);
 
+/// With `body` (a shape stroke's mask without its faint trails, StrokeMasks): the ribs are cast
+/// in the body, and carried on over the mask's ends where it runs on past them (extendCaps).
 StrokeGeometry vectorizeStroke(const cv::Mat& mask, const runtime::Polyline& spine, const ExtractParams& p,
-                               const char* what);
+                               const char* what, const cv::Mat& body = {});
+
+/// Where the mask runs on beyond an end rib by more than `reach` of that rib's half width (a
+/// dry end's trails, a ragged blunt end: vectorize stops its spine short of the tip), samples
+/// are added past that end: the end rib translated along the end tangent, a sample spacing
+/// apart, until the mask's pixels there (99%) lie within, so u,v reaches them; none that would
+/// cross a rib. u is recomputed by arc length. Returns the samples added.
+int extendCaps(runtime::Vectorization& v, const cv::Mat& mask, double reach);
 
 /// The quality figures as the kQualityRecord json holds them (quality.cpp).
 nlohmann::json qualityJson(const StrokeQuality& q);

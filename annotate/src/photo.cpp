@@ -1,6 +1,7 @@
 // Paper white, flat field, lightness, masks (§4.1 "isolate and white-balance the stroke").
 #include <algorithm>
 #include <cmath>
+#include <deque>
 
 #include <nlohmann/json.hpp>
 #include <opencv2/imgproc.hpp>
@@ -126,13 +127,228 @@ cv::Mat selectStroke(const cv::Mat& raw, const runtime::Polyline& spine, const E
   return sel;
 }
 
+cv::Mat withTrails(cv::Mat& raw, const cv::Mat& sel, const cv::Mat& faint, const cv::Mat& others, cv::Point2f dir) {
+  if (faint.empty() || cv::countNonZero(sel) == 0) return sel;
+  if (faint.size() != raw.size()) throw ExtractError("faint paint mask is not the photo area's size");
+  // Other marks: pieces of the raw paint apart from the stroke (not touching it: a lane's
+  // thin core that the selection opened away is the stroke's), bigger than a speck.
+  cv::Mat ol, os, oc;
+  const int on = cv::connectedComponentsWithStats(others.empty() ? cv::Mat(raw & ~sel) : cv::Mat((others != 0) & ~sel), ol,
+                                                  os, oc, 8, CV_32S);
+  cv::Mat touch;
+  cv::dilate(sel, touch, cv::getStructuringElement(cv::MORPH_ELLIPSE, {7, 7}));
+  std::vector<char> apart(static_cast<size_t>(on), 1);
+  for (int y = 0; y < ol.rows; ++y) {
+    const int* l = ol.ptr<int>(y);
+    const uchar* t = touch.ptr<uchar>(y);
+    for (int x = 0; x < ol.cols; ++x)
+      if (l[x] > 0 && t[x]) apart[static_cast<size_t>(l[x])] = 0;
+  }
+  cv::Mat other = cv::Mat::zeros(raw.size(), CV_8UC1);
+  for (int y = 0; y < ol.rows; ++y) {
+    const int* l = ol.ptr<int>(y);
+    uchar* o = other.ptr<uchar>(y);
+    for (int x = 0; x < ol.cols; ++x)
+      if (l[x] > 0 && apart[static_cast<size_t>(l[x])] && os.at<int>(l[x], cv::CC_STAT_AREA) >= 30) o[x] = 255;
+  }
+  // Pieces of faint or raw paint beyond the stroke's own outline (its 2 px rim: a clean edge's
+  // soft rim stays where the threshold put it).
+  cv::Mat rim;
+  cv::dilate(sel, rim, cv::getStructuringElement(cv::MORPH_ELLIPSE, {5, 5}));
+  const cv::Mat pieces_m = ((faint != 0) | raw) & ~rim & ~sel;
+  cv::Mat labels;
+  const int n = cv::connectedComponents(pieces_m, labels, 8, CV_32S);
+  if (n <= 1) return sel;
+  const cv::Mat ring = cv::getStructuringElement(cv::MORPH_ELLIPSE, {9, 9});
+  cv::Mat near_sel, near_other;
+  cv::dilate(sel, near_sel, ring);
+  cv::dilate(other, near_other, ring);
+  // A faint piece at the stroke joins it (a dry end's trail); one that also reaches another
+  // mark (a grid line, a neighbour's tip) would bridge the two and stays out.
+  std::vector<char> at_sel(static_cast<size_t>(n), 0), at_other(static_cast<size_t>(n), 0);
+  // Trails run along the bristles inside the stroke's band across them (as bristleHull's far
+  // pieces): a piece reaching past it (a grid line, a neighbour) is not the stroke's.
+  const double dn = cv::norm(dir);
+  if (dn > 1e-6) {
+    dir *= static_cast<float>(1.0 / dn);
+    double wlo = 1e18, whi = -1e18;
+    std::vector<cv::Point> px;
+    cv::findNonZero(sel, px);
+    for (const auto& q : px) {
+      const double w = -q.x * dir.y + q.y * dir.x;
+      wlo = std::min(wlo, w);
+      whi = std::max(whi, w);
+    }
+    const double margin = 0.15 * (whi - wlo);
+    for (int y = 0; y < labels.rows; ++y) {
+      const int* l = labels.ptr<int>(y);
+      for (int x = 0; x < labels.cols; ++x) {
+        if (l[x] <= 0) continue;
+        const double w = -x * dir.y + y * dir.x;
+        if (w < wlo - margin || w > whi + margin) at_other[static_cast<size_t>(l[x])] = 1;
+      }
+    }
+  }
+  for (int y = 0; y < labels.rows; ++y) {
+    const int* l = labels.ptr<int>(y);
+    const uchar* a = near_sel.ptr<uchar>(y);
+    const uchar* b = near_other.ptr<uchar>(y);
+    for (int x = 0; x < labels.cols; ++x) {
+      if (l[x] <= 0) continue;
+      if (a[x]) at_sel[static_cast<size_t>(l[x])] = 1;
+      if (b[x]) at_other[static_cast<size_t>(l[x])] = 1;
+    }
+  }
+  cv::Mat out = sel.clone();
+  for (int y = 0; y < labels.rows; ++y) {
+    const int* l = labels.ptr<int>(y);
+    uchar* o = out.ptr<uchar>(y);
+    uchar* r = raw.ptr<uchar>(y);
+    for (int x = 0; x < labels.cols; ++x)
+      if (l[x] > 0 && at_sel[static_cast<size_t>(l[x])] && !at_other[static_cast<size_t>(l[x])]) o[x] = r[x] = 255;
+  }
+  // The rim between the stroke and its trails: the faint paint there joins too.
+  cv::Mat bridge;
+  cv::dilate(out & ~sel, bridge, ring);
+  bridge &= ((faint != 0) | raw) & rim;
+  cv::Mat nb;
+  cv::dilate(sel, nb, ring);
+  bridge &= nb;
+  out |= bridge;
+  raw |= bridge;
+  return out;
+}
+
+StrokeMasks strokeAndBody(const cv::Mat& raw_in, const runtime::Polyline& spine, const ExtractParams& p, const cv::Mat& faint,
+                          const cv::Mat& others) {
+  cv::Mat raw = toMask8(raw_in);
+  const cv::Mat sel = selectStroke(raw, spine, p, "stroke");
+  StrokeMasks m;
+  cv::Point2f dir(0, 0);
+  m.body = bristleHull(raw, sel, p, &dir);
+  m.mask = m.body;
+  // Only a dry stroke (one whose lanes bristleHull spanned) gets its faint trails: around a
+  // dense one, or a charcoal stroke's grain, faint paint is its soft rim and specks.
+  const bool dry = cv::countNonZero(m.body != sel) > 0;
+  if (!faint.empty() && dry) {
+    cv::Mat with = raw.clone();
+    const cv::Mat sel_t = withTrails(with, sel, faint, others, dir);
+    // A new buffer: assigned to m.mask, which shares m.body's, the expression would overwrite it.
+    if (cv::countNonZero(sel_t != sel) > 0) m.mask = cv::Mat(bristleHull(with, sel_t, p) | m.body);
+  }
+  return m;
+}
+
 void checkNotCut(const cv::Mat& mask, const cv::Rect& area, cv::Size photo, const char* what) {
   const cv::Rect bb = cv::boundingRect(mask) + area.tl();
   if (bb.x <= 0 || bb.y <= 0 || bb.x + bb.width >= photo.width || bb.y + bb.height >= photo.height)
     throw ExtractError(std::string(what) + ": stroke is cut by the photo's edge");
 }
 
-StrokeGeometry vectorizeStroke(const cv::Mat& mask, const runtime::Polyline& spine, const ExtractParams& p, const char* what) {
+namespace {
+bool segmentsCross(cv::Point2f a, cv::Point2f b, cv::Point2f c, cv::Point2f d) {
+  auto side = [](cv::Point2f p, cv::Point2f q, cv::Point2f r) {
+    return double(q.x - p.x) * (r.y - p.y) - double(q.y - p.y) * (r.x - p.x);
+  };
+  const double d1 = side(c, d, a), d2 = side(c, d, b), d3 = side(a, b, c), d4 = side(a, b, d);
+  return d1 * d2 < -1e-9 && d3 * d4 < -1e-9;
+}
+}  // namespace
+
+int extendCaps(runtime::Vectorization& v, const cv::Mat& mask, double reach) {
+  const size_t n = v.samples.size();
+  if (n < 4 || mask.empty() || cv::countNonZero(mask) == 0) return 0;
+  cv::Mat covered = runtime::rasterizeStroke(v, mask.size());
+  cv::dilate(covered, covered, cv::getStructuringElement(cv::MORPH_ELLIPSE, {5, 5}));
+  std::vector<cv::Point> loose;
+  cv::findNonZero(mask & ~covered, loose);
+  if (loose.empty()) return 0;
+  std::vector<double> gaps;
+  for (size_t i = 1; i < n; ++i) gaps.push_back(cv::norm(v.samples[i].x - v.samples[i - 1].x));
+  std::nth_element(gaps.begin(), gaps.begin() + static_cast<long>(gaps.size() / 2), gaps.end());
+  const double spacing = std::max(1.0, gaps[gaps.size() / 2]);
+  const cv::Rect2f bounds(-15.0f, -15.0f, mask.cols + 30.0f, mask.rows + 30.0f);
+  int added = 0;
+  std::deque<runtime::Sample> samples(v.samples.begin(), v.samples.end());
+  for (const bool front : {true, false}) {
+    const runtime::Sample s = front ? samples.front() : samples.back();
+    const runtime::Sample s2 = front ? samples[2] : samples[samples.size() - 3];
+    cv::Point2f d = s.x - s2.x;
+    if (cv::norm(d) < 1e-6) continue;
+    d *= static_cast<float>(1.0 / cv::norm(d));
+    cv::Point2f rib = s.r - s.l;
+    const double rl = cv::norm(rib);
+    if (rl < 1) continue;
+    rib *= static_cast<float>(1.0 / rl);
+    cv::Point2f out(-rib.y, rib.x);
+    if (out.dot(d) < 0) out = -out;
+    const float cosine = out.dot(d);
+    if (cosine < 0.5f) continue;  // an end rib running along the spine: no cap to speak of
+    // The mask's pixels beyond the end rib, across the end (the band of the rib and a quarter
+    // of it each side), nearer this end than the other: how deep past the rib they run.
+    const runtime::Sample o = front ? samples.back() : samples.front();
+    std::vector<float> depth;
+    for (const auto& q : loose) {
+      const cv::Point2f pq(static_cast<float>(q.x), static_cast<float>(q.y));
+      const float beyond = (pq - s.x).dot(out);
+      if (beyond <= 0) continue;
+      const float across = (pq - s.l).dot(rib);
+      if (across < -0.25f * rl || across > 1.25f * rl) continue;
+      if (cv::norm(pq - o.x) < cv::norm(pq - s.x)) continue;
+      depth.push_back(beyond);
+    }
+    if (depth.size() < 10) continue;
+    std::sort(depth.begin(), depth.end());
+    const float deep = depth[static_cast<size_t>(0.99 * (depth.size() - 1))];
+    const double half = std::max(cv::norm(s.l - s.x), cv::norm(s.r - s.x));
+    if (deep < reach * half) continue;
+    // Ribs translated along the end tangent until they lie past those pixels (no rib shrinks:
+    // no pole of v), inside the crop's bounds.
+    float t = deep / cosine;
+    for (const cv::Point2f q : {s.x, s.l, s.r}) {
+      while (t > 0 && !bounds.contains(q + t * d)) t -= 1.0f;
+    }
+    if (t < 1) continue;
+    const int k = std::max(1, static_cast<int>(std::ceil(t / spacing)));
+    // Ribs of the stroke near this end the new ones must not cross.
+    std::vector<std::pair<cv::Point2f, cv::Point2f>> near;
+    for (size_t i = 0; i < std::min<size_t>(samples.size(), 12); ++i) {
+      const runtime::Sample& q = front ? samples[i] : samples[samples.size() - 1 - i];
+      near.emplace_back(q.x, q.l);
+      near.emplace_back(q.x, q.r);
+    }
+    std::vector<runtime::Sample> cap;
+    for (int j = 1; j <= k; ++j) {
+      const cv::Point2f off = (t * j / k) * d;
+      const runtime::Sample c{s.x + off, s.l + off, s.r + off};
+      bool crosses = false;
+      for (const auto& [a, b] : near)
+        if (segmentsCross(c.x, c.l, a, b) || segmentsCross(c.x, c.r, a, b)) crosses = true;
+      if (crosses) break;
+      cap.push_back(c);
+    }
+    for (const auto& c : cap) {
+      if (front) samples.push_front(c);
+      else samples.push_back(c);
+    }
+    added += static_cast<int>(cap.size());
+  }
+  if (added == 0) return 0;
+  v.samples.assign(samples.begin(), samples.end());
+  v.u.assign(v.samples.size(), 0.0f);
+  double total = 0;
+  for (size_t i = 1; i < v.samples.size(); ++i) total += cv::norm(v.samples[i].x - v.samples[i - 1].x);
+  double acc = 0;
+  for (size_t i = 1; i < v.samples.size(); ++i) {
+    acc += cv::norm(v.samples[i].x - v.samples[i - 1].x);
+    v.u[i] = total > 0 ? static_cast<float>(std::min(1.0, acc / total)) : 0.0f;
+  }
+  v.u.back() = 1.0f;
+  return added;
+}
+
+StrokeGeometry vectorizeStroke(const cv::Mat& mask, const runtime::Polyline& spine, const ExtractParams& p, const char* what,
+                               const cv::Mat& body) {
   StrokeGeometry g;
   g.mask = mask;
   // The outline envelops dry-brush lanes and pores: ribs cast in the raw mask would stop at
@@ -141,7 +357,17 @@ StrokeGeometry vectorizeStroke(const cv::Mat& mask, const runtime::Polyline& spi
   cv::morphologyEx(mask, closed, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_ELLIPSE, {7, 7}));
   closed |= mask;
   try {
-    g.vectorization = runtime::vectorize(spine, closed, p.vectorize);
+    if (body.empty()) {
+      g.vectorization = runtime::vectorize(spine, closed, p.vectorize);
+    } else {
+      // Ribs cast in the body (the faint trails beside it would pull them askew), then carried
+      // on over the trails past its ends.
+      cv::Mat closed_body;
+      cv::morphologyEx(body, closed_body, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_ELLIPSE, {7, 7}));
+      closed_body |= body;
+      g.vectorization = runtime::vectorize(spine, closed_body, p.vectorize);
+      if (p.cap_reach > 0) extendCaps(g.vectorization, closed, p.cap_reach);
+    }
   } catch (const runtime::GeometryError& e) {
     throw ExtractError(std::string(what) + ": " + e.what());
   }
@@ -202,8 +428,43 @@ double autoMaskThreshold(const cv::Mat& lightness, const ExtractParams& p) {
   return detail::lightnessLevels(lightness, p).threshold;
 }
 
-cv::Mat strokeMask(const cv::Mat& raw, const runtime::Polyline& spine, const ExtractParams& p) {
-  return detail::bristleHull(raw, detail::selectStroke(raw, spine, p, "stroke"), p);
+cv::Mat paintMask(const cv::Mat& L, double threshold, const ExtractParams&) {
+  if (L.empty() || L.type() != CV_32FC1) throw ExtractError("paintMask: want a CV_32FC1 lightness image");
+  cv::Mat Ls;
+  cv::GaussianBlur(L, Ls, cv::Size(0, 0), 0.8);  // sensor noise would fray the outline
+  return Ls < threshold;
+}
+
+cv::Mat faintPaint(const cv::Mat& L, double threshold, const ExtractParams& p) {
+  if (L.empty() || L.type() != CV_32FC1) throw ExtractError("faintPaint: want a CV_32FC1 lightness image");
+  if (p.trail_contrast_fraction <= 0) return {};
+  cv::Mat Ls;
+  cv::GaussianBlur(L, Ls, cv::Size(0, 0), 0.8);
+  // A fraction of the contrast below paper, and clear of the paper's own noise (robust
+  // sigma of the lightness on the paper side of the Otsu split).
+  const detail::Levels lv = detail::lightnessLevels(L, p);
+  std::vector<float> paper;
+  paper.reserve(Ls.total() / 4 + 1);
+  for (int y = 0; y < Ls.rows; y += 2) {
+    const float* r = Ls.ptr<float>(y);
+    for (int x = 0; x < Ls.cols; x += 2)
+      if (r[x] >= lv.threshold) paper.push_back(r[x]);
+  }
+  if (paper.size() < 100) return {};
+  auto median = [](std::vector<float>& v) {
+    std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+    return v[v.size() / 2];
+  };
+  const float mid = median(paper);
+  for (auto& v : paper) v = std::abs(v - mid);
+  const double sigma = 1.4826 * median(paper);
+  const double faint = std::min<double>(mid - 4 * sigma, lv.paper - p.trail_contrast_fraction * (lv.paper - lv.stroke));
+  if (faint <= threshold) return {};
+  return Ls < faint;
+}
+
+cv::Mat strokeMask(const cv::Mat& raw, const runtime::Polyline& spine, const ExtractParams& p, const cv::Mat& faint) {
+  return detail::strokeAndBody(raw, spine, p, faint).mask;
 }
 
 cv::Mat flatField(const cv::Mat& photo, const cv::Rect& area_in, const ExtractParams& p) {

@@ -153,6 +153,17 @@ cv::Mat bristleHull(const cv::Mat& raw_in, const cv::Mat& sel, const ExtractPara
 
 }  // namespace detail
 
+namespace {
+bool splitMade(const db::Annotation& a) {
+  try {
+    const nlohmann::json j = nlohmann::json::parse(a.extra_json);
+    return j.is_object() && j.contains("split");
+  } catch (const nlohmann::json::exception&) {
+    return false;
+  }
+}
+}  // namespace
+
 ShapeResult extractShape(const cv::Mat& photo_in, const db::Annotation& a, const ExtractParams& p) {
   const cv::Mat photo = detail::toBgr8(photo_in);
   const cv::Rect region = detail::regionIn(photo, a.region);
@@ -165,7 +176,7 @@ ShapeResult extractShape(const cv::Mat& photo_in, const db::Annotation& a, const
   const cv::Mat colour = flatField(photo, region, p);
   const cv::Mat L = lightnessOf(colour);
   ShapeResult r;
-  cv::Mat raw;
+  cv::Mat raw, faint, others;
   if (!a.mask.empty()) {
     // The override is the annotation's region's size (as the pair overrides), even where
     // that region runs past the photo's edge and `region` is clipped.
@@ -173,17 +184,31 @@ ShapeResult extractShape(const cv::Mat& photo_in, const db::Annotation& a, const
       throw ExtractError("mask override is not an 8-bit mask the size of the region");
     raw = a.mask(cv::Rect(region.tl() - a.region.tl(), region.size())) != 0;
     r.threshold = -1;
+    // A mask made by rb-capture split is that stroke's ink at split's threshold: the faint
+    // trails running on from it beyond join it as they do on an unmasked region, but never
+    // another mark's paint (what the threshold finds outside this mask). A mask painted by
+    // hand is taken as it is.
+    if (splitMade(a)) {
+      const detail::Levels lv = detail::lightnessLevels(L, p);
+      faint = faintPaint(L, lv.threshold, p);
+      cv::Mat own;
+      cv::dilate(raw, own, cv::getStructuringElement(cv::MORPH_ELLIPSE, {7, 7}));
+      others = paintMask(L, lv.threshold, p) & ~own;
+    }
   } else {
     const detail::Levels lv = detail::lightnessLevels(L, p);
     r.threshold = a.mask_threshold ? *a.mask_threshold : lv.threshold;
-    cv::Mat Ls;
-    cv::GaussianBlur(L, Ls, cv::Size(0, 0), 0.8);  // sensor noise would fray the outline
-    raw = Ls < r.threshold;
+    raw = paintMask(L, r.threshold, p);
+    faint = faintPaint(L, r.threshold, p);
   }
-  cv::Mat mask = detail::bristleHull(raw, detail::selectStroke(raw, spine, p, "stroke"), p);
+  // The stroke's body (its spine is suggested from it) and the whole mask with the faint
+  // trails that run on from it.
+  const detail::StrokeMasks masks = detail::strokeAndBody(raw, spine, p, faint, others);
+  const cv::Mat& body = masks.body;
+  const cv::Mat& mask = masks.mask;
   detail::checkNotCut(mask, region, photo.size(), "stroke");
   if (suggest) {
-    spine = suggestSpine(mask);
+    spine = suggestSpine(body);
     if (spine.size() < 2) throw ExtractError("no spine marked and none could be suggested from the mask");
   }
 
@@ -195,7 +220,7 @@ ShapeResult extractShape(const cv::Mat& photo_in, const db::Annotation& a, const
   r.crop = crop_local + region.tl();
   r.lightness = L(crop_local).clone();
   r.stroke = detail::vectorizeStroke(mask(crop_local).clone(), detail::shifted(spine, -cv::Point2f(crop_local.tl())), p,
-                                     "stroke");
+                                     "stroke", body(crop_local).clone());
   return r;
 }
 

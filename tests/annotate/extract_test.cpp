@@ -549,3 +549,61 @@ TEST(SuggestSpine, AWideStrokeWithADryEndStartsAtItsDenseEndDownTheMiddle) {
   for (const auto& p : s.spine) EXPECT_NEAR(p.y, 110, 0.05 * 300) << "down the middle, not along an edge";
   EXPECT_GT(runtime::polylineLength(s.spine), 0.8 * 300);
 }
+
+namespace {
+/// A flat-brush band (x 60..260) whose dry end (paper between its lanes) runs on as faint bristle lanes (grey,
+/// lighter than the mask threshold) to x = 380, a dark grid line at x = 430 and one faint lane
+/// running from the band all the way to it. `lanes`: the faint lanes but that one.
+cv::Mat bandWithFaintTrails(cv::Mat* lanes) {
+  cv::Mat img(240, 470, CV_8UC3, kPaper);
+  const cv::Vec3b paper(225, 235, 240), faint(135, 141, 144);  // 0.6 of the paper
+  cv::rectangle(img, cv::Rect(60, 70, 200, 100), cv::Scalar(40, 30, 25), cv::FILLED);
+  // Its dry end: paper between the bristle lanes over the last 110 px.
+  for (int y = 76; y < 166; y += 12) cv::rectangle(img, cv::Rect(150 + (y % 5) * 6, y, 110, 6), kPaper, cv::FILLED);
+  cv::Mat m = cv::Mat::zeros(img.size(), CV_8UC1);
+  for (int y = 74; y < 166; y += 9) cv::rectangle(m, cv::Rect(260, y, 120 - (y % 4) * 6, 3), cv::Scalar(255), cv::FILLED);
+  img.setTo(cv::Scalar(faint[0], faint[1], faint[2]), m);
+  cv::rectangle(img, cv::Rect(428, 0, 3, img.rows), cv::Scalar(60, 60, 60), cv::FILLED);  // grid line
+  cv::rectangle(img, cv::Rect(260, 168, 168, 3), cv::Scalar(faint[0], faint[1], faint[2]), cv::FILLED);  // bridge
+  (void)paper;
+  if (lanes) *lanes = m;
+  return img;
+}
+}  // namespace
+
+TEST(ExtractShape, FaintDryTrailsJoinTheMaskAndUVCoversThemButNotAGridLine) {
+  cv::Mat lanes;
+  const cv::Mat photo = bandWithFaintTrails(&lanes);
+  db::Annotation a;
+  a.region = cv::Rect(0, 0, photo.cols, photo.rows);
+  const annotate::ShapeResult r = annotate::extractShape(photo, a);
+  cv::Mat mask = cv::Mat::zeros(photo.size(), CV_8UC1), u = cv::Mat(photo.size(), CV_32FC1, cv::Scalar(-1));
+  r.stroke.mask.copyTo(mask(r.crop));
+  std::vector<cv::Mat> uv;
+  cv::split(r.stroke.uv, uv);
+  uv[0].copyTo(u(r.crop));
+  int in_mask = 0, in_uv = 0;
+  const int n = cv::countNonZero(lanes);
+  for (int y = 0; y < photo.rows; ++y)
+    for (int x = 0; x < photo.cols; ++x) {
+      if (!lanes.at<uchar>(y, x)) continue;
+      in_mask += mask.at<uchar>(y, x) != 0;
+      const float q = u.at<float>(y, x);
+      in_uv += std::isfinite(q) && q > 0.001f && q < 0.999f;  // not clamped at the end rib
+    }
+  std::printf("faint lanes: %d px, in the mask %d, with u inside (0,1) %d; vectorization %zu samples\n", n, in_mask, in_uv,
+              r.stroke.vectorization.samples.size());
+  EXPECT_GE(in_mask, 0.85 * n) << "the dry end's faint lanes are in the mask";
+  EXPECT_GE(in_uv, 0.85 * n) << "u,v runs on over them (not clamped to the end rib)";
+  EXPECT_EQ(cv::countNonZero(mask(cv::Rect(400, 0, 70, photo.rows))), 0) << "neither the grid line nor the lane bridging to it";
+  EXPECT_EQ(r.stroke.quality.rib_crossings, 0);
+
+  // Without faint trails the same photo's mask stops at the dense band (the lanes are lighter
+  // than the mask threshold): what the trails add is what this test checks.
+  annotate::ExtractParams off;
+  off.trail_contrast_fraction = 0;
+  const annotate::ShapeResult r0 = annotate::extractShape(photo, a, off);
+  cv::Mat mask0 = cv::Mat::zeros(photo.size(), CV_8UC1);
+  r0.stroke.mask.copyTo(mask0(r0.crop));
+  EXPECT_LT(cv::countNonZero(mask0 & lanes), 0.3 * n);
+}

@@ -56,14 +56,15 @@ inline std::vector<RealStroke> loadRealStrokes(const std::filesystem::path& dir,
   return out;
 }
 
-/// The mask extraction takes from the whole photo without marks (auto threshold, largest stroke).
-inline cv::Mat realStrokeMask(const cv::Mat& photo, int join = 3) {
+/// The stroke's body extraction suggests the spine from, from the whole photo without marks
+/// (auto threshold, largest stroke); with `trails`, the whole mask with the faint trails that
+/// run on from it (what u,v must cover).
+inline cv::Mat realStrokeMask(const cv::Mat& photo, int join = 3, bool trails = false) {
   annotate::ExtractParams p;
   p.join_distance = join;
   const cv::Mat L = annotate::lightnessOf(annotate::flatField(photo, cv::Rect(0, 0, photo.cols, photo.rows)));
-  cv::Mat Ls;
-  cv::GaussianBlur(L, Ls, cv::Size(0, 0), 0.8);
-  return annotate::strokeMask(Ls < annotate::autoMaskThreshold(L, p), {}, p);
+  const double t = annotate::autoMaskThreshold(L, p);
+  return annotate::strokeMask(annotate::paintMask(L, t, p), {}, p, trails ? annotate::faintPaint(L, t, p) : cv::Mat());
 }
 
 inline double hausdorff(const runtime::Polyline& a, const runtime::Polyline& b) {
@@ -111,11 +112,22 @@ inline Parting worstParting(const runtime::Polyline& suggested, const runtime::P
   return out;
 }
 
+/// The photo's paint under the auto threshold alone (no faint trails, no selection).
+inline cv::Mat realStrokeRaw(const cv::Mat& photo) {
+  annotate::ExtractParams p;
+  p.trail_contrast_fraction = 0;
+  const cv::Mat L = annotate::lightnessOf(annotate::flatField(photo, cv::Rect(0, 0, photo.cols, photo.rows)));
+  cv::Mat Ls;
+  cv::GaussianBlur(L, Ls, cv::Size(0, 0), 0.8);
+  return Ls < annotate::autoMaskThreshold(L, p);
+}
+
 /// Photo with the mask's outline (blue), the marked spine (green, a dot at its start) and a
-/// suggested one (red, a dot at its start).
+/// suggested one (red, a dot at its start). With `raw`: its paint outside the mask orange.
 inline cv::Mat drawSpines(const cv::Mat& photo, const cv::Mat& mask, const runtime::Polyline& marked,
-                          const runtime::Polyline& suggested) {
+                          const runtime::Polyline& suggested, const cv::Mat& raw = {}) {
   cv::Mat img = photo.clone();
+  if (!raw.empty()) img.setTo(cv::Scalar(0, 140, 255), (raw != 0) & (mask == 0));
   std::vector<std::vector<cv::Point>> cs;
   cv::findContours(mask.clone(), cs, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
   cv::drawContours(img, cs, -1, cv::Scalar(255, 120, 0), 1);

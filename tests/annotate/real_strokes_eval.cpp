@@ -106,7 +106,7 @@ int main(int argc, char** argv) {
         std::printf("%-12s   quality: suggested %s\n%-12s            hand-marked %s\n%-12s            along an edge %s\n",
                     s.name.c_str(), qs.c_str(), "", qh.c_str(), "", qe.c_str());
       }
-      if (!out.empty()) cv::imwrite((out / (s.name + ".png")).string(), test::drawSpines(s.photo, mask, s.spine, sug.spine));
+      if (!out.empty()) cv::imwrite((out / (s.name + ".png")).string(), test::drawSpines(s.photo, test::realStrokeMask(s.photo, join, true), s.spine, sug.spine, test::realStrokeRaw(s.photo)));
     } catch (const std::exception& e) {
       std::printf("%-12s failed: %s\n", s.name.c_str(), e.what());
     }

@@ -36,11 +36,9 @@ int main(int argc, char** argv) {
     const cv::Mat photo = cv::imread((man.dir / se.photo_file).string(), cv::IMREAD_COLOR);
     const cv::Rect region = se.region & cv::Rect(0, 0, photo.cols, photo.rows);
     const cv::Mat L = annotate::lightnessOf(annotate::flatField(photo, region));
-    cv::Mat Ls;
-    cv::GaussianBlur(L, Ls, cv::Size(0, 0), 0.8);
     runtime::Polyline rough;
     for (const auto& q : se.rough_spine) rough.push_back(q - cv::Point2f(region.tl()));
-    const cv::Mat mask = annotate::strokeMask(Ls < annotate::autoMaskThreshold(L), rough);
+    const cv::Mat mask = annotate::strokeMask(annotate::paintMask(L, annotate::autoMaskThreshold(L)), rough, {}, annotate::faintPaint(L, annotate::autoMaskThreshold(L)));
     const annotate::SpineSuggestion s = annotate::suggestSpineFor(mask, rough.front());
     runtime::Polyline sug = s.spine;
     for (auto& q : sug) q += cv::Point2f(region.tl());

@@ -46,6 +46,15 @@ struct ExtractParams {
   /// two levels found by Otsu on flat-fielded lightness (0.02..0.9).
   double mask_contrast_fraction = 0.35;
   int join_distance = 3;             ///< px: mask components this close to the main one join it
+  /// Dry trails (issue 12): paint lighter than the mask threshold but darker than paper by
+  /// this fraction of the paper-to-stroke contrast (and by 4 sigma of the paper's noise), in
+  /// pieces that touch the stroke, joins the mask where it runs on beyond the stroke's own
+  /// outline: a dry end's faint bristle trails (0 = off; 0..0.9, under mask_contrast_fraction).
+  double trail_contrast_fraction = 0.12;
+  /// A shape stroke's mask running on past its end rib by more than this many of the rib's half
+  /// widths (trails, a ragged end) gets samples past the end, so that u,v and the outline
+  /// cover it (0 = off; 0..5). A clean tip's cap is about half a half width.
+  double cap_reach = 1.0;
   /// Dry brush (issue 12): pieces in line with the stroke along its bristles join it and the
   /// gaps between lanes are spanned (the lightness keeps them as texture).
   bool dry_brush_hull = true;
@@ -195,11 +204,22 @@ runtime::Polyline suggestSpine(const cv::Mat& mask, std::optional<cv::Point2f> s
 /// levels from an Otsu split, then mask_contrast_fraction of the way from paper to stroke.
 double autoMaskThreshold(const cv::Mat& lightness, const ExtractParams& p = {});
 
+/// The raw paint of a flat-fielded lightness image (L*) as extraction takes it: lightness
+/// (blurred by 0.8 px against sensor noise) under `threshold`. CV_8UC1 0/255.
+cv::Mat paintMask(const cv::Mat& lightness, double threshold, const ExtractParams& p = {});
+/// The faint paint around it (dry trails): lightness under paper by
+/// ExtractParams::trail_contrast_fraction of the contrast and 4 sigma of the paper's noise.
+/// Empty where that is off or not above `threshold`. For strokeMask's `faint`.
+cv::Mat faintPaint(const cv::Mat& lightness, double threshold, const ExtractParams& p = {});
+
 /// The stroke extraction keeps from a raw binary mask (nonzero = paint): specks opened away,
 /// the component the spine runs through (without a spine, the largest), and components
 /// within join_distance px of it. CV_8UC1 0/255, raw's size. Throws ExtractError when
 /// nothing is left. (The studio previews a shape's mask with it.)
-cv::Mat strokeMask(const cv::Mat& raw, const runtime::Polyline& spine, const ExtractParams& p = {});
+/// With `faint` (faintPaint), the faint pieces that run on from the stroke beyond its outline
+/// and touch no other mark join it (a dry end's bristle trails).
+cv::Mat strokeMask(const cv::Mat& raw, const runtime::Polyline& spine, const ExtractParams& p = {},
+                   const cv::Mat& faint = {});
 
 /// Flat-fielded colour of an area of a photo: paper white becomes 1 in every channel.
 /// CV_32FC3 BGR, the area's size.
