@@ -319,6 +319,7 @@ int PaintSession::strokeAt(cv::Point p) const {
   for (std::size_t k = current_.info.size(); k-- > 0;) {
     const StrokeInfo& i = *current_.info[k];
     if (i.changed.empty() || !i.rect.contains(p)) continue;
+    if (!layer(static_cast<std::size_t>(current_.strokes[k].value("layer", 0))).visible) continue;  // hidden: not picked
     if (i.changed.at<uchar>(p.y - i.rect.y, p.x - i.rect.x)) return static_cast<int>(k);
   }
   return -1;

@@ -142,8 +142,12 @@ TEST(AppLayers, PanelAddsSelectsHidesFadesReordersAndDeletesLayersByEvents) {
   const cv::Mat diff = test::changedMask(three, hidden);
   EXPECT_GT(cv::countNonZero(diff), 500);
   EXPECT_EQ(cv::countNonZero(diff & ~blue_mask), 0) << "only pixels the hidden layer painted change";
+  const cv::Point blue_only(247, 60);
+  ASSERT_GT(blue_mask.at<uchar>(blue_only), 0);
+  EXPECT_EQ(s.strokeAt(blue_only), -1) << "a stroke on a hidden layer is not picked";
   QTest::keyClick(w.layers(), Qt::Key_Space);
   EXPECT_TRUE(s.layer(2).visible);
+  EXPECT_EQ(s.strokeAt(blue_only), 1);
   EXPECT_EQ(test::maxAbsDiff(test::displayedBgr(w.win), three), 0);
 
   // Opacity 40% on the red layer by typing into the box: its pixels move towards the paper.

@@ -101,7 +101,7 @@ class PaintSession {
   StrokeOutcome paint(const StrokeInput& input, const runtime::PaintOptions& options = {});
 
   /// The entry on top at canvas pixel p: the last one that changed that pixel (dry entries
-  /// change none). -1 when no entry did.
+  /// change none), on a visible layer. -1 when no entry did.
   int strokeAt(cv::Point p) const;
   const StrokeInfo& info(std::size_t entry) const { return *current_.info.at(entry); }
   const nlohmann::json& entry(std::size_t i) const { return current_.strokes.at(i); }
