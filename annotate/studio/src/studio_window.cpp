@@ -563,7 +563,10 @@ void StudioWindow::buildUi() {
       }
     }
     refreshLibrary();
-    say(tr("Batch: %1 extracted, %2 suspect, %3 failed.").arg(extracted).arg(suspect).arg(failed), failed > 0);
+    const int left = batch_view_->notDone();
+    say(tr("Batch: %1 extracted, %2 suspect, %3 failed.").arg(extracted).arg(suspect).arg(failed) +
+            (left > 0 ? tr(" Cancelled: %1 not extracted, left as they were.").arg(left) : QString()),
+        failed > 0);
   });
   connect(split_view_, &SplitView::accepted, this, [this](const std::vector<std::int64_t>& ids) {
     refreshLibrary();

@@ -10,6 +10,7 @@
 #include <QListWidget>
 #include <QMimeData>
 #include <QProgressBar>
+#include <QPushButton>
 #include <QSignalSpy>
 #include <QTabWidget>
 #include <QTest>
@@ -535,4 +536,85 @@ TEST_F(StudioViews, BatchExtractsAllListsTheFailedFirstAndOpensThem) {
   ASSERT_TRUE(win_->current().has_value());
   EXPECT_EQ(win_->current()->id, s.second);
   EXPECT_EQ(win_->current()->state, db::ExemplarState::Failed);
+}
+
+// Batch cancelled with the Cancel button after the first exemplar: it stops before the end,
+// each exemplar is either extracted (its derived records stored) or left exactly as it was
+// (annotated, no derived records), the list says which, and the library passes its check.
+TEST_F(StudioViews, BatchCancelStopsBetweenExemplarsAndLeavesTheRestAsTheyWere) {
+  const test::SyntheticLibrary s = test::makeSyntheticLibrary("views_batch_cancel");
+  constexpr int kCount = 10;
+  {
+    db::Library lib = db::Library::open(s.file);
+    db::Exemplar e = lib.exemplar(s.first);
+    e.annotation.spine = s.true_spine;
+    lib.updateAnnotation(s.first, e.annotation);
+    lib.deleteExemplar(s.second);
+    for (int i = 2; i <= kCount; ++i) {
+      e.id = 0;
+      e.name = "stroke-" + std::to_string(i);
+      lib.addExemplar(e);
+    }
+  }
+  file_ = s.file;
+  win_ = std::make_unique<StudioWindow>();
+  win_->resize(1280, 820);
+  win_->show();
+  ASSERT_TRUE(QTest::qWaitForWindowExposed(win_.get()));
+  ASSERT_TRUE(win_->openLibrary(q(s.file)));
+  win_->showView(View::Batch);
+  studio::BatchView* bv = win_->batchView();
+  auto* cancel = bv->findChild<QPushButton*>("cancelBatch");
+  ASSERT_NE(cancel, nullptr) << "no Cancel button in the Batch view";
+  EXPECT_FALSE(cancel->isEnabled()) << "nothing to cancel yet";
+  QSignalSpy finished(bv, &studio::BatchView::finished);
+  QSignalSpy one(bv, &studio::BatchView::exemplarFinished);
+  QTest::mouseClick(bv->findChild<QPushButton*>("extractAll"), Qt::LeftButton);
+  ASSERT_TRUE(bv->busy());
+  ASSERT_TRUE(one.wait(60000)) << bv->statusText().toStdString();
+  ASSERT_TRUE(cancel->isEnabled());
+  QTest::mouseClick(cancel, Qt::LeftButton);
+  EXPECT_FALSE(cancel->isEnabled());
+  ASSERT_TRUE(finished.wait(60000)) << bv->statusText().toStdString();
+  EXPECT_FALSE(bv->busy());
+  const int done = finished.front().at(0).toInt() + finished.front().at(1).toInt() + finished.front().at(2).toInt();
+  EXPECT_GE(done, 1);
+  EXPECT_LT(done, kCount) << "the batch ran to the end despite Cancel";
+  EXPECT_EQ(bv->notDone(), kCount - done);
+  EXPECT_EQ(finished.front().at(2).toInt(), 0) << bv->statusText().toStdString();
+  EXPECT_TRUE(bv->statusText().contains("Cancelled")) << bv->statusText().toStdString();
+  EXPECT_TRUE(win_->lastMessage().contains("not extracted")) << win_->lastMessage().toStdString();
+  test::saveShot(win_.get(), "studio-batch-cancelled");
+
+  // The list and the library agree, row by row.
+  QTreeWidget* r = bv->results();
+  ASSERT_EQ(r->topLevelItemCount(), kCount);
+  const db::Library lib = db::Library::open(s.file, db::OpenMode::ReadOnly);
+  int stored = 0, untouched = 0;
+  for (int i = 0; i < kCount; ++i) {
+    const QTreeWidgetItem* it = r->topLevelItem(i);
+    const db::Exemplar e = lib.exemplar(it->data(0, Qt::UserRole).toLongLong());
+    const auto derived = lib.derived(e.id);
+    if (it->text(2) == "not extracted") {
+      ++untouched;
+      EXPECT_EQ(e.state, db::ExemplarState::Annotated) << e.name;
+      EXPECT_TRUE(derived.empty()) << e.name;
+      EXPECT_GE(i, done) << "not-extracted rows come after the done ones";
+    } else {
+      ++stored;
+      EXPECT_TRUE(e.state == db::ExemplarState::Extracted || e.state == db::ExemplarState::Suspect) << e.name;
+      EXPECT_FALSE(derived.empty()) << e.name;
+    }
+  }
+  EXPECT_EQ(stored, done);
+  EXPECT_EQ(untouched, kCount - done);
+  const auto problems = lib.check();
+  EXPECT_TRUE(problems.empty()) << problems.front();
+
+  // A second run does the rest.
+  finished.clear();
+  bv->extractAll();
+  ASSERT_TRUE(finished.wait(120000)) << bv->statusText().toStdString();
+  EXPECT_EQ(finished.front().at(0).toInt() + finished.front().at(1).toInt(), kCount);
+  EXPECT_EQ(bv->notDone(), 0);
 }
