@@ -61,6 +61,11 @@ db::Derived chromaRecord(const cv::Mat& photo, const db::Annotation& a, const Sh
 
 ExtractionReport extractLibrary(db::Library& lib, const ExemplarFilter& filter, const Progress& progress,
                                 const ExtractParams& p) {
+  return extractLibrary(lib, filter, progress, p, ResultSink());
+}
+
+ExtractionReport extractLibrary(db::Library& lib, const ExemplarFilter& filter, const Progress& progress,
+                                const ExtractParams& p, const ResultSink& sink) {
   std::vector<db::Medium> media;
   if (filter.medium) {
     auto m = lib.findMedium(*filter.medium);
@@ -95,12 +100,14 @@ ExtractionReport extractLibrary(db::Library& lib, const ExemplarFilter& filter, 
         items = r.toDerived();
         items.push_back(detail::chromaRecord(photo, job.ex.annotation, r, p));
         out.suspect = r.suspectReason();
+        if (sink) sink(job.ex, &r, nullptr);
       } else {
         cv::Mat before;
         if (job.ex.annotation.before_capture_id) before = detail::asDarkOnLight(lib, *job.ex.annotation.before_capture_id);
         const PairResult r = extractPair(photo, before, job.ex.annotation, job.ex.role, p);
         items = r.toDerived();
         out.suspect = r.suspectReason();
+        if (sink) sink(job.ex, nullptr, &r);
       }
       lib.replaceDerived(job.ex.id, items, out.suspect.empty() ? db::ExemplarState::Extracted : db::ExemplarState::Suspect,
                          out.suspect);

@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <map>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -118,7 +119,15 @@ TEST_F(SampleExtraction, EveryExemplarExtractsAndMatchesTheGroundTruth) {
   const samples::SampleManifest man = samples::readManifest(samplesDir());
   const fs::path file = copyLibrary("gt");
   db::Library lib = db::Library::open(file);
-  const annotate::ExtractionReport rep = annotate::extractLibrary(lib);
+  // One extraction: what extractLibrary computed for each exemplar is kept and measured here
+  // (it stores the same as its records), not extracted a second time.
+  std::map<std::int64_t, annotate::ShapeResult> shapes;
+  std::map<std::int64_t, annotate::PairResult> pairs;
+  const annotate::ExtractionReport rep = annotate::extractLibrary(
+      lib, {}, {}, {}, [&](const db::Exemplar& e, const annotate::ShapeResult* s, const annotate::PairResult* pr) {
+        if (s) shapes.emplace(e.id, *s);
+        if (pr) pairs.emplace(e.id, *pr);
+      });
   for (const auto& o : rep.outcomes) EXPECT_TRUE(o.extracted) << o.name << ": " << o.reason;
   ASSERT_EQ(rep.outcomes.size(), man.exemplars.size());
 
@@ -140,11 +149,11 @@ TEST_F(SampleExtraction, EveryExemplarExtractsAndMatchesTheGroundTruth) {
     const auto ex = lib.findExemplar(med->id, se.name);
     ASSERT_TRUE(ex);
     EXPECT_EQ(ex->state, db::ExemplarState::Extracted) << ex->failure_reason;
-    const cv::Mat photo = lib.decodeCapture(ex->capture_id);
     const cv::Rect region = se.region;
     const cv::Mat gtF = samples::readMask(man, se, se.foreground.mask_file);
     if (ex->role == db::Role::Shape) {
-      const annotate::ShapeResult r = annotate::extractShape(photo, ex->annotation);
+      ASSERT_TRUE(shapes.count(ex->id)) << "no shape result handed over";
+      const annotate::ShapeResult& r = shapes.at(ex->id);
       const cv::Mat mine = toRegion(r.stroke.mask, r.crop, region);
       const double m_iou = iou(mine, gtF);
       worst_shape_iou = std::min(worst_shape_iou, m_iou);
@@ -166,9 +175,8 @@ TEST_F(SampleExtraction, EveryExemplarExtractsAndMatchesTheGroundTruth) {
       std::printf("%-22s IoU %.3f  spine H/L %.3f  folds %d/%d\n", se.name.c_str(), m_iou, h, f.folded_pixels,
                   f.checked_pixels);
     } else {
-      cv::Mat before;
-      if (ex->annotation.before_capture_id) before = lib.decodeCapture(*ex->annotation.before_capture_id);
-      const annotate::PairResult r = annotate::extractPair(photo, before, ex->annotation, ex->role);
+      ASSERT_TRUE(pairs.count(ex->id)) << "no pair result handed over";
+      const annotate::PairResult& r = pairs.at(ex->id);
       const cv::Mat gtB = samples::readMask(man, se, se.background.mask_file);
       const double f_iou = iou(toRegion(r.foreground.mask, r.crop, region), gtF);
       const double b_iou = iou(toRegion(r.background.mask, r.crop, region), gtB);

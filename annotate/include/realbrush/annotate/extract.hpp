@@ -256,5 +256,12 @@ using Progress = std::function<void(int, int, const ExemplarOutcome&)>;
 /// the filter names a medium or exemplar that does not exist.
 ExtractionReport extractLibrary(db::Library& lib, const ExemplarFilter& filter = {},
                                 const Progress& progress = {}, const ExtractParams& p = {});
+/// What extraction computed for one exemplar, handed over before its records are stored
+/// (exactly one of shape / pair is set): a caller measuring extraction (the sample media's
+/// ground-truth test) reads it instead of extracting each exemplar a second time.
+using ResultSink = std::function<void(const db::Exemplar&, const ShapeResult*, const PairResult*)>;
+/// extractLibrary, handing each extracted exemplar's results to `sink` as well.
+ExtractionReport extractLibrary(db::Library& lib, const ExemplarFilter& filter, const Progress& progress,
+                                const ExtractParams& p, const ResultSink& sink);
 
 }  // namespace realbrush::annotate
