@@ -235,6 +235,11 @@ std::vector<Segment> matchPiecewise(const IndexData& d, const Samples& q, const 
     bias[2 * e] = static_cast<float>(rng.uniform()) * p.variety + p.scale_cost * ls * ls;
     bias[2 * e + 1] = bias[2 * e] + p.mirror_cost;
   }
+  // Each exemplar start, as photographed and mirrored, gets its own seeded cost: the best
+  // starts lie within a few percent of each other, and without it every stroke of a drawing
+  // began with the same photographed block.
+  std::vector<float> start_bias(static_cast<std::size_t>(2 * E), 0.f);
+  for (float& b : start_bias) b = static_cast<float>(rng.uniform()) * p.start_variety;
   const int min_piece = std::clamp(N / 2 - 1, 1, std::max(1, p.min_piece));
   constexpr int kEndSlack = 1;  // samples an end state may sit from the exemplar's very end
 
@@ -305,7 +310,7 @@ std::vector<Segment> matchPiecewise(const IndexData& d, const Samples& q, const 
     };
     if (k == 0) {
       for (State& s : cur) {
-        s.cost = unaryOf(s);
+        s.cost = unaryOf(s) + start_bias[2 * s.e + s.m];
         s.run = 1;
         s.piece = static_cast<int>(pieces.size());
         pieces.push_back({s.e, s.m, s.i, -1, 0});
@@ -763,18 +768,34 @@ struct PieceSampler {
         at[k].push_back(static_cast<int>(i));
     }
   }
+  // Where two pieces cross-dissolve and disagree (one paints, the other shows paper: their
+  // outlines or dry gaps differ), a linear dissolve lays a half-opaque ghost of each. There
+  // the pixel goes to the piece that weighs more (a cut at the dissolve's middle); where
+  // they agree (dense in both), it dissolves. The share of the cut is the disagreement:
+  // |a1 - a2| = 1 cuts, 0.3 (streaks in dense paint) cuts a third and dissolves the rest.
   float operator()(float k, float v) const {
     const int ki = std::clamp(static_cast<int>(k), 0, static_cast<int>(at.size()) - 1);
-    float acc = 0, wsum = 0;
+    float acc = 0, wsum = 0, lo = 1, hi = 0;
+    int n = 0;
     for (int s : at[ki]) {
       const Segment& sg = segs[s];
       const float w = segs.size() == 1 ? 1.f : sg.weight(k, v);
       if (w <= 0.f) continue;
-      acc += w * sampleOpacityPhoto(d.exemplars[sg.exemplar], sg.exemplarAt(k), sg.vOf(v), sg.level);
+      const float a = sampleOpacityPhoto(d.exemplars[sg.exemplar], sg.exemplarAt(k), sg.vOf(v), sg.level);
+      acc += w * a;
       wsum += w;
+      lo = std::min(lo, a);
+      hi = std::max(hi, a);
+      ++n;
     }
-    return wsum > 0 ? acc / wsum : 0.f;
+    if (wsum <= 0) return 0.f;
+    const float m = acc / wsum;
+    if (n < 2 || !cut_disagreements) return m;
+    const float dis = std::clamp(hi - lo, 0.f, 1.f);
+    const float cut = m >= 0.5f * (lo + hi) ? hi : lo;
+    return m + dis * (cut - m);
   }
+  bool cut_disagreements = true;
   /// The pieces' chroma deviation (premultiplied by opacity, chroma.hpp) at (k, v), weighted
   /// as the opacity is, so colour and opacity cross-dissolve together.
   cv::Vec3f chroma(float k, float v) const {
@@ -907,7 +928,8 @@ SynthesizedStroke synthesizeStroke(const MediumIndex& index, const StrokeQuery& 
   std::vector<cv::Vec2i> spans;
   cv::Mat under;
   rasterizeQueryUV(q, rect, vmax, kCrossSamples, out.uv, &under, spans);
-  const PieceSampler opacity(d, segs, N);
+  PieceSampler opacity(d, segs, N);
+  opacity.cut_disagreements = params.cut_disagreements;
   const bool gradient_domain = params.merge == MergeMode::Seam && params.gradient_domain && segs.size() > 1;
   cv::Mat raw_k, raw_v;  // the top layer's (sample, v), for the gradient-domain step
   if (gradient_domain) {

@@ -2,7 +2,7 @@
 if(TARGET realbrush_runtime)
   add_executable(synthesis_tests
     color_test.cpp svg_path_test.cpp script_test.cpp canvas_test.cpp
-    synthetic_media.cpp synthesis_test.cpp library_index_test.cpp grain_test.cpp)
+    synthetic_media.cpp synthesis_test.cpp library_index_test.cpp grain_test.cpp stroke_shape.cpp)
   target_sources(synthesis_tests PRIVATE index_cache_test.cpp)  # issue 17: the index cache
   target_include_directories(synthesis_tests PRIVATE ${PROJECT_SOURCE_DIR}/runtime/src/synthesis)
   target_link_libraries(synthesis_tests PRIVATE realbrush::runtime realbrush::db opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json

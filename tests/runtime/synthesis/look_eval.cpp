@@ -1,5 +1,5 @@
 // rb-look-eval: issue 11's measures on any library, for real scans (scripts/eval-look.sh).
-//   rb-look-eval LIBRARY MEDIUM [--paths FILE.cyn ...] [--out DIR] [--verbose] [--no-mirror] [--scale-cost C]
+//   rb-look-eval LIBRARY MEDIUM [--paths FILE.cyn ...] [--out DIR] [--verbose] [--no-mirror] [--scale-cost C] [--start-variety V] [--merge-seam] [--no-cut]
 // Paints the test strokes (straight, S-curve, flick, 3 px drag, tap at 1x, 0.5x, 0.25x of
 // the medium's width) and reports their end taper and end roughness against the medium's
 // exemplars; replays real tablet pen paths (HelpingHand .cyn) and reports the pieces the DP
@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <set>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -69,6 +70,35 @@ void composite(cv::Mat& canvas, const SynthesizedStroke& s) {
     }
 }
 
+// How much a stroke refills: its paint density (mean alpha where |v| <= 0.7) in bins one
+// width long along u, then the largest rise of a bin over the driest bin before it, after the
+// first fifth (the touch-down). A photographed stroke dries from where the brush came down:
+// dense, dry and dense again is a refill no brush makes.
+float refill(const SynthesizedStroke& s, float width) {
+  if (s.uv.empty() || s.shape.samples.size() < 2) return 0.f;
+  double len = 0;
+  for (std::size_t i = 1; i < s.shape.samples.size(); ++i)
+    len += cv::norm(s.shape.samples[i].x - s.shape.samples[i - 1].x);
+  const int nb = static_cast<int>(std::lround(len / width));
+  if (nb < 3) return 0.f;
+  std::vector<double> sum(static_cast<std::size_t>(nb), 0.0), cnt(sum.size(), 0.0);
+  for (int y = 0; y < s.uv.rows; ++y)
+    for (int x = 0; x < s.uv.cols; ++x) {
+      const cv::Vec2f uv = s.uv.at<cv::Vec2f>(y, x);
+      if (!std::isfinite(uv[0]) || std::abs(uv[1]) > 0.7f) continue;
+      const int b = std::clamp(static_cast<int>(uv[0] * nb), 0, nb - 1);
+      sum[b] += s.alpha.at<float>(y, x);
+      cnt[b] += 1;
+    }
+  double driest = 1e9, rise = 0;
+  for (int b = nb / 5; b < nb; ++b) {
+    const double d = cnt[b] > 0 ? sum[b] / cnt[b] : 0.0;
+    rise = std::max(rise, d - driest);
+    driest = std::min(driest, d);
+  }
+  return static_cast<float>(rise);
+}
+
 void writePng(const cv::Mat& f, const fs::path& p) {
   cv::Mat u8;
   f.convertTo(u8, CV_8U, 255.0);
@@ -80,7 +110,7 @@ void writePng(const cv::Mat& f, const fs::path& p) {
 
 int main(int argc, char** argv) {
   if (argc < 3) {
-    std::fprintf(stderr, "usage: %s LIBRARY MEDIUM [--paths FILE.cyn ...] [--out DIR] [--verbose] [--no-mirror] [--scale-cost C]\n", argv[0]);
+    std::fprintf(stderr, "usage: %s LIBRARY MEDIUM [--paths FILE.cyn ...] [--out DIR] [--verbose] [--no-mirror] [--scale-cost C] [--start-variety V] [--merge-seam] [--no-cut]\n", argv[0]);
     return 2;
   }
   try {
@@ -97,6 +127,9 @@ int main(int argc, char** argv) {
       else if (a == "--verbose") verbose = true;
       else if (a == "--no-mirror") params.mirror_pieces = false;
       else if (a == "--scale-cost" && i + 1 < argc) params.scale_cost = std::stof(argv[++i]);
+      else if (a == "--start-variety" && i + 1 < argc) params.start_variety = std::stof(argv[++i]);
+      else if (a == "--merge-seam") params.merge = MergeMode::Seam;
+      else if (a == "--no-cut") params.cut_disagreements = false;
       else throw std::runtime_error("unknown argument '" + a + "'");
     }
     fs::create_directories(out);
@@ -168,7 +201,14 @@ int main(int argc, char** argv) {
       std::vector<int> lengths;
       long samples = 0, repeated = 0, mirror_reused = 0;
       int dabs = 0, strokes = 0, failed = 0;
+      // Strokes that begin with the same photographed start as the stroke before them (a
+      // drawing's strokes should not all begin with one stamped block), and distinct starts.
+      int same_start = 0;
+      std::string last_start;
+      std::set<std::string> starts;
       double ms = 0;
+      std::vector<float> refills;
+      long ghost_at = 0, joins = 0;
       for (std::size_t i = 0; i < pen.size(); ++i) {
         StrokeQuery q;
         q.points = pen[i].points;
@@ -186,6 +226,16 @@ int main(int argc, char** argv) {
           continue;
         }
         ++strokes;
+        refills.push_back(refill(s, q.width.value_or(w0)));
+        const auto [at, away] = test::halfOpaqueAtJoins(s, static_cast<float>(params.overlap_samples));
+        ghost_at += at;
+        joins += s.segments.empty() ? 0 : static_cast<long>(s.segments.size()) - 1;
+        if (!s.segments.empty() && s.segments.size() > 1) {
+          const std::string start = s.segments.front().exemplar;  // mirrored or not: the same block
+          same_start += start == last_start;
+          starts.insert(start);
+          last_start = start;
+        }
         // Ranges used, per exemplar and orientation: a range again the same way round is a
         // repeat; a range used before the other way round (mirrored) is counted apart.
         std::map<std::pair<std::string, bool>, std::vector<std::pair<float, float>>> used;
@@ -225,6 +275,16 @@ int main(int argc, char** argv) {
                   p.filename().string().c_str(), strokes, failed, dabs, lengths.size(),
                   lengths.empty() ? 0 : lengths[lengths.size() / 2], samples ? 100.0 * repeated / samples : 0.0,
                   samples ? 100.0 * mirror_reused / samples : 0.0, strokes ? ms / strokes : 0.0);
+      std::printf("  starts: %zu distinct; %d of %d strokes begin with the start the stroke before began with\n",
+                  starts.size(), same_start, strokes);
+      std::printf("  half-opaque (0.2..0.8) pixels within a dissolve's half-width of a join: %.0f per join\n",
+                  joins ? double(ghost_at) / joins : 0.0);
+      std::sort(refills.begin(), refills.end());
+      const auto at = [&](double f) {
+        return refills.empty() ? 0.f : refills[std::min(refills.size() - 1, static_cast<std::size_t>(f * refills.size()))];
+      };
+      std::printf("  largest refill (a width-long bin denser than the driest before it, opacity): median %.2f, 90th percentile %.2f\n", at(0.5),
+                  at(0.9));
       writePng(canvas, out / (medium + "-" + p.stem().string() + ".png"));
     }
     return 0;

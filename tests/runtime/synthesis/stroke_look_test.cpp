@@ -156,3 +156,39 @@ TEST(StrokeLookOnSampleMedia, PiecesAreLongNotRepeatedAndASeedChangesTheStroke) 
     EXPECT_GE(differ_sum / pairs, 0.30) << m.name;
   }
 }
+
+// Issue 11: "11 of 12 strokes of a character began with the same stamped block". The strokes
+// of a drawing (one query, the seeds a script gives its strokes) begin with several of the
+// medium's photographed starts, and few begin with the start the stroke before them began with.
+TEST(StrokeLookOnSampleMedia, ADrawingsStrokesDoNotAllBeginWithTheSameStart) {
+  const fs::path file = libraryFile();
+  ASSERT_TRUE(fs::exists(file)) << file << " is missing: run the sample_extracted fixture";
+  const db::Library lib = db::Library::open(file, db::OpenMode::ReadOnly);
+  for (const db::Medium& m : lib.media()) {
+    const MediumIndex index = MediumIndex::load(lib, m.name);
+    const float w = index.typicalWidth();
+    Polyline p;
+    for (int i = 0; i <= 40; ++i) p.emplace_back(2 * w + 8 * w * i / 40.f, 3 * w + 0.5f * w * std::sin(i / 40.f * 3.1416f));
+    std::set<std::string> starts;
+    std::string last;
+    int same = 0;
+    const int strokes = 16;
+    for (int seed = 0; seed < strokes; ++seed) {
+      StrokeQuery q;
+      q.points = p;
+      q.seed = static_cast<std::uint64_t>(seed);
+      const SynthesizedStroke s = synthesizeStroke(index, q, Rgb8(0, 0, 0));
+      ASSERT_FALSE(s.segments.empty());
+      const std::string start = s.segments.front().exemplar;
+      same += start == last;
+      starts.insert(start);
+      last = start;
+    }
+    std::printf("%s: %zu distinct starts in %d strokes, %d begin as the stroke before\n", m.name.c_str(),
+                starts.size(), strokes, same);
+    // Measured: 8-11 distinct starts and 0-3 repeats of the stroke before; without the seeded
+    // start cost (SynthesisParams::start_variety 0) 5-6 distinct and 2-4 repeats.
+    EXPECT_GE(starts.size(), 7u) << m.name;
+    EXPECT_LE(same, 3) << m.name;
+  }
+}

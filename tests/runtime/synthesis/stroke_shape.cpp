@@ -235,4 +235,22 @@ double StrokeShape::ratioFromEnd(double d) const {
   return profile[profile.size() - 1 - i] / mid_width;
 }
 
+std::pair<int, int> halfOpaqueAtJoins(const runtime::SynthesizedStroke& s, float half_width) {
+  const int N = s.query_samples;
+  int at = 0, away = 0;
+  for (int y = 0; y < s.alpha.rows; ++y)
+    for (int x = 0; x < s.alpha.cols; ++x) {
+      const cv::Vec2f uv = s.uv.at<cv::Vec2f>(y, x);
+      const float a = s.alpha.at<float>(y, x);
+      if (std::isnan(uv[0]) || a < 0.2f || a > 0.8f) continue;
+      const float k = uv[0] * (N - 1);
+      bool near = false;
+      for (std::size_t j = 0; j + 1 < s.segments.size(); ++j)
+        near |= std::abs(k - (s.segments[j].query_last + 0.5f)) < half_width;
+      (near ? at : away) += 1;
+    }
+  return {at, away};
+}
+
+
 }  // namespace realbrush::test

@@ -2,6 +2,7 @@
 // spine, the same way for both (issue 11: ends taper as the exemplars do, no straight cut).
 #pragma once
 
+#include <utility>
 #include <vector>
 
 #include <opencv2/core/mat.hpp>
@@ -67,6 +68,11 @@ std::vector<Named> testStrokes(float w);
 
 /// A synthesized stroke measured in its own frame (silhouette = a quarter opacity).
 StrokeShape measure(const runtime::SynthesizedStroke& s, float w);
+
+/// Pixels of a stroke's join zones (within `half_width` samples of a join between two of its
+/// pieces) whose opacity is half-way (0.2..0.8), and the same count outside them: a cross-
+/// dissolve of pieces that disagree (paint in one, paper in the other) lays such a ghost.
+std::pair<int, int> halfOpaqueAtJoins(const runtime::SynthesizedStroke& s, float half_width);
 
 
 }  // namespace realbrush::test

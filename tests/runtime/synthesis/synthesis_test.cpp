@@ -14,6 +14,7 @@
 
 #include "realbrush/runtime/painting.hpp"
 #include "realbrush/runtime/synthesis.hpp"
+#include "stroke_shape.hpp"
 #include "synthetic_media.hpp"
 
 using namespace realbrush::runtime;
@@ -613,4 +614,75 @@ TEST(SynthesisIndex, FoldedRibsAreFound) {
   }
   EXPECT_EQ(with_fold, 1) << "only the damaged exemplar folds";
   for (const auto& e : index().exemplars()) EXPECT_EQ(e.folded_samples, 0) << e.name;
+}
+
+// Issue 11: where two pieces cross-dissolve and one paints where the other shows paper, the
+// dissolve no longer lays a half-opaque ghost of each: the pixel goes to the piece that weighs
+// more. Away from the joins nothing changes.
+TEST(Synthesis, ACrossDissolveCutsWherePiecesDisagreeInsteadOfLayingAGhost) {
+  // Ragged strokes: each one's width jumps by up to +-35% every 6 px, so two pieces' outlines
+  // disagree wherever they overlap.
+  std::vector<SyntheticStroke> ragged;
+  std::uint64_t seed = 7;
+  for (int i = 0; i < 8; ++i) {
+    const Polyline p = i % 2 ? sCurve({0, 0}, 260.f + 20 * i, 20.f + 3 * i) : line({0, 0}, {240.f + 15 * i, 10.f * i});
+    std::vector<float> w = taper(p.size(), 20);
+    std::uint64_t r = 0x9E3779B97F4A7C15ull * (i + 1);
+    float f = 1;
+    for (std::size_t j = 0; j < w.size(); ++j) {
+      if (j % 6 == 0) {
+        r = r * 6364136223846793005ull + 1442695040888963407ull;
+        f = 0.65f + 0.7f * float(r >> 40) / float(1ull << 24);
+      }
+      w[j] *= f;
+    }
+    SyntheticStroke st = paintSynthetic("ragged-" + std::to_string(i), p, w, seed++);
+    // Ribs of the even width that holds the ragged paint, as a hand-marked spine's would be:
+    // the raggedness is then in the photo, not in the ribs, so overlapping pieces disagree.
+    for (Sample& sm : st.vec.samples) {
+      const float H = 0.5f * 1.35f * 20.f + 2.f;
+      const cv::Point2f dl = sm.l - sm.x, dr = sm.r - sm.x;
+      sm.l = sm.x + dl * (H / std::max(1e-3f, std::hypot(dl.x, dl.y)));
+      sm.r = sm.x + dr * (H / std::max(1e-3f, std::hypot(dr.x, dr.y)));
+    }
+    ragged.push_back(std::move(st));
+  }
+  const MediumIndex rindex = indexOf(ragged, "ragged");
+  const StrokeQuery q = queryOf(sCurve({20, 300}, 700, 80), 3);
+  SynthesisParams ghost;
+  ghost.cut_disagreements = false;
+  const SynthesizedStroke a = synthesizeStroke(rindex, q, Rgb8(0, 0, 0), ghost);
+  const SynthesizedStroke b = synthesizeStroke(rindex, q, Rgb8(0, 0, 0));
+  ASSERT_GE(b.segments.size(), 2u);
+  ASSERT_EQ(a.rect, b.rect);
+  const float h = static_cast<float>(SynthesisParams{}.overlap_samples);
+  const auto [ghost_at, ghost_away] = realbrush::test::halfOpaqueAtJoins(a, h);
+  const auto [cut_at, cut_away] = realbrush::test::halfOpaqueAtJoins(b, h);
+  // The pixels the cut changed: all within a dissolve of a join, and each moved away from
+  // half-opaque (towards the paint or the paper of the piece that weighs more).
+  int changed = 0, away = 0;
+  double before = 0, after = 0;
+  const int N = b.query_samples;
+  for (int y = 0; y < b.alpha.rows; ++y)
+    for (int x = 0; x < b.alpha.cols; ++x) {
+      const float pa = a.alpha.at<float>(y, x), pb = b.alpha.at<float>(y, x);
+      if (std::abs(pa - pb) < 0.02f) continue;
+      ++changed;
+      const float k = b.uv.at<cv::Vec2f>(y, x)[0] * (N - 1);
+      bool near = false;
+      for (std::size_t j = 0; j + 1 < b.segments.size(); ++j)
+        near |= std::abs(k - (b.segments[j].query_last + 0.5f)) < h + 1;
+      away += !near;
+      before += std::abs(pa - 0.5f);
+      after += std::abs(pb - 0.5f);
+    }
+  std::printf("half-opaque pixels at joins: %d dissolved, %d cut (away from joins %d, %d); %d pixels changed, "
+              "mean distance from half-opaque %.3f -> %.3f\n",
+              ghost_at, cut_at, ghost_away, cut_away, changed, changed ? before / changed : 0.0,
+              changed ? after / changed : 0.0);
+  EXPECT_GT(changed, 100);
+  EXPECT_EQ(away, 0);
+  EXPECT_GT(after, before + 0.03 * changed);
+  EXPECT_LT(cut_at, ghost_at);
+  EXPECT_EQ(ghost_away, cut_away);
 }

@@ -52,6 +52,10 @@ struct SynthesisParams {
   /// Seeded per-exemplar cost per sample, 0..variety: a different seed takes a different
   /// near-best path, not only a different tie-break.
   float variety = 1.5f;
+  /// Seeded cost of each exemplar start, 0..start_variety: the few best starts of a stroke
+  /// differ by a few percent of its cost, so each seed (each stroke of a drawing) begins with
+  /// one of them, not always the same photographed block.
+  float start_variety = 60.f;
   /// Pieces may also be used mirrored across their spine (what was left of the spine on the
   /// right): twice the material, so a long stroke repeats less. Off: only as photographed.
   bool mirror_pieces = true;
@@ -64,6 +68,10 @@ struct SynthesisParams {
   /// piece scaled 2x costs about 1 a sample at the default.
   float scale_cost = 2.f;
   int overlap_samples = 3;        ///< cross-dissolve half-width at a join, samples
+  /// In a cross-dissolve, a pixel where the pieces disagree (one paints, the other shows
+  /// paper: outlines or dry gaps that differ) goes to the piece that weighs more, in the
+  /// share of the disagreement |a1 - a2|, instead of a half-opaque ghost of each.
+  bool cut_disagreements = true;
   int smooth_iterations = 6;      ///< Laplacian passes on the query spine (2 px spacing)
   MergeMode merge = MergeMode::Alpha;
   bool gradient_domain = true;    ///< with MergeMode::Seam: re-solve each overlap's opacity (Poisson)
