@@ -5,7 +5,10 @@
 #include <filesystem>
 #include <fstream>
 
+#include <map>
+
 #include <QApplication>
+#include <QComboBox>
 #include <QDropEvent>
 #include <QListWidget>
 #include <QMimeData>
@@ -617,4 +620,155 @@ TEST_F(StudioViews, BatchCancelStopsBetweenExemplarsAndLeavesTheRestAsTheyWere) 
   ASSERT_TRUE(finished.wait(120000)) << bv->statusText().toStdString();
   EXPECT_EQ(finished.front().at(0).toInt() + finished.front().at(1).toInt(), kCount);
   EXPECT_EQ(bv->notDone(), 0);
+}
+
+namespace {
+/// Widget px of the proposal's deepest mask pixel (the middle of its widest part).
+QPoint insideMask(const studio::SplitCanvas* c, const studio::Proposal& p) {
+  cv::Mat dist;
+  cv::distanceTransform(p.mask, dist, cv::DIST_L2, 3);
+  cv::Point at;
+  cv::minMaxLoc(dist, nullptr, nullptr, nullptr, &at);
+  return c->toWidget(cv::Point2f(p.region.x + at.x + 0.5f, p.region.y + at.y + 0.5f)).toPoint();
+}
+int components(const cv::Mat& mask) {
+  cv::Mat labels;
+  return cv::connectedComponents(mask, labels, 8) - 1;
+}
+int proposalNamed(const std::vector<studio::Proposal>& ps, const std::string& name) {
+  for (int i = 0; i < int(ps.size()); ++i)
+    if (ps[i].name == name) return i;
+  return -1;
+}
+}  // namespace
+
+// Split: a proposal made of two marks is split into them, two strokes are merged into one
+// exemplar (the union of their masks), one piece gets its own role, all by mouse (Ctrl+click
+// to select, the buttons); Accept stores exactly what was shown, in one transaction.
+TEST_F(StudioViews, SplitMergesAndSplitsProposalsAndSetsARolePerProposal) {
+  file_ = test::tempLibraryPath("views_split_edit");
+  const fs::path dir = freshDir("split_edit");
+  cv::Mat sheet(600, 900, CV_8UC3, cv::Scalar(226, 234, 240));
+  const cv::Scalar ink(120, 60, 25);
+  cv::line(sheet, {80, 120}, {220, 135}, ink, 22, cv::LINE_AA);  // one stroke broken by a dry gap
+  cv::line(sheet, {250, 138}, {360, 150}, ink, 22, cv::LINE_AA);
+  cv::line(sheet, {520, 100}, {800, 180}, ink, 22, cv::LINE_AA);
+  cv::ellipse(sheet, {450, 430}, {200, 70}, 0, 200, 340, ink, 22, cv::LINE_AA);
+  const fs::path photo = dir / "SHEET_EDIT.png";
+  writePhoto(photo, sheet);
+  {
+    db::Library lib = db::Library::create(file_);
+    db::Medium m;
+    m.name = "oil";
+    const auto o = capture::importFile(lib, lib.addMedium(m), photo);
+    ASSERT_TRUE(o.capture_id.has_value()) << o.message;
+  }
+  win_ = std::make_unique<StudioWindow>();
+  win_->resize(1280, 820);
+  win_->show();
+  ASSERT_TRUE(QTest::qWaitForWindowExposed(win_.get()));
+  ASSERT_TRUE(win_->openLibrary(q(file_)));
+  win_->showView(View::Split);
+  studio::SplitView* sv = win_->splitView();
+  studio::SplitCanvas* c = sv->canvas();
+  ASSERT_EQ(sv->filmstrip()->count(), 1);
+  sv->setPrefix("sheet");
+  sv->setRole("shape");
+  QSignalSpy analysed(sv, &studio::SplitView::analysed);
+  sv->filmstrip()->setCurrentRow(0);
+  ASSERT_TRUE(analysed.wait(30000)) << sv->statusText().toStdString();
+  ASSERT_EQ(c->proposals().size(), 3u) << sv->statusText().toStdString();
+  auto at = [&](cv::Point p) {
+    for (int i = 0; i < int(c->proposals().size()); ++i) {
+      const auto& pr = c->proposals()[i];
+      if (pr.region.contains(p) && pr.mask.at<uchar>(p - pr.region.tl())) return i;
+    }
+    return -1;
+  };
+  const int a = at({150, 128}), b = at({660, 140}), e = at({450, 360});
+  ASSERT_TRUE(a >= 0 && b >= 0 && e >= 0 && a != b && b != e && a != e);
+  const studio::Proposal A = c->proposals()[a], B = c->proposals()[b], E = c->proposals()[e];
+  ASSERT_GE(A.region.br().x, 360) << "the split took the broken stroke as one: what this test splits";
+  auto* merge = sv->findChild<QPushButton*>("splitMerge");
+  auto* split = sv->findChild<QPushButton*>("splitPieces");
+  ASSERT_TRUE(merge && split);
+  EXPECT_FALSE(merge->isEnabled());
+  EXPECT_FALSE(split->isEnabled());
+
+  // Split the broken stroke into its two marks.
+  QTest::mouseClick(c, Qt::LeftButton, Qt::ControlModifier, insideMask(c, A));
+  ASSERT_EQ(c->selected(), std::vector<int>{a});
+  EXPECT_FALSE(c->proposals()[a].dropped) << "Ctrl+click selects, it does not drop";
+  ASSERT_TRUE(split->isEnabled());
+  QTest::mouseClick(split, Qt::LeftButton);
+  ASSERT_EQ(c->proposals().size(), 4u) << sv->statusText().toStdString();
+  const int a1 = proposalNamed(c->proposals(), A.name + "a"), a2 = proposalNamed(c->proposals(), A.name + "b");
+  ASSERT_TRUE(a1 >= 0 && a2 >= 0);
+  const studio::Proposal A1 = c->proposals()[a1], A2 = c->proposals()[a2];
+  EXPECT_EQ(components(A1.mask), 1);
+  EXPECT_EQ(components(A2.mask), 1);
+  // The two marks, without the span over the gap: no pixel in both, none outside A's mask.
+  const int n1 = cv::countNonZero(A1.mask), n2 = cv::countNonZero(A2.mask), na = cv::countNonZero(A.mask);
+  EXPECT_LE(n1 + n2, na);
+  EXPECT_GT(n1 + n2, 0.9 * na);
+  EXPECT_GT(std::min(n1, n2), 0.35 * na) << "two pieces of about the stroke's halves";
+  cv::Mat u = cv::Mat::zeros(A.region.size(), CV_8UC1);
+  for (const auto* piece : {&A1, &A2}) {
+    ASSERT_TRUE((piece->region & A.region) == piece->region);
+    cv::Mat dst = u(piece->region - A.region.tl());
+    cv::add(dst, piece->mask / 255, dst);
+  }
+  EXPECT_EQ(cv::countNonZero(u > 1), 0) << "the pieces overlap";
+  EXPECT_EQ(cv::countNonZero(u & ~A.mask), 0) << "a piece outside the stroke's mask";
+  const cv::Rect& left = A1.region.x < A2.region.x ? A1.region : A2.region;
+  const cv::Rect& right = A1.region.x < A2.region.x ? A2.region : A1.region;
+  EXPECT_LT(left.br().x, 260) << "the left piece's box stops near the gap";
+  EXPECT_GT(right.x, 210) << "the right piece's box starts near the gap";
+
+  // Merge the straight stroke and the arc.
+  QTest::mouseClick(c, Qt::LeftButton, Qt::ControlModifier, insideMask(c, B));
+  QTest::mouseClick(c, Qt::LeftButton, Qt::ControlModifier, insideMask(c, E));
+  ASSERT_EQ(c->selected().size(), 2u);
+  ASSERT_TRUE(merge->isEnabled());
+  QTest::mouseClick(merge, Qt::LeftButton);
+  ASSERT_EQ(c->proposals().size(), 3u);
+  const int m = proposalNamed(c->proposals(), B.name);
+  ASSERT_GE(m, 0);
+  EXPECT_EQ(proposalNamed(c->proposals(), E.name), -1);
+  const studio::Proposal M = c->proposals()[m];
+  EXPECT_EQ(M.region, B.region | E.region);
+  EXPECT_EQ(cv::countNonZero(M.mask), cv::countNonZero(B.mask) + cv::countNonZero(E.mask));
+  EXPECT_EQ(cv::countNonZero(M.mask(B.region - M.region.tl()) != B.mask & B.mask), 0) << "B's mask inside the union";
+  EXPECT_EQ(cv::countNonZero(M.mask(E.region - M.region.tl()) != E.mask & E.mask), 0) << "E's mask inside the union";
+
+  // The right piece of the broken stroke is the after photo of a smear pair.
+  QTest::mouseClick(c, Qt::LeftButton, Qt::ControlModifier, insideMask(c, c->proposals()[proposalNamed(c->proposals(), A2.name)]));
+  auto* role = sv->findChild<QComboBox*>("splitProposalRole");
+  ASSERT_TRUE(role && role->isEnabled());
+  role->setCurrentText("smear");
+  emit role->activated(role->currentIndex());
+  ASSERT_EQ(c->proposals()[proposalNamed(c->proposals(), A2.name)].role, db::Role::Smear);
+  QTest::qWait(50);
+  const std::string shot = test::saveShot(sv, "studio-split-merge");
+
+  QSignalSpy accepted(sv, &studio::SplitView::accepted);
+  sv->accept();
+  ASSERT_TRUE(accepted.wait(30000)) << sv->statusText().toStdString();
+  const auto ids = accepted.front().at(0).value<std::vector<std::int64_t>>();
+  ASSERT_EQ(ids.size(), 3u) << sv->statusText().toStdString();
+  const db::Library lib = db::Library::open(file_, db::OpenMode::ReadOnly);
+  const auto all = lib.exemplars(lib.findMedium("oil")->id);
+  ASSERT_EQ(all.size(), 3u) << "the split's own exemplars of the merged and split proposals are gone";
+  std::map<std::string, db::Exemplar> byName;
+  for (const auto& x : all) byName[x.name] = x;
+  ASSERT_TRUE(byName.count(A1.name) && byName.count(A2.name) && byName.count(M.name));
+  EXPECT_EQ(byName[A1.name].role, db::Role::Shape);
+  EXPECT_EQ(byName[A2.name].role, db::Role::Smear);
+  EXPECT_EQ(byName[M.name].role, db::Role::Shape);
+  EXPECT_EQ(byName[M.name].annotation.region, M.region);
+  EXPECT_EQ(cv::countNonZero(byName[M.name].annotation.mask != M.mask), 0);
+  EXPECT_EQ(cv::countNonZero(byName[A2.name].annotation.mask != A2.mask), 0);
+  EXPECT_NE(byName[M.name].annotation.extra_json.find("merged"), std::string::npos) << byName[M.name].annotation.extra_json;
+  EXPECT_NE(byName[A1.name].annotation.extra_json.find("\"split\""), std::string::npos);
+  EXPECT_TRUE(lib.check().empty());
 }
