@@ -2,7 +2,10 @@
 #include "realbrush/studio/import_view.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <filesystem>
+#include <mutex>
+#include <unordered_map>
 
 #include <QComboBox>
 #include <QDragEnterEvent>
@@ -51,7 +54,33 @@ QImage thumbOf(const cv::Mat& photo) {
   cv::resize(c, small, cv::Size(std::max(1, int(c.cols * f)), std::max(1, int(c.rows * f))), 0, 0, cv::INTER_AREA);
   return QImage(small.data, small.cols, small.rows, static_cast<qsizetype>(small.step), QImage::Format_BGR888).copy();
 }
+
+/// Thumbnails by the photo's SHA-256, shared by every filmstrip (and thread).
+struct ThumbCache {
+  std::mutex mutex;
+  std::unordered_map<std::string, QImage> images;
+  std::atomic<int> decoded{0};
+  std::optional<QImage> find(const std::string& sha) {
+    if (sha.empty()) return std::nullopt;
+    std::lock_guard lock(mutex);
+    const auto it = images.find(sha);
+    if (it == images.end()) return std::nullopt;
+    return it->second;
+  }
+  void put(const std::string& sha, const QImage& img) {
+    if (sha.empty()) return;
+    std::lock_guard lock(mutex);
+    if (images.size() >= 2000) images.clear();  // ~27 KB each: a bound, not a policy
+    images[sha] = img;
+  }
+};
+ThumbCache& thumbCache() {
+  static ThumbCache c;
+  return c;
+}
 }  // namespace
+
+int Filmstrip::thumbnailsDecoded() { return thumbCache().decoded.load(); }
 
 struct FilmstripThumbs {
   std::uint64_t generation = 0;
@@ -74,23 +103,46 @@ Filmstrip::Filmstrip(QListWidget* list, QThreadPool* pool, QObject* parent) : QO
 
 bool Filmstrip::loading() const { return watch_ && watch_->isRunning(); }
 
+bool Filmstrip::eventFilter(QObject* watched, QEvent* e) {
+  if (watched == list_ && e->type() == QEvent::Show && pending_) fill();
+  return QObject::eventFilter(watched, e);
+}
+
 void Filmstrip::show(const QString& library, std::optional<std::int64_t> medium) {
   ++generation_;
+  library_ = library;
+  medium_ = medium;
+  // In a window on screen, a view behind another tab waits until it is shown.
+  if (list_->window()->isVisible() && !list_->isVisible()) {
+    if (!pending_) list_->installEventFilter(this);
+    pending_ = true;
+    return;
+  }
+  fill();
+}
+
+void Filmstrip::fill() {
+  if (pending_) list_->removeEventFilter(this);
+  pending_ = false;
+  ++generation_;
   list_->clear();
-  if (library.isEmpty() || !medium) return;
-  std::vector<std::int64_t> ids;
+  if (library_.isEmpty() || !medium_) return;
+  const QString library = library_;
+  std::vector<std::pair<std::int64_t, std::string>> ids;
   try {
     const db::Library lib = db::Library::open(library.toStdString(), db::OpenMode::ReadOnly);
-    for (const auto& c : lib.captures(*medium)) {
+    for (const auto& c : lib.captures(*medium_)) {
       auto* it = new QListWidgetItem(q(c.original_name.empty() ? "#" + std::to_string(c.id) : c.original_name));
       it->setData(Qt::UserRole, QVariant::fromValue<qlonglong>(c.id));
       it->setToolTip(tr("%1\n%2x%3 %4, %5").arg(q(c.original_name)).arg(c.width).arg(c.height).arg(q(c.format), q(c.source)));
+      if (const auto img = thumbCache().find(c.sha256)) it->setIcon(QIcon(QPixmap::fromImage(*img)));
+      else ids.emplace_back(c.id, c.sha256);
       list_->addItem(it);
-      ids.push_back(c.id);
     }
   } catch (const std::exception&) {
     return;
   }
+  if (ids.empty()) return;  // every thumbnail known already
   if (!watch_) {
     watch_ = new QFutureWatcher<std::shared_ptr<FilmstripThumbs>>(this);
     connect(watch_, &QFutureWatcherBase::finished, this, &Filmstrip::onThumbs);
@@ -102,9 +154,11 @@ void Filmstrip::show(const QString& library, std::optional<std::int64_t> medium)
     r->generation = gen;
     try {
       const db::Library lib = db::Library::open(file, db::OpenMode::ReadOnly);
-      for (std::int64_t id : ids) {
+      for (const auto& [id, sha] : ids) {
         try {
           r->images.emplace_back(id, thumbOf(capture::decodeCapture(lib, id)));
+          ++thumbCache().decoded;
+          thumbCache().put(sha, r->images.back().second);
         } catch (const std::exception&) {
           // undecodable: the item keeps its name without a picture
         }

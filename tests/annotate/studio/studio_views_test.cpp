@@ -772,3 +772,55 @@ TEST_F(StudioViews, SplitMergesAndSplitsProposalsAndSetsARolePerProposal) {
   EXPECT_NE(byName[A1.name].annotation.extra_json.find("\"split\""), std::string::npos);
   EXPECT_TRUE(lib.check().empty());
 }
+
+// Opening a library fills the filmstrip of the view in front only; another view's is filled
+// when it is shown, and its thumbnails come from the photos already decoded (by SHA-256):
+// the four filmstrips of one medium decode each photo once.
+TEST_F(StudioViews, FilmstripsFillWhenShownAndDecodeEachPhotoOnce) {
+  file_ = test::tempLibraryPath("views_filmstrips");
+  const fs::path dir = freshDir("filmstrips");
+  {
+    db::Library lib = db::Library::create(file_);
+    db::Medium m;
+    m.name = "oil";
+    const std::int64_t mid = lib.addMedium(m);
+    for (int i = 0; i < 3; ++i) {
+      const fs::path f = dir / ("strip_" + std::to_string(i) + ".png");
+      writePhoto(f, strokePhoto(i + 7, {260 + 10 * i, 200}));  // distinct bytes: distinct SHA-256
+      ASSERT_TRUE(capture::importFile(lib, mid, f).capture_id.has_value());
+    }
+  }
+  win_ = std::make_unique<StudioWindow>();
+  win_->resize(1280, 820);
+  win_->show();
+  ASSERT_TRUE(QTest::qWaitForWindowExposed(win_.get()));
+  win_->showView(View::Import);
+  const int before = studio::Filmstrip::thumbnailsDecoded();
+  ASSERT_TRUE(win_->openLibrary(q(file_)));
+  ASSERT_EQ(win_->currentView(), View::Import);
+  EXPECT_EQ(win_->importView()->filmstrip()->count(), 3);
+  EXPECT_EQ(win_->splitView()->filmstrip()->count(), 0) << "a view behind another tab is filled when shown";
+  EXPECT_EQ(win_->calibrateView()->filmstrip()->count(), 0);
+  ASSERT_TRUE(QTest::qWaitFor([&] { return !win_->importView()->thumbnailsLoading(); }, 20000));
+  EXPECT_EQ(studio::Filmstrip::thumbnailsDecoded() - before, 3);
+
+  for (View v : {View::Split, View::Calibrate, View::Capture}) {
+    win_->showView(v);
+    QTest::qWait(200);
+  }
+  QListWidget* split = win_->splitView()->filmstrip();
+  ASSERT_EQ(split->count(), 3);
+  EXPECT_EQ(win_->calibrateView()->filmstrip()->count(), 3);
+  for (int i = 0; i < split->count(); ++i) EXPECT_FALSE(split->item(i)->icon().isNull()) << i;
+  EXPECT_EQ(studio::Filmstrip::thumbnailsDecoded() - before, 3) << "the other filmstrips decoded the photos again";
+
+  // A photo imported later is listed in every view (each filled again when shown).
+  const fs::path extra = dir / "strip_extra.png";
+  writePhoto(extra, strokePhoto(1, {300, 220}));
+  win_->showView(View::Import);
+  dropOn(win_->importView(), {QUrl::fromLocalFile(q(extra))});
+  ASSERT_TRUE(QTest::qWaitFor([&] { return !win_->importView()->busy(); }, 20000));
+  ASSERT_TRUE(QTest::qWaitFor([&] { return win_->importView()->filmstrip()->count() == 4; }, 5000));
+  win_->showView(View::Split);
+  EXPECT_EQ(split->count(), 4);
+}

@@ -28,16 +28,29 @@ namespace realbrush::studio {
 struct FilmstripThumbs;
 
 /// Fills a filmstrip (QListWidget in icon mode) with a medium's photos: items at once, their
-/// thumbnails from a worker. Shared by the Import and Capture views.
+/// thumbnails from a worker. Shared by the Import, Capture, Calibrate and Split views.
+/// A filmstrip in a view that is not on screen (another tab of a shown window) is filled
+/// when it is next shown, not at once: opening a library lists and decodes its photos for
+/// the view in front only. Thumbnails are kept by the photo's SHA-256 (stored bytes are
+/// never replaced), so the other views' filmstrips do not decode the same photos again.
 class Filmstrip : public QObject {
   Q_OBJECT
  public:
   Filmstrip(QListWidget* list, QThreadPool* pool, QObject* parent = nullptr);
   void show(const QString& library, std::optional<std::int64_t> medium);
   bool loading() const;
+  /// Photos decoded for thumbnails by every filmstrip since the process started.
+  static int thumbnailsDecoded();
+
+ protected:
+  bool eventFilter(QObject* watched, QEvent* e) override;
 
  private:
+  void fill();
   void onThumbs();
+  QString library_;
+  std::optional<std::int64_t> medium_;
+  bool pending_ = false;
   QListWidget* list_;
   QThreadPool* pool_;
   std::uint64_t generation_ = 0;
