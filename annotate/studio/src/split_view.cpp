@@ -2,6 +2,7 @@
 #include "realbrush/studio/split_view.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 #include <QComboBox>
 #include <QHBoxLayout>
@@ -59,14 +60,22 @@ QString roleName(db::Role r) { return q(db::toString(r)); }
 /// gaps. Empty when that finds fewer than two.
 std::vector<Proposal> splitByInk(const Proposal& p, const cv::Mat& sheet, int polarity) {
   if (sheet.empty() || (p.region & cv::Rect(0, 0, sheet.cols, sheet.rows)) != p.region) return {};
-  cv::Mat ignore(sheet.size(), CV_8UC1, cv::Scalar(255));
-  ignore(p.region).setTo(0, p.mask);
+  // On the proposal's part of the photo with as much paper again around it (the paper level
+  // is a percentile of what is analysed), at the sheet's scale; ink outside the mask ignored.
+  const int margin = std::max(p.region.width, p.region.height) / 2;
+  const cv::Rect crop = cv::Rect(p.region.x - margin, p.region.y - margin, p.region.width + 2 * margin,
+                                 p.region.height + 2 * margin) & cv::Rect(0, 0, sheet.cols, sheet.rows);
   capture::SplitParams sp;
+  const double sheet_scale = std::max(1.0, std::min(sheet.cols, sheet.rows) / double(sp.reference_side_px));
+  sp.reference_side_px = std::max(1, int(std::lround(std::min(crop.width, crop.height) / sheet_scale)));
   sp.merge_px = 0;
   sp.gap_width_fraction = 0;
   sp.find_grid = false;
   sp.polarity = static_cast<capture::Polarity>(polarity);
-  const capture::SheetAnalysis a = capture::analyseSheet(sheet, sp, ignore);
+  cv::Mat ignore(crop.size(), CV_8UC1, cv::Scalar(255));
+  ignore(p.region - crop.tl()).setTo(0, p.mask);
+  capture::SheetAnalysis a = capture::analyseSheet(sheet(crop), sp, ignore);
+  for (auto& st : a.strokes) st.region += crop.tl();
   if (a.strokes.size() < 2) return {};
   std::vector<Proposal> out;
   for (std::size_t i = 0; i < a.strokes.size(); ++i) {
@@ -83,7 +92,41 @@ std::vector<Proposal> splitByInk(const Proposal& p, const cv::Mat& sheet, int po
     out.push_back(std::move(piece));
   }
   if (out.size() < 2) return {};
-  return out;
+  // The marks found are seeds: every pixel of p's mask goes to the nearest one, so the ink
+  // that analysis left out (a dry stroke's small fragments, the span over a gap) is in a
+  // piece and nothing of p is lost.
+  const cv::Rect inside(0, 0, p.mask.cols, p.mask.rows);
+  std::vector<cv::Mat> dist(out.size());
+  for (std::size_t k = 0; k < out.size(); ++k) {
+    cv::Mat seed(p.mask.size(), CV_8UC1, cv::Scalar(255));
+    seed(out[k].region - p.region.tl()).setTo(0, out[k].mask);
+    cv::distanceTransform(seed, dist[k], cv::DIST_L2, 3);
+  }
+  cv::Mat owner(p.mask.size(), CV_8UC1, cv::Scalar(255));
+  for (int y = 0; y < p.mask.rows; ++y)
+    for (int x = 0; x < p.mask.cols; ++x) {
+      if (!p.mask.at<uchar>(y, x)) continue;
+      std::size_t best = 0;
+      for (std::size_t k = 1; k < out.size(); ++k)
+        if (dist[k].at<float>(y, x) < dist[best].at<float>(y, x)) best = k;
+      owner.at<uchar>(y, x) = static_cast<uchar>(best);
+    }
+  const cv::Rect ink = cv::boundingRect(p.mask);
+  const int pad = std::max(0, std::min({ink.x, ink.y, p.mask.cols - ink.br().x, p.mask.rows - ink.br().y}));
+  std::vector<Proposal> parts;
+  for (std::size_t k = 0; k < out.size(); ++k) {
+    const cv::Mat mine = owner == static_cast<int>(k);
+    const cv::Rect b = cv::boundingRect(mine);
+    if (b.empty()) continue;
+    const cv::Rect local = cv::Rect(b.x - pad, b.y - pad, b.width + 2 * pad, b.height + 2 * pad) & inside;
+    Proposal piece = out[k];
+    piece.name = p.name + static_cast<char>('a' + std::min<std::size_t>(parts.size(), 25));
+    piece.region = local + p.region.tl();
+    piece.mask = mine(local).clone();
+    parts.push_back(std::move(piece));
+  }
+  if (parts.size() < 2) return {};
+  return parts;
 }
 }  // namespace
 
@@ -366,6 +409,7 @@ SplitView::SplitView(QWidget* parent) : QWidget(parent) {
   l->addLayout(edit);
   status_ = new QLabel;
   status_->setWordWrap(true);
+  status_->setMinimumHeight(2 * status_->fontMetrics().lineSpacing() + 4);  // a tall sheet's canvas squeezed it
   l->addWidget(status_);
   canvas_ = new SplitCanvas;
   connect(canvas_, &SplitCanvas::changed, this, &SplitView::updateStatus);
