@@ -75,8 +75,10 @@ struct ThumbCache {
   }
 };
 ThumbCache& thumbCache() {
-  static ThumbCache c;
-  return c;
+  // Never destroyed: its QImages must not be freed after QGuiApplication is gone (a QImage
+  // made into a QPixmap runs Qt's pixmap cleanup hooks when freed) at static destruction.
+  static ThumbCache* c = new ThumbCache;
+  return *c;
 }
 }  // namespace
 

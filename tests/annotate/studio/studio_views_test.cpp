@@ -546,7 +546,7 @@ TEST_F(StudioViews, BatchExtractsAllListsTheFailedFirstAndOpensThem) {
 // (annotated, no derived records), the list says which, and the library passes its check.
 TEST_F(StudioViews, BatchCancelStopsBetweenExemplarsAndLeavesTheRestAsTheyWere) {
   const test::SyntheticLibrary s = test::makeSyntheticLibrary("views_batch_cancel");
-  constexpr int kCount = 10;
+  constexpr int kCount = 16;  // the worker runs on while the GUI sees the first: room to stop before the end
   {
     db::Library lib = db::Library::open(s.file);
     db::Exemplar e = lib.exemplar(s.first);
