@@ -1,7 +1,9 @@
 // Private: what MediumIndex holds in memory for synthesis.
 #pragma once
 
+#include <algorithm>
 #include <array>
+#include <cstdint>
 #include <cmath>
 #include <memory>
 #include <string>
@@ -80,6 +82,37 @@ inline cv::Point2f photoPoint(const Samples& x, int k, float s, float v) {
   const cv::Point2f px = a.x + (b.x - a.x) * s;
   const cv::Point2f side = v < 0 ? a.l + (b.l - a.l) * s : a.r + (b.r - a.r) * s;
   return px + (side - px) * std::abs(v);
+}
+
+/// An 8-bit opacity image (255 = opaque) read at (x, y) px with Catmull-Rom weights, 0
+/// outside, clamped to 0..1: what the crop-frame renderer and the quality pass's final vote
+/// read the photo opacity with.
+inline float catmullRom8(const cv::Mat& A, float x, float y) {
+  const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
+  if (x0 < -2 || y0 < -2 || x0 > A.cols || y0 > A.rows) return 0.f;
+  const auto weights = [](float t, float w[4]) {
+    const float t2 = t * t, t3 = t2 * t;
+    w[0] = 0.5f * (-t3 + 2 * t2 - t);
+    w[1] = 0.5f * (3 * t3 - 5 * t2 + 2);
+    w[2] = 0.5f * (-3 * t3 + 4 * t2 + t);
+    w[3] = 0.5f * (t3 - t2);
+  };
+  float wx[4], wy[4];
+  weights(x - x0, wx);
+  weights(y - y0, wy);
+  float acc = 0;
+  for (int j = 0; j < 4; ++j) {
+    const int yy = y0 - 1 + j;
+    if (yy < 0 || yy >= A.rows) continue;
+    const std::uint8_t* row = A.ptr<std::uint8_t>(yy);
+    float r = 0;
+    for (int i = 0; i < 4; ++i) {
+      const int xx = x0 - 1 + i;
+      if (xx >= 0 && xx < A.cols) r += wx[i] * row[xx];
+    }
+    acc += wy[j] * r;
+  }
+  return std::clamp(acc * (1.f / 255.f), 0.f, 1.f);
 }
 
 struct KdTree;  // nanoflann, in library_index.cpp

@@ -77,34 +77,6 @@ inline float read8(const cv::Mat& A, float x, float y) {
           (at(x0, y0 + 1) * (1 - fx) + at(x0 + 1, y0 + 1) * fx) * fy) *
          (1.f / 255.f);
 }
-// Catmull-Rom read (0 outside), clamped to 0..1: the final vote's, as sharp as the plain renderer.
-inline float readCubic8(const cv::Mat& A, float x, float y) {
-  const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
-  if (x0 < -2 || y0 < -2 || x0 > A.cols || y0 > A.rows) return 0.f;
-  const auto weights = [](float t, float w[4]) {
-    const float t2 = t * t, t3 = t2 * t;
-    w[0] = 0.5f * (-t3 + 2 * t2 - t);
-    w[1] = 0.5f * (3 * t3 - 5 * t2 + 2);
-    w[2] = 0.5f * (-3 * t3 + 4 * t2 + t);
-    w[3] = 0.5f * (t3 - t2);
-  };
-  float wx[4], wy[4];
-  weights(x - x0, wx);
-  weights(y - y0, wy);
-  float acc = 0;
-  for (int j = 0; j < 4; ++j) {
-    const int yy = y0 - 1 + j;
-    if (yy < 0 || yy >= A.rows) continue;
-    const std::uint8_t* row = A.ptr<std::uint8_t>(yy);
-    float r = 0;
-    for (int i = 0; i < 4; ++i) {
-      const int xx = x0 - 1 + i;
-      if (xx >= 0 && xx < A.cols) r += wx[i] * row[xx];
-    }
-    acc += wy[j] * r;
-  }
-  return std::clamp(acc * (1.f / 255.f), 0.f, 1.f);
-}
 inline float readF(const cv::Mat& A, float x, float y) {
   const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
   if (x0 < -1 || y0 < -1 || x0 >= A.cols || y0 >= A.rows) return 0.f;
@@ -626,7 +598,7 @@ QualityReport refineStroke(const MediumIndex& index, SynthesizedStroke& stroke, 
             const float i = dot(off, tg.f.t), j = dot(off, tg.f.n);
             const cv::Point2f q = s.centre + s.along * i + s.across * j;
             const float w = (last ? gw_last : gw)[(dy + h) * patch + (dx + h)];
-            ar[x] += w * (last ? readCubic8(P, q.x, q.y) : read8(P, q.x, q.y));
+            ar[x] += w * (last ? detail::catmullRom8(P, q.x, q.y) : read8(P, q.x, q.y));
             wr[x] += w;
           }
         }

@@ -488,15 +488,6 @@ float sampleOpacity(const IndexedExemplar& x, float ie, float v) {
   return (p0[c0] * (1 - fc) + p0[c0 + 1] * fc) * (1 - fr) + (p1[c0] * (1 - fc) + p1[c0 + 1] * fc) * fr;
 }
 
-// Catmull-Rom weights at fraction t of the interval between taps 1 and 2.
-inline void cubicWeights(float t, float w[4]) {
-  const float t2 = t * t, t3 = t2 * t;
-  w[0] = 0.5f * (-t3 + 2 * t2 - t);
-  w[1] = 0.5f * (3 * t3 - 5 * t2 + 2);
-  w[2] = 0.5f * (-3 * t3 + 4 * t2 + t);
-  w[3] = 0.5f * (t3 - t2);
-}
-
 // Opacity at (exemplar sample, v) read from the photo's crop frame (one cubic resampling)
 // at the point the grid would hold there (detail::photoPoint), from pyramid level `level`
 // (Segment::level). Falls back to the grid where there is no photo frame.
@@ -509,25 +500,7 @@ float sampleOpacityPhoto(const IndexedExemplar& x, float ie, float v, int level)
   const int lv = std::min(level, static_cast<int>(x.photo_opacity.size()) - 1);
   const cv::Mat& A = x.photo_opacity[static_cast<std::size_t>(lv)];
   const float f = 1.f / float(1 << lv);
-  const float fx = q.x * f, fy = q.y * f;
-  const int x0 = static_cast<int>(std::floor(fx)), y0 = static_cast<int>(std::floor(fy));
-  if (x0 < -2 || y0 < -2 || x0 > A.cols || y0 > A.rows) return 0.f;
-  float wx[4], wy[4];
-  cubicWeights(fx - x0, wx);
-  cubicWeights(fy - y0, wy);
-  float acc = 0;
-  for (int j = 0; j < 4; ++j) {
-    const int yy = y0 - 1 + j;
-    if (yy < 0 || yy >= A.rows) continue;
-    const std::uint8_t* row = A.ptr<std::uint8_t>(yy);
-    float r = 0;
-    for (int i = 0; i < 4; ++i) {
-      const int xx = x0 - 1 + i;
-      if (xx >= 0 && xx < A.cols) r += wx[i] * row[xx];
-    }
-    acc += wy[j] * r;
-  }
-  return std::clamp(acc * (1.f / 255.f), 0.f, 1.f);
+  return detail::catmullRom8(A, q.x * f, q.y * f);
 }
 
 // The pyramid level for a piece painted at `scale` canvas px per photo px: the finest level
