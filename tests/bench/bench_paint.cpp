@@ -19,57 +19,18 @@
 #include "realbrush/runtime/library_index.hpp"
 #include "realbrush/runtime/painting.hpp"
 #include "realbrush/runtime/synthesis.hpp"
-#include "synthetic_media.hpp"
+#include "bench_media.hpp"
 
 namespace fs = std::filesystem;
 using namespace realbrush::runtime;
 
 namespace {
 
-fs::path libraryFile() {
-  if (const char* e = std::getenv("REALBRUSH_BENCH_LIBRARY")) return e;
-  return fs::path(REALBRUSH_SAMPLES_DIR) / "extracted.rblib";
-}
-
-std::string mediumName() {
-  if (const char* e = std::getenv("REALBRUSH_BENCH_MEDIUM")) return e;
-  return "oil";
-}
-
-struct Media {
-  std::optional<MediumIndex> index;
-  std::string label;
-};
-
-Media& media() {
-  static Media m = [] {
-    Media x;
-    const fs::path f = libraryFile();
-    if (fs::exists(f)) {
-      try {
-        x.index = MediumIndex::load(f, mediumName());
-        x.label = f.filename().string() + ":" + mediumName();
-        return x;
-      } catch (const std::exception&) {
-      }
-    }
-    x.index = realbrush::test::indexOf(realbrush::test::syntheticSet());
-    x.label = "synthetic";
-    return x;
-  }();
-  return m;
-}
-
-// A gentle S-curve of about `length` px starting at `origin`.
-Polyline curve(cv::Point2f origin, float length) {
-  Polyline p;
-  const int n = static_cast<int>(length / 2);
-  for (int i = 0; i <= n; ++i) {
-    const float t = float(i) / n;
-    p.emplace_back(origin.x + 0.9f * length * t, origin.y + 0.12f * length * std::sin(6.2832f * t));
-  }
-  return p;
-}
+using realbrush::bench::curve;
+using realbrush::bench::Media;
+using realbrush::bench::libraryFile;
+using realbrush::bench::media;
+using realbrush::bench::mediumName;
 
 void paintOne(benchmark::State& state, cv::Size canvas_size, float length) {
   Media& m = media();

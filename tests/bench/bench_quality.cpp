@@ -15,49 +15,16 @@
 #include "realbrush/runtime/library_index.hpp"
 #include "realbrush/runtime/quality_pass.hpp"
 #include "realbrush/runtime/synthesis.hpp"
-#include "synthetic_media.hpp"
+#include "bench_media.hpp"
 
 namespace fs = std::filesystem;
 using namespace realbrush::runtime;
 
 namespace {
 
-struct Media {
-  std::optional<MediumIndex> index;
-  std::string label;
-};
-
-Media& media() {
-  static Media m = [] {
-    Media x;
-    const fs::path f = std::getenv("REALBRUSH_BENCH_LIBRARY") ? fs::path(std::getenv("REALBRUSH_BENCH_LIBRARY"))
-                                                              : fs::path(REALBRUSH_SAMPLES_DIR) / "extracted.rblib";
-    const std::string medium = std::getenv("REALBRUSH_BENCH_MEDIUM") ? std::getenv("REALBRUSH_BENCH_MEDIUM") : "oil";
-    if (fs::exists(f)) {
-      try {
-        x.index = MediumIndex::load(f, medium);
-        x.label = f.filename().string() + ":" + medium;
-        return x;
-      } catch (const std::exception&) {
-      }
-    }
-    x.index = realbrush::test::indexOf(realbrush::test::syntheticSet());
-    x.label = "synthetic";
-    return x;
-  }();
-  return m;
-}
-
-// A gentle S-curve of about `length` px (as bench_paint's).
-Polyline curve(cv::Point2f origin, float length) {
-  Polyline p;
-  const int n = static_cast<int>(length / 2);
-  for (int i = 0; i <= n; ++i) {
-    const float t = float(i) / n;
-    p.emplace_back(origin.x + 0.9f * length * t, origin.y + 0.12f * length * std::sin(6.2832f * t));
-  }
-  return p;
-}
+using realbrush::bench::curve;
+using realbrush::bench::Media;
+using realbrush::bench::media;
 
 void BM_QualityPass(benchmark::State& state) {
   Media& m = media();
